@@ -1,0 +1,2 @@
+//! Build script (the master's C logger shim is added here).
+fn main() {}

@@ -1,0 +1,1 @@
+//! The in-repo FMI 2.0 co-simulation master.

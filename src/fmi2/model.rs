@@ -1,0 +1,440 @@
+//! The small trait every FMU model implements, and the variable table it declares.
+//!
+//! A model is plain Rust: a struct holding its parameters, inputs, outputs and internal state, plus
+//! a table of [`Variable`]s that says, once, how each FMI variable maps onto that struct (name,
+//! value reference, type, causality, variability, initial, start, unit, description, bounds, and
+//! a getter/setter pair). The shell in [`super::instance`] derives everything FMI-specific from
+//! that table: the getters and setters of the C ABI, which variables may be set in which state,
+//! `modelDescription.xml` with its ModelStructure, and the GUID.
+//!
+//! The model never sees a C type. Errors are `String`s that say what was wrong; the shell logs them
+//! through the importer's logger and maps them to FMI statuses.
+
+use serde::{Serialize, de::DeserializeOwned};
+use std::path::Path;
+
+/// FMI 2.0 `causality` of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Causality {
+    /// Set by the user before (or, if tunable, during) the run.
+    Parameter,
+    /// Computed from parameters during initialization.
+    CalculatedParameter,
+    /// Set by the master at every communication point.
+    Input,
+    /// Read by the master.
+    Output,
+    /// Exposed for inspection only.
+    Local,
+    /// The independent variable (time); at most one.
+    Independent,
+}
+
+/// FMI 2.0 `variability` of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Variability {
+    /// Never changes.
+    Constant,
+    /// Fixed after initialization.
+    Fixed,
+    /// May change at communication points (parameters set by the master).
+    Tunable,
+    /// Changes only at communication points.
+    Discrete,
+    /// Changes continuously in time (Real only).
+    Continuous,
+}
+
+/// FMI 2.0 `initial` attribute.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Initial {
+    /// The start value is used as is.
+    Exact,
+    /// The start value is an iteration start value.
+    Approx,
+    /// Computed by the FMU; no start value.
+    Calculated,
+}
+
+/// The value type of a variable, and with it how the shell reads and writes it on the model.
+pub enum Access<M> {
+    /// `fmi2Real`.
+    Real {
+        /// Reads the value from the model.
+        get: fn(&M) -> f64,
+        /// Writes the value; `None` for variables the master never sets.
+        set: Option<fn(&mut M, f64)>,
+        /// The start value written to `modelDescription.xml` (and applied by `M::new`).
+        start: Option<f64>,
+    },
+    /// `fmi2Integer`.
+    Integer {
+        /// Reads the value from the model.
+        get: fn(&M) -> i32,
+        /// Writes the value.
+        set: Option<fn(&mut M, i32)>,
+        /// Start value.
+        start: Option<i32>,
+    },
+    /// `fmi2Boolean`.
+    Boolean {
+        /// Reads the value from the model.
+        get: fn(&M) -> bool,
+        /// Writes the value.
+        set: Option<fn(&mut M, bool)>,
+        /// Start value.
+        start: Option<bool>,
+    },
+}
+
+impl<M> Access<M> {
+    /// The FMI base type of the variable.
+    pub fn base_type(&self) -> BaseType {
+        match self {
+            Access::Real { .. } => BaseType::Real,
+            Access::Integer { .. } => BaseType::Integer,
+            Access::Boolean { .. } => BaseType::Boolean,
+        }
+    }
+
+    /// Whether the variable has a start value.
+    pub fn has_start(&self) -> bool {
+        match self {
+            Access::Real { start, .. } => start.is_some(),
+            Access::Integer { start, .. } => start.is_some(),
+            Access::Boolean { start, .. } => start.is_some(),
+        }
+    }
+
+    /// Whether the master can write the variable at all.
+    pub fn settable(&self) -> bool {
+        match self {
+            Access::Real { set, .. } => set.is_some(),
+            Access::Integer { set, .. } => set.is_some(),
+            Access::Boolean { set, .. } => set.is_some(),
+        }
+    }
+}
+
+/// FMI base type (value references are unique per base type).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BaseType {
+    /// `fmi2Real`.
+    Real,
+    /// `fmi2Integer`.
+    Integer,
+    /// `fmi2Boolean`.
+    Boolean,
+}
+
+/// One row of a model's variable table.
+pub struct Variable<M> {
+    /// Unique flat name, as it appears in `modelDescription.xml`.
+    pub name: &'static str,
+    /// Value reference, unique per base type.
+    pub vr: u32,
+    /// What the variable is, for the master.
+    pub causality: Causality,
+    /// How often it changes.
+    pub variability: Variability,
+    /// `initial` attribute; `None` where FMI forbids it (inputs, independent) or the default applies.
+    pub initial: Option<Initial>,
+    /// Value type, accessor functions and start value.
+    pub access: Access<M>,
+    /// Unit name (must be one of [`super::units::UNITS`]); `None` for dimensionless integers/booleans.
+    pub unit: Option<&'static str>,
+    /// Description: meaning, frame and reference point; for parameters, the provenance of the default.
+    pub description: &'static str,
+    /// Lower bound (Real and Integer), enforced by the shell when the master sets the variable.
+    pub min: Option<f64>,
+    /// Upper bound, enforced likewise.
+    pub max: Option<f64>,
+    /// For outputs: the names of the inputs with direct feedthrough to this output (ModelStructure
+    /// `dependencies`). Empty means the output depends on no input at the same instant.
+    pub depends_on: &'static [&'static str],
+}
+
+impl<M> Variable<M> {
+    /// A Real variable with the given role; refine it with the builder methods.
+    pub fn real(
+        name: &'static str,
+        vr: u32,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> f64,
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            causality,
+            variability,
+            initial: None,
+            access: Access::Real {
+                get,
+                set: None,
+                start: None,
+            },
+            unit: None,
+            description: "",
+            min: None,
+            max: None,
+            depends_on: &[],
+        }
+    }
+
+    /// An Integer variable.
+    pub fn integer(
+        name: &'static str,
+        vr: u32,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> i32,
+    ) -> Self {
+        Variable {
+            access: Access::Integer {
+                get,
+                set: None,
+                start: None,
+            },
+            ..Variable::real(name, vr, causality, variability, |_| 0.0)
+        }
+    }
+
+    /// A Boolean variable.
+    pub fn boolean(
+        name: &'static str,
+        vr: u32,
+        causality: Causality,
+        variability: Variability,
+        get: fn(&M) -> bool,
+    ) -> Self {
+        Variable {
+            access: Access::Boolean {
+                get,
+                set: None,
+                start: None,
+            },
+            ..Variable::real(name, vr, causality, variability, |_| 0.0)
+        }
+    }
+
+    /// Sets the description (meaning, frame, reference point, provenance).
+    pub fn describe(mut self, d: &'static str) -> Self {
+        self.description = d;
+        self
+    }
+
+    /// Sets the unit.
+    pub fn unit(mut self, u: &'static str) -> Self {
+        self.unit = Some(u);
+        self
+    }
+
+    /// Sets the `initial` attribute.
+    pub fn initial(mut self, i: Initial) -> Self {
+        self.initial = Some(i);
+        self
+    }
+
+    /// Sets the bounds the shell enforces on writes.
+    pub fn bounds(mut self, min: Option<f64>, max: Option<f64>) -> Self {
+        self.min = min;
+        self.max = max;
+        self
+    }
+
+    /// Declares the inputs this output depends on at the same instant.
+    pub fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.depends_on = inputs;
+        self
+    }
+
+    /// Makes a Real variable settable, with its start value.
+    pub fn real_setter(mut self, f: fn(&mut M, f64), start: f64) -> Self {
+        if let Access::Real { set, start: s, .. } = &mut self.access {
+            *set = Some(f);
+            *s = Some(start);
+        }
+        self
+    }
+
+    /// Makes an Integer variable settable, with its start value.
+    pub fn integer_setter(mut self, f: fn(&mut M, i32), start: i32) -> Self {
+        if let Access::Integer { set, start: s, .. } = &mut self.access {
+            *set = Some(f);
+            *s = Some(start);
+        }
+        self
+    }
+
+    /// Makes a Boolean variable settable, with its start value.
+    pub fn boolean_setter(mut self, f: fn(&mut M, bool), start: bool) -> Self {
+        if let Access::Boolean { set, start: s, .. } = &mut self.access {
+            *set = Some(f);
+            *s = Some(start);
+        }
+        self
+    }
+
+    /// Gives a non-settable Real variable a start value (an output with `initial="exact"`).
+    pub fn real_start(mut self, start: f64) -> Self {
+        if let Access::Real { start: s, .. } = &mut self.access {
+            *s = Some(start);
+        }
+        self
+    }
+
+    /// The `initial` value in effect: the declared one or the FMI 2.0 default for the combination.
+    pub fn effective_initial(&self) -> Option<Initial> {
+        if self.initial.is_some() {
+            return self.initial;
+        }
+        match (self.causality, self.variability) {
+            (Causality::Input | Causality::Independent, _) => None,
+            (Causality::Parameter, _) => Some(Initial::Exact),
+            (Causality::CalculatedParameter, _) => Some(Initial::Calculated),
+            (Causality::Output | Causality::Local, Variability::Constant) => Some(Initial::Exact),
+            (Causality::Output | Causality::Local, _) => Some(Initial::Calculated),
+        }
+    }
+}
+
+/// Static facts about a model that go into `modelDescription.xml`.
+#[derive(Debug, Clone)]
+pub struct ModelInfo {
+    /// `modelName`.
+    pub model_name: &'static str,
+    /// `modelIdentifier`: the shared library's base name, a C identifier.
+    pub model_identifier: &'static str,
+    /// One-paragraph description.
+    pub description: &'static str,
+    /// Version of the model (goes into the GUID).
+    pub version: &'static str,
+    /// DefaultExperiment: start time (s).
+    pub start_time: f64,
+    /// DefaultExperiment: stop time (s).
+    pub stop_time: f64,
+    /// DefaultExperiment: communication step (s).
+    pub step_size: f64,
+    /// `providesDirectionalDerivative`.
+    pub provides_directional_derivative: bool,
+    /// Whether the model needs `resources/` (then fmuResourceLocation must resolve).
+    pub needs_resources: bool,
+}
+
+/// Where a step failed and how badly.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepError {
+    /// The step could not be completed because the model left its validity domain (the state is left
+    /// at the last time the model was valid, `time`). The master may stop or roll back.
+    Discard {
+        /// What was wrong, naming the quantity.
+        message: String,
+        /// The time the model reached before it stopped (s).
+        time: f64,
+    },
+    /// A real fault (NaN state, inconsistent data): the instance is unusable afterwards.
+    Error(String),
+}
+
+/// Category of a log message; the set is declared in `modelDescription.xml` as LogCategories.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogCategory {
+    /// Calls of FMI functions (verbose; only when debug logging is on).
+    FmiCall,
+    /// Model events: planing onset, clamping, validity limits.
+    Events,
+    /// Warnings.
+    Warning,
+    /// Discarded steps.
+    Discard,
+    /// Errors: illegal calls, bad arguments, model faults.
+    Error,
+}
+
+impl LogCategory {
+    /// All categories, in the order they are declared.
+    pub const ALL: [LogCategory; 5] = [
+        LogCategory::FmiCall,
+        LogCategory::Events,
+        LogCategory::Warning,
+        LogCategory::Discard,
+        LogCategory::Error,
+    ];
+
+    /// The name used in `modelDescription.xml` and in fmi2SetDebugLogging.
+    pub fn name(self) -> &'static str {
+        match self {
+            LogCategory::FmiCall => "logFmiCall",
+            LogCategory::Events => "logEvents",
+            LogCategory::Warning => "logStatusWarning",
+            LogCategory::Discard => "logStatusDiscard",
+            LogCategory::Error => "logStatusError",
+        }
+    }
+
+    /// Description for `modelDescription.xml`.
+    pub fn description(self) -> &'static str {
+        match self {
+            LogCategory::FmiCall => "Every FMI function call with its arguments",
+            LogCategory::Events => "Model events: planing onset and end, clamping of inputs",
+            LogCategory::Warning => "Messages that accompany fmi2Warning",
+            LogCategory::Discard => "Messages that accompany fmi2Discard (model left its validity domain)",
+            LogCategory::Error => "Messages that accompany fmi2Error (illegal calls, bad arguments, faults)",
+        }
+    }
+}
+
+/// The sink a model logs through (the shell routes it to the importer's logger and filters it).
+pub trait Log {
+    /// Logs one pre-formatted message.
+    fn log(&mut self, category: LogCategory, message: &str);
+}
+
+/// A logger that drops everything (native runs without an importer).
+pub struct NoLog;
+
+impl Log for NoLog {
+    fn log(&mut self, _category: LogCategory, _message: &str) {}
+}
+
+/// A co-simulation model the shell can export.
+///
+/// The struct itself is the complete instance state: parameters, inputs, outputs, internal state and
+/// history buffers. `Clone` gives FMU state snapshots, serde gives their serialized form.
+pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
+    /// Static facts for the model description.
+    fn info() -> ModelInfo;
+
+    /// The variable table (the one source of truth for variables).
+    fn variables() -> Vec<Variable<Self>>;
+
+    /// A fresh instance with every variable at its start value. `resources` is the unpacked
+    /// `resources/` directory when the importer gave one.
+    fn new(resources: Option<&Path>) -> Result<Self, String>;
+
+    /// Called at fmi2ExitInitializationMode: validate the parameters (refusing bad ones with a message
+    /// that names them), build the initial state and compute the outputs at `start_time`.
+    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String>;
+
+    /// Advances the model from `t` over `h` (> 0) with the inputs held. On success the outputs are
+    /// those at `t + h`. On `StepError::Discard` the model must be left consistent at the reported
+    /// time.
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError>;
+
+    /// Called after the master changed inputs or tunable parameters in step-complete mode, so that
+    /// outputs with direct feedthrough reflect them. Default: nothing.
+    fn inputs_changed(&mut self) {}
+
+    /// Directional derivative `dv_unknown = J dv_known` of outputs with respect to inputs at the
+    /// current point (only when `info().provides_directional_derivative`).
+    fn directional_derivative(
+        &self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _dv_known: &[f64],
+        _dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        Err("this FMU does not provide directional derivatives".into())
+    }
+}

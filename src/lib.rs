@@ -1,0 +1,20 @@
+//! # hssv: a high-speed supercavitating vehicle as FMI 2.0 co-simulation FMUs
+//!
+//! The crate is split along the seams of the system (see `../shared/spec/architecture.md`):
+//!
+//! - [`vehicle`]: the physics, pure functions of time, state, inputs and parameters. It knows
+//!   nothing of FMI.
+//! - [`integrate`]: fixed-step integrators and the history buffer of the cavity memory.
+//! - [`fmi2`]: the FMI 2.0 co-simulation shell, written once and generic over [`fmi2::FmuModel`].
+//!   It knows nothing of physics.
+//! - [`fmus`]: the thin adapters that bind a physics model to the shell (variable table, parameter
+//!   validation, stepping).
+//! - [`cosim`]: an ordinary FMI 2.0 importer and fixed-step co-simulation master (libloading).
+//! - [`plot`]: PNG plots of result CSVs.
+
+pub mod cosim;
+pub mod fmi2;
+pub mod fmus;
+pub mod integrate;
+pub mod plot;
+pub mod vehicle;

@@ -1,0 +1,2 @@
+//! The `hssv` command-line tool.
+fn main() {}

@@ -1,0 +1,1 @@
+//! Vehicle physics, free of FMI: the longitudinal Dzielski-Kurdila benchmark and the 6-DOF model.
