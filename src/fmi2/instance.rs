@@ -1,1 +1,989 @@
-//! TODO
+//! One FMU instance in safe Rust: the call-sequence state machine, argument checks, status
+//! escalation, logging, and FMU state snapshots with their serialized form.
+//!
+//! The C functions of [`super::export`] only convert pointers and catch panics; every rule of the
+//! standard lives here, where it is testable without a C importer. The instance is generic over the
+//! model and knows nothing of its physics.
+
+use super::model::{
+    Access, BaseType, Causality, FmuModel, Initial, Log, LogCategory, StepError, Variability,
+    Variable,
+};
+use super::types::Status;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// The states of a co-simulation slave (FMI 2.0 section 4.2.4). Asynchronous stepping is not
+/// supported, so `stepInProgress` and `stepCanceled` never occur.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum State {
+    /// After fmi2Instantiate or fmi2Reset.
+    Instantiated,
+    /// Between fmi2EnterInitializationMode and fmi2ExitInitializationMode.
+    InitializationMode,
+    /// After initialization or a successful step.
+    StepComplete,
+    /// A step ended in fmi2Discard.
+    StepFailed,
+    /// After fmi2Terminate.
+    Terminated,
+    /// A call returned fmi2Error: only Get*, Reset, FreeInstance and SetFMUstate remain.
+    Error,
+    /// A call returned fmi2Fatal: nothing but FreeInstance.
+    Fatal,
+}
+
+impl State {
+    const fn bit(self) -> u8 {
+        1 << (self as u8)
+    }
+}
+
+/// The FMI functions, grouped by their allowed states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Call {
+    /// fmi2SetDebugLogging.
+    SetDebugLogging,
+    /// fmi2SetupExperiment.
+    SetupExperiment,
+    /// fmi2EnterInitializationMode.
+    EnterInitializationMode,
+    /// fmi2ExitInitializationMode.
+    ExitInitializationMode,
+    /// fmi2Terminate.
+    Terminate,
+    /// fmi2Reset.
+    Reset,
+    /// fmi2GetReal/Integer/Boolean/String.
+    Get,
+    /// fmi2SetReal/Integer/Boolean/String (each variable is checked again, see `settable_in`).
+    Set,
+    /// fmi2Get/Set/FreeFMUstate, fmi2SerializedFMUstateSize, fmi2(De)SerializeFMUstate.
+    FmuState,
+    /// fmi2GetDirectionalDerivative.
+    DirectionalDerivative,
+    /// fmi2DoStep.
+    DoStep,
+    /// fmi2CancelStep.
+    CancelStep,
+    /// fmi2Get*Status.
+    GetStatus,
+    /// fmi2SetRealInputDerivatives.
+    SetRealInputDerivatives,
+    /// fmi2GetRealOutputDerivatives.
+    GetRealOutputDerivatives,
+}
+
+use State as S;
+
+const fn mask(states: &[State]) -> u8 {
+    let mut m = 0;
+    let mut i = 0;
+    while i < states.len() {
+        m |= states[i].bit();
+        i += 1;
+    }
+    m
+}
+
+impl Call {
+    /// The states in which the function may be called (the standard's table as data).
+    pub const fn allowed(self) -> u8 {
+        match self {
+            Call::SetDebugLogging => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::Terminated,
+                S::Error,
+            ]),
+            Call::SetupExperiment | Call::EnterInitializationMode => mask(&[S::Instantiated]),
+            Call::ExitInitializationMode => mask(&[S::InitializationMode]),
+            Call::Terminate => mask(&[S::StepComplete, S::StepFailed]),
+            Call::Reset => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::Terminated,
+                S::Error,
+            ]),
+            Call::Get => mask(&[
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::Terminated,
+                S::Error,
+            ]),
+            Call::Set => mask(&[S::Instantiated, S::InitializationMode, S::StepComplete]),
+            Call::FmuState => mask(&[
+                S::Instantiated,
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::Terminated,
+                S::Error,
+            ]),
+            Call::DirectionalDerivative => mask(&[
+                S::InitializationMode,
+                S::StepComplete,
+                S::StepFailed,
+                S::Terminated,
+            ]),
+            Call::DoStep => mask(&[S::StepComplete]),
+            // Only legal while an asynchronous step is pending, which never happens here.
+            Call::CancelStep => 0,
+            Call::GetStatus => mask(&[S::StepComplete, S::StepFailed, S::Terminated]),
+            Call::SetRealInputDerivatives => mask(&[S::InitializationMode, S::StepComplete]),
+            Call::GetRealOutputDerivatives => {
+                mask(&[S::StepComplete, S::StepFailed, S::Terminated])
+            }
+        }
+    }
+
+    /// Whether the function may be called in `state`.
+    pub fn allowed_in(self, state: State) -> bool {
+        self.allowed() & state.bit() != 0
+    }
+}
+
+/// Whether a variable may be set in a given state (FMI 2.0 section 4.2.4): parameters and
+/// `initial="exact"` variables before and during initialization, `approx` ones only before it,
+/// inputs always (also in `Instantiated`, leniently, because fmpy sets inputs from start values
+/// there), tunable parameters also after initialization.
+pub fn settable_in<M>(v: &Variable<M>, state: State) -> bool {
+    if !v.access.settable() {
+        return false;
+    }
+    match state {
+        State::Instantiated => {
+            v.causality == Causality::Input
+                || matches!(
+                    v.effective_initial(),
+                    Some(Initial::Exact | Initial::Approx)
+                )
+        }
+        State::InitializationMode => {
+            v.causality == Causality::Input || v.effective_initial() == Some(Initial::Exact)
+        }
+        State::StepComplete => {
+            v.causality == Causality::Input
+                || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+        }
+        _ => false,
+    }
+}
+
+/// The snapshot-able part of an instance: everything a fmi2FMUstate holds.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Core<M> {
+    /// The model (parameters, inputs, outputs, internal state and history).
+    pub model: M,
+    /// Call-sequence state.
+    pub state: State,
+    /// Current communication time (s).
+    pub time: f64,
+    /// startTime of fmi2SetupExperiment (s).
+    pub start_time: f64,
+    /// stopTime, if the master defined one (s).
+    pub stop_time: Option<f64>,
+    /// Whether fmi2SetupExperiment was called since instantiation or reset.
+    pub experiment_set: bool,
+    /// fmi2LastSuccessfulTime (s).
+    pub last_successful_time: f64,
+    /// fmi2Terminated: set when a step was discarded, so that fmpy stops instead of retrying.
+    pub terminated: bool,
+}
+
+impl<M> Core<M> {
+    fn fresh(model: M) -> Self {
+        Core {
+            model,
+            state: State::Instantiated,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+            experiment_set: false,
+            last_successful_time: 0.0,
+            terminated: false,
+        }
+    }
+}
+
+/// Lookup of the variable table by value reference, per base type.
+pub struct VarTable<M> {
+    /// The model's variables, in `modelDescription.xml` order.
+    pub vars: Vec<Variable<M>>,
+    index: HashMap<(BaseType, u32), usize>,
+}
+
+impl<M: FmuModel> VarTable<M> {
+    /// Builds the table of `M`.
+    pub fn new() -> Self {
+        let vars = M::variables();
+        let index = vars
+            .iter()
+            .enumerate()
+            .map(|(i, v)| ((v.access.base_type(), v.vr), i))
+            .collect();
+        VarTable { vars, index }
+    }
+}
+
+impl<M: FmuModel> Default for VarTable<M> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<M> VarTable<M> {
+    /// The variable with value reference `vr` of type `ty`.
+    pub fn find(&self, ty: BaseType, vr: u32) -> Option<&Variable<M>> {
+        self.index.get(&(ty, vr)).map(|&i| &self.vars[i])
+    }
+
+    /// The variable called `name`.
+    pub fn by_name(&self, name: &str) -> Option<&Variable<M>> {
+        self.vars.iter().find(|v| v.name == name)
+    }
+}
+
+/// The importer's logger as the instance sees it: (status, category, message).
+pub type LogFn = Box<dyn FnMut(Status, LogCategory, &str)>;
+
+/// Magic number at the start of a serialized FMU state ("HSSVFMUS").
+pub const STATE_MAGIC: [u8; 8] = *b"HSSVFMUS";
+/// Format version of the serialized FMU state; bump when `Core` or a model's state changes layout.
+pub const STATE_FORMAT_VERSION: u32 = 1;
+const HEADER_LEN: usize = 8 + 4 + 16;
+const DIGEST_LEN: usize = 32;
+
+/// An FMU instance.
+pub struct Instance<M: FmuModel> {
+    name: String,
+    guid: String,
+    resources: Option<PathBuf>,
+    logger: LogFn,
+    /// fmi2SetDebugLogging's loggingOn.
+    logging_on: bool,
+    /// Which categories are enabled for debug messages (indexed like `LogCategory::ALL`).
+    categories: [bool; LogCategory::ALL.len()],
+    table: VarTable<M>,
+    core: Core<M>,
+}
+
+/// Routes a model's log messages through the instance's logger and filter.
+struct ModelLog<'a> {
+    logger: &'a mut LogFn,
+    logging_on: bool,
+    categories: &'a [bool; LogCategory::ALL.len()],
+}
+
+fn category_index(c: LogCategory) -> usize {
+    LogCategory::ALL.iter().position(|&x| x == c).unwrap_or(0)
+}
+
+fn status_of(c: LogCategory) -> Status {
+    match c {
+        LogCategory::FmiCall | LogCategory::Events => Status::Ok,
+        LogCategory::Warning => Status::Warning,
+        LogCategory::Discard => Status::Discard,
+        LogCategory::Error => Status::Error,
+    }
+}
+
+impl ModelLog<'_> {
+    fn emit(&mut self, category: LogCategory, message: &str) {
+        let status = status_of(category);
+        // Messages that accompany a non-OK status always reach the importer; debug messages only
+        // when debug logging is on and their category is selected.
+        if status >= Status::Warning
+            || (self.logging_on && self.categories[category_index(category)])
+        {
+            (self.logger)(status, category, message);
+        }
+    }
+}
+
+impl Log for ModelLog<'_> {
+    fn log(&mut self, category: LogCategory, message: &str) {
+        self.emit(category, message);
+    }
+}
+
+/// Parses fmuResourceLocation leniently: `file:///abs`, `file:/abs`, `file://localhost/abs`, with or
+/// without a trailing slash, percent-encoded; a plain absolute path is accepted too. NULL, empty or
+/// an unsupported scheme give `None`.
+pub fn parse_resource_location(uri: Option<&str>) -> Option<PathBuf> {
+    let uri = uri?.trim();
+    if uri.is_empty() {
+        return None;
+    }
+    let path = if let Some(rest) = uri.strip_prefix("file:") {
+        let rest = if let Some(r) = rest.strip_prefix("//") {
+            // Authority: empty or localhost.
+            let slash = r.find('/')?;
+            let (host, p) = r.split_at(slash);
+            if !(host.is_empty() || host.eq_ignore_ascii_case("localhost")) {
+                return None;
+            }
+            p
+        } else {
+            rest
+        };
+        percent_decode(rest)?
+    } else if uri.starts_with('/') {
+        uri.to_string()
+    } else {
+        return None;
+    };
+    let trimmed = path.trim_end_matches('/');
+    Some(PathBuf::from(if trimmed.is_empty() {
+        "/"
+    } else {
+        trimmed
+    }))
+}
+
+fn percent_decode(s: &str) -> Option<String> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = s.get(i + 1..i + 3)?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Tolerance within which a master's time is taken as the expected one (fmi2-cs 1.7): the smaller
+/// of 1e-9 relative (at least 1e-9 absolute) and a thousandth of the step.
+fn time_tolerance(t: f64, h: f64) -> f64 {
+    (1e-9 * t.abs().max(1.0)).min(1e-3 * h)
+}
+
+impl<M: FmuModel> Instance<M> {
+    /// fmi2Instantiate in Rust: checks the instance name, the FMU type and the GUID, then builds
+    /// the model with every variable at its start value. Errors are logged and returned.
+    pub fn instantiate(
+        name: &str,
+        co_simulation: bool,
+        guid_given: Option<&str>,
+        guid_expected: &str,
+        resource_location: Option<&str>,
+        logging_on: bool,
+        mut logger: LogFn,
+    ) -> Result<Self, String> {
+        let fail = |logger: &mut LogFn, msg: String| {
+            logger(Status::Error, LogCategory::Error, &msg);
+            Err(msg)
+        };
+        if name.trim().is_empty() {
+            return fail(&mut logger, "fmi2Instantiate: instanceName is empty".into());
+        }
+        if !co_simulation {
+            return fail(
+                &mut logger,
+                format!(
+                    "fmi2Instantiate: {} supports Co-Simulation only, but Model Exchange was requested",
+                    M::info().model_identifier
+                ),
+            );
+        }
+        match guid_given {
+            None => return fail(&mut logger, "fmi2Instantiate: fmuGUID is NULL".into()),
+            Some(g) if g != guid_expected => {
+                return fail(
+                    &mut logger,
+                    format!(
+                        "fmi2Instantiate: fmuGUID {g} does not match this binary's GUID {guid_expected} \
+                         (the modelDescription.xml and the shared library are from different builds)"
+                    ),
+                );
+            }
+            Some(_) => {}
+        }
+        let resources = parse_resource_location(resource_location);
+        if M::info().needs_resources && resources.is_none() {
+            return fail(
+                &mut logger,
+                format!(
+                    "fmi2Instantiate: fmuResourceLocation {resource_location:?} is not a file URI this FMU can \
+                     read its resources/ from"
+                ),
+            );
+        }
+        let model = match M::new(resources.as_deref()) {
+            Ok(m) => m,
+            Err(e) => return fail(&mut logger, format!("fmi2Instantiate: {e}")),
+        };
+        Ok(Instance {
+            name: name.to_string(),
+            guid: guid_expected.to_string(),
+            resources,
+            logger,
+            logging_on,
+            categories: [true; LogCategory::ALL.len()],
+            table: VarTable::new(),
+            core: Core::fresh(model),
+        })
+    }
+
+    /// The instance name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The current call-sequence state.
+    pub fn state(&self) -> State {
+        self.core.state
+    }
+
+    /// The current communication time (s).
+    pub fn time(&self) -> f64 {
+        self.core.time
+    }
+
+    /// The model, read-only (for native runs and tests).
+    pub fn model(&self) -> &M {
+        &self.core.model
+    }
+
+    /// The variable table.
+    pub fn table(&self) -> &VarTable<M> {
+        &self.table
+    }
+
+    /// Logs a message under `category` through the importer's logger, filtered as the model's are.
+    pub fn log(&mut self, category: LogCategory, message: &str) {
+        ModelLog {
+            logger: &mut self.logger,
+            logging_on: self.logging_on,
+            categories: &self.categories,
+        }
+        .emit(category, message);
+    }
+
+    fn error(&mut self, message: String) -> Status {
+        self.log(LogCategory::Error, &message);
+        self.escalate(Status::Error)
+    }
+
+    /// Applies the status escalation of the standard: Error ends the instance, Fatal makes it
+    /// unusable. Returns the status unchanged.
+    pub fn escalate(&mut self, status: Status) -> Status {
+        match status {
+            Status::Error if self.core.state != State::Fatal => self.core.state = State::Error,
+            Status::Fatal => self.core.state = State::Fatal,
+            _ => {}
+        }
+        status
+    }
+
+    /// Marks the instance unusable after a panic inside the FMU, logging the panic's message.
+    pub fn fatal(&mut self, message: &str) -> Status {
+        self.log(
+            LogCategory::Error,
+            &format!("internal error, the instance is unusable: {message}"),
+        );
+        self.escalate(Status::Fatal)
+    }
+
+    /// Checks that `function` (for the log) of group `call` is allowed in the current state.
+    pub fn check_state(&mut self, call: Call, function: &str) -> Result<(), Status> {
+        if self.logging_on && self.categories[category_index(LogCategory::FmiCall)] {
+            let msg = format!("{function} called in state {:?}", self.core.state);
+            self.log(LogCategory::FmiCall, &msg);
+        }
+        if call.allowed_in(self.core.state) {
+            Ok(())
+        } else if self.core.state == State::Fatal {
+            // Nothing is allowed any more; do not escalate further.
+            self.log(
+                LogCategory::Error,
+                &format!("{function}: the instance is unusable after an earlier fatal error"),
+            );
+            Err(Status::Fatal)
+        } else {
+            let msg = format!(
+                "{function}: illegal call sequence, not allowed in state {:?}",
+                self.core.state
+            );
+            Err(self.error(msg))
+        }
+    }
+
+    /// Logs and returns an error for an argument problem found by the C layer (NULL pointers).
+    pub fn bad_argument(&mut self, function: &str, what: &str) -> Status {
+        self.error(format!("{function}: {what}"))
+    }
+
+    /// fmi2SetDebugLogging. `categories` empty means all categories.
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        let mut selected = [categories.is_empty(); LogCategory::ALL.len()];
+        for name in categories {
+            match LogCategory::ALL.iter().position(|c| c.name() == *name) {
+                Some(i) => selected[i] = true,
+                None => {
+                    let known: Vec<_> = LogCategory::ALL.iter().map(|c| c.name()).collect();
+                    return self.error(format!(
+                        "fmi2SetDebugLogging: unknown log category {name:?} (declared: {})",
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        self.logging_on = on;
+        self.categories = selected;
+        Status::Ok
+    }
+
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Status {
+        if !start_time.is_finite() {
+            return self.error(format!(
+                "fmi2SetupExperiment: startTime {start_time} is not finite"
+            ));
+        }
+        if let Some(stop) = stop_time
+            && (!stop.is_finite() || stop < start_time)
+        {
+            return self.error(format!(
+                "fmi2SetupExperiment: stopTime {stop} must be finite and not before startTime {start_time}"
+            ));
+        }
+        self.core.start_time = start_time;
+        self.core.stop_time = stop_time;
+        self.core.time = start_time;
+        self.core.last_successful_time = start_time;
+        self.core.experiment_set = true;
+        Status::Ok
+    }
+
+    /// fmi2EnterInitializationMode.
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if !self.core.experiment_set {
+            return self.error(
+                "fmi2EnterInitializationMode: fmi2SetupExperiment must be called first".into(),
+            );
+        }
+        self.core.state = State::InitializationMode;
+        Status::Ok
+    }
+
+    /// fmi2ExitInitializationMode: the model validates its parameters and computes its initial state.
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        let t0 = self.core.start_time;
+        let mut log = ModelLog {
+            logger: &mut self.logger,
+            logging_on: self.logging_on,
+            categories: &self.categories,
+        };
+        match self.core.model.initialize(t0, &mut log) {
+            Ok(()) => {
+                self.core.state = State::StepComplete;
+                Status::Ok
+            }
+            Err(e) => self.error(format!("fmi2ExitInitializationMode: {e}")),
+        }
+    }
+
+    /// fmi2Terminate.
+    pub fn terminate(&mut self) -> Status {
+        self.core.state = State::Terminated;
+        Status::Ok
+    }
+
+    /// fmi2Reset: back to the state right after fmi2Instantiate (start values, no experiment),
+    /// keeping the name, GUID, resources, logger and debug-logging settings.
+    pub fn reset(&mut self) -> Status {
+        match M::new(self.resources.as_deref()) {
+            Ok(model) => {
+                self.core = Core::fresh(model);
+                Status::Ok
+            }
+            Err(e) => self.error(format!("fmi2Reset: {e}")),
+        }
+    }
+
+    fn lookup(&mut self, function: &str, ty: BaseType, vr: u32) -> Result<usize, Status> {
+        match self.table.index.get(&(ty, vr)) {
+            Some(&i) => Ok(i),
+            None => {
+                let msg = format!("{function}: no {ty:?} variable has value reference {vr}");
+                Err(self.error(msg))
+            }
+        }
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let i = match self.lookup("fmi2GetReal", BaseType::Real, vr) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Access::Real { get, .. } = self.table.vars[i].access {
+                out[k] = get(&self.core.model);
+            }
+        }
+        Status::Ok
+    }
+
+    /// fmi2GetInteger.
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let i = match self.lookup("fmi2GetInteger", BaseType::Integer, vr) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Access::Integer { get, .. } = self.table.vars[i].access {
+                out[k] = get(&self.core.model);
+            }
+        }
+        Status::Ok
+    }
+
+    /// fmi2GetBoolean.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let i = match self.lookup("fmi2GetBoolean", BaseType::Boolean, vr) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if let Access::Boolean { get, .. } = self.table.vars[i].access {
+                out[k] = get(&self.core.model);
+            }
+        }
+        Status::Ok
+    }
+
+    /// Checks one write: the variable exists, may be set in this state, and the value is finite and
+    /// within its bounds. Returns the variable's index or the status to answer with.
+    fn check_write(
+        &mut self,
+        function: &str,
+        ty: BaseType,
+        vr: u32,
+        value: f64,
+    ) -> Result<usize, Status> {
+        let i = self.lookup(function, ty, vr)?;
+        let state = self.core.state;
+        let v = &self.table.vars[i];
+        if !settable_in(v, state) {
+            let msg = format!(
+                "{function}: variable {} (causality {:?}, variability {:?}) cannot be set in state {state:?}",
+                v.name, v.causality, v.variability
+            );
+            return Err(self.error(msg));
+        }
+        let out_of_range = !value.is_finite()
+            || v.min.is_some_and(|m| value < m)
+            || v.max.is_some_and(|m| value > m);
+        if out_of_range {
+            let msg = format!(
+                "{function}: value {value} for {} refused (must be finite{}{}); the variable keeps its value",
+                v.name,
+                v.min.map(|m| format!(", >= {m}")).unwrap_or_default(),
+                v.max.map(|m| format!(", <= {m}")).unwrap_or_default(),
+            );
+            self.log(LogCategory::Discard, &msg);
+            return Err(Status::Discard);
+        }
+        Ok(i)
+    }
+
+    /// Finishes a successful write: outputs with direct feedthrough are refreshed.
+    fn after_write(&mut self) -> Status {
+        if self.core.state == State::StepComplete {
+            self.core.model.inputs_changed();
+        }
+        Status::Ok
+    }
+
+    /// fmi2SetReal. All values are checked before any is written: a refused call changes nothing.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        let mut idx = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            match self.check_write("fmi2SetReal", BaseType::Real, vr, x) {
+                Ok(i) => idx.push(i),
+                Err(s) => return s,
+            }
+        }
+        for (&i, &x) in idx.iter().zip(values) {
+            if let Access::Real { set: Some(set), .. } = self.table.vars[i].access {
+                set(&mut self.core.model, x);
+            }
+        }
+        self.after_write()
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        let mut idx = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            match self.check_write("fmi2SetInteger", BaseType::Integer, vr, f64::from(x)) {
+                Ok(i) => idx.push(i),
+                Err(s) => return s,
+            }
+        }
+        for (&i, &x) in idx.iter().zip(values) {
+            if let Access::Integer { set: Some(set), .. } = self.table.vars[i].access {
+                set(&mut self.core.model, x);
+            }
+        }
+        self.after_write()
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        let mut idx = Vec::with_capacity(vrs.len());
+        for &vr in vrs {
+            match self.check_write("fmi2SetBoolean", BaseType::Boolean, vr, 0.0) {
+                Ok(i) => idx.push(i),
+                Err(s) => return s,
+            }
+        }
+        for (&i, &x) in idx.iter().zip(values) {
+            if let Access::Boolean { set: Some(set), .. } = self.table.vars[i].access {
+                set(&mut self.core.model, x);
+            }
+        }
+        self.after_write()
+    }
+
+    /// fmi2GetString / fmi2SetString: the models have no String variables, so any value reference is
+    /// unknown (nvr = 0 is fine).
+    pub fn string_access(&mut self, function: &str, vrs: &[u32]) -> Status {
+        match vrs.first() {
+            None => Status::Ok,
+            Some(vr) => self.error(format!(
+                "{function}: no String variable has value reference {vr} (this FMU has none)"
+            )),
+        }
+    }
+
+    /// fmi2DoStep: integrates from the current communication point over `h`.
+    pub fn do_step(&mut self, tc: f64, h: f64) -> Status {
+        if !(h.is_finite() && h > 0.0) {
+            return self.error(format!(
+                "fmi2DoStep: communicationStepSize {h} must be finite and > 0"
+            ));
+        }
+        if !tc.is_finite() {
+            return self.error(format!(
+                "fmi2DoStep: currentCommunicationPoint {tc} is not finite"
+            ));
+        }
+        let t = self.core.time;
+        if (tc - t).abs() > time_tolerance(t, h) {
+            return self.error(format!(
+                "fmi2DoStep: expected currentCommunicationPoint = {t}, but was {tc}"
+            ));
+        }
+        let t_end = tc + h;
+        if let Some(stop) = self.core.stop_time
+            && t_end > stop + time_tolerance(stop, h)
+        {
+            return self.error(format!(
+                "fmi2DoStep: the step to {t_end} goes past the stopTime {stop} set in fmi2SetupExperiment"
+            ));
+        }
+        let mut log = ModelLog {
+            logger: &mut self.logger,
+            logging_on: self.logging_on,
+            categories: &self.categories,
+        };
+        // Adopt the master's time: integrate from the internal time to tc + h.
+        match self.core.model.do_step(t, t_end - t, &mut log) {
+            Ok(()) => {
+                self.core.time = t_end;
+                self.core.last_successful_time = t_end;
+                Status::Ok
+            }
+            Err(StepError::Discard { message, time }) => {
+                log.emit(
+                    LogCategory::Discard,
+                    &format!(
+                        "fmi2DoStep: step from {tc} to {t_end} discarded at t = {time}: {message}"
+                    ),
+                );
+                self.core.time = time;
+                self.core.last_successful_time = time;
+                self.core.terminated = true;
+                self.core.state = State::StepFailed;
+                Status::Discard
+            }
+            Err(StepError::Error(message)) => self.error(format!(
+                "fmi2DoStep: step from {tc} to {t_end} failed: {message}"
+            )),
+        }
+    }
+
+    /// fmi2GetRealStatus.
+    pub fn get_real_status(&mut self, kind: i32) -> Result<f64, Status> {
+        if kind == super::types::FMI2_LAST_SUCCESSFUL_TIME {
+            Ok(self.core.last_successful_time)
+        } else {
+            Err(self.cannot_serve("fmi2GetRealStatus", kind))
+        }
+    }
+
+    /// fmi2GetBooleanStatus.
+    pub fn get_boolean_status(&mut self, kind: i32) -> Result<bool, Status> {
+        if kind == super::types::FMI2_TERMINATED {
+            Ok(self.core.terminated)
+        } else {
+            Err(self.cannot_serve("fmi2GetBooleanStatus", kind))
+        }
+    }
+
+    /// A status query the FMU cannot serve: fmi2Discard, state unchanged (FMI 2.0 section 4.2.3).
+    pub fn cannot_serve(&mut self, function: &str, kind: i32) -> Status {
+        let what = match kind {
+            0 => "fmi2DoStepStatus (steps are never asynchronous)",
+            1 => "fmi2PendingStatus (steps are never asynchronous)",
+            2 => "fmi2LastSuccessfulTime (only fmi2GetRealStatus serves it)",
+            3 => "fmi2Terminated (only fmi2GetBooleanStatus serves it)",
+            _ => "an unknown fmi2StatusKind",
+        };
+        self.log(
+            LogCategory::Discard,
+            &format!("{function}: cannot serve {what} (kind {kind})"),
+        );
+        Status::Discard
+    }
+
+    /// fmi2GetDirectionalDerivative: outputs with respect to inputs.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Status {
+        let f = "fmi2GetDirectionalDerivative";
+        if !M::info().provides_directional_derivative {
+            return self.error(format!(
+                "{f}: not supported (providesDirectionalDerivative=\"false\")"
+            ));
+        }
+        for (&vr, want) in unknowns
+            .iter()
+            .map(|v| (v, Causality::Output))
+            .chain(knowns.iter().map(|v| (v, Causality::Input)))
+        {
+            let i = match self.lookup(f, BaseType::Real, vr) {
+                Ok(i) => i,
+                Err(s) => return s,
+            };
+            if self.table.vars[i].causality != want {
+                let msg = format!(
+                    "{f}: {} is not an {want:?} (unknowns must be outputs, knowns inputs)",
+                    self.table.vars[i].name
+                );
+                return self.error(msg);
+            }
+        }
+        if let Some(x) = dv_known.iter().find(|x| !x.is_finite()) {
+            return self.error(format!("{f}: seed value {x} is not finite"));
+        }
+        match self
+            .core
+            .model
+            .directional_derivative(unknowns, knowns, dv_known, dv_unknown)
+        {
+            Ok(()) => Status::Ok,
+            Err(e) => self.error(format!("{f}: {e}")),
+        }
+    }
+
+    /// fmi2GetFMUstate: a snapshot of the whole instance state.
+    pub fn snapshot(&self) -> Core<M> {
+        self.core.clone()
+    }
+
+    /// fmi2SetFMUstate: restores a snapshot (time, model, history, inputs, parameters, state).
+    pub fn restore(&mut self, snapshot: &Core<M>) {
+        self.core = snapshot.clone();
+    }
+
+    /// The first 16 bytes of SHA-256 of the GUID, stored in serialized states.
+    fn guid_tag(&self) -> [u8; 16] {
+        let d = Sha256::digest(self.guid.as_bytes());
+        let mut tag = [0u8; 16];
+        tag.copy_from_slice(&d[..16]);
+        tag
+    }
+
+    /// fmi2SerializeFMUstate's bytes: magic, format version, GUID tag, the postcard-encoded state and
+    /// a SHA-256 over all of it.
+    pub fn serialize(&mut self, snapshot: &Core<M>) -> Result<Vec<u8>, Status> {
+        let payload = match postcard::to_allocvec(snapshot) {
+            Ok(p) => p,
+            Err(e) => {
+                return Err(self.error(format!(
+                    "fmi2SerializeFMUstate: cannot encode the state: {e}"
+                )));
+            }
+        };
+        let mut out = Vec::with_capacity(HEADER_LEN + payload.len() + DIGEST_LEN);
+        out.extend_from_slice(&STATE_MAGIC);
+        out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&self.guid_tag());
+        out.extend_from_slice(&payload);
+        let digest = Sha256::digest(&out);
+        out.extend_from_slice(&digest);
+        Ok(out)
+    }
+
+    /// fmi2DeSerializeFMUstate: refuses bytes that are truncated, corrupt, of another format version
+    /// or of another FMU, naming what is wrong.
+    pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Core<M>, Status> {
+        let f = "fmi2DeSerializeFMUstate";
+        if bytes.len() < HEADER_LEN + DIGEST_LEN {
+            return Err(self.error(format!(
+                "{f}: {} bytes are too few for a serialized state",
+                bytes.len()
+            )));
+        }
+        if bytes[..8] != STATE_MAGIC {
+            return Err(self.error(format!(
+                "{f}: not a serialized state of this FMU (bad magic)"
+            )));
+        }
+        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+        if version != STATE_FORMAT_VERSION {
+            return Err(self.error(format!(
+                "{f}: format version {version}, this FMU reads version {STATE_FORMAT_VERSION}"
+            )));
+        }
+        if bytes[12..28] != self.guid_tag() {
+            return Err(self.error(format!(
+                "{f}: the state was serialized by an FMU with another GUID"
+            )));
+        }
+        let (body, digest) = bytes.split_at(bytes.len() - DIGEST_LEN);
+        if Sha256::digest(body).as_slice() != digest {
+            return Err(self.error(format!("{f}: checksum mismatch, the bytes are corrupt")));
+        }
+        match postcard::from_bytes::<Core<M>>(&body[HEADER_LEN..]) {
+            Ok(core) => Ok(core),
+            Err(e) => Err(self.error(format!("{f}: cannot decode the state: {e}"))),
+        }
+    }
+
+    /// The resource directory, when the importer gave one.
+    pub fn resources(&self) -> Option<&Path> {
+        self.resources.as_deref()
+    }
+}

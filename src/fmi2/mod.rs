@@ -18,3 +18,6 @@ pub use model::{
     Access, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelInfo, NoLog, StepError,
     Variability, Variable,
 };
+
+#[cfg(test)]
+mod tests;

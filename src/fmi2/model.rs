@@ -379,8 +379,12 @@ impl LogCategory {
             LogCategory::FmiCall => "Every FMI function call with its arguments",
             LogCategory::Events => "Model events: planing onset and end, clamping of inputs",
             LogCategory::Warning => "Messages that accompany fmi2Warning",
-            LogCategory::Discard => "Messages that accompany fmi2Discard (model left its validity domain)",
-            LogCategory::Error => "Messages that accompany fmi2Error (illegal calls, bad arguments, faults)",
+            LogCategory::Discard => {
+                "Messages that accompany fmi2Discard (model left its validity domain)"
+            }
+            LogCategory::Error => {
+                "Messages that accompany fmi2Error (illegal calls, bad arguments, faults)"
+            }
         }
     }
 }

@@ -17,7 +17,13 @@ pub struct Unit {
 }
 
 const fn u(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> Unit {
-    Unit { name, kg, m, s, rad }
+    Unit {
+        name,
+        kg,
+        m,
+        s,
+        rad,
+    }
 }
 
 /// Every unit a variable may name. A test checks that each model only uses these.

@@ -158,7 +158,11 @@ mod tests {
             let t = i as f64 * 1e-3;
             h.push(t, &[t], &[1.0]);
         }
-        assert!(h.len() < 60, "old samples must be dropped, {} kept", h.len());
+        assert!(
+            h.len() < 60,
+            "old samples must be dropped, {} kept",
+            h.len()
+        );
         let mut out = [0.0];
         h.eval(1.0 - 0.05, &mut out);
         assert!((out[0] - 0.95).abs() < 1e-12);

@@ -70,11 +70,20 @@ mod tests {
 
     #[test]
     fn substeps_land_exactly_on_the_end_point() {
-        for &(t0, t1, dt) in &[(0.0, 1e-3, 1e-5), (0.1, 0.1013, 1e-4), (0.0, 3e-5, 1e-4), (2.0, 2.5, 0.1)] {
+        for &(t0, t1, dt) in &[
+            (0.0, 1e-3, 1e-5),
+            (0.1, 0.1013, 1e-4),
+            (0.0, 3e-5, 1e-4),
+            (2.0, 2.5, 0.1),
+        ] {
             let steps: Vec<_> = substeps(t0, t1, dt).collect();
             let (tl, hl) = *steps.last().unwrap();
             assert_eq!(tl + hl, t1, "last step must end exactly on t1");
-            assert!(steps.iter().all(|&(_, h)| h > 0.0 && h <= dt * (1.0 + 1e-9) + 1e-300 || steps.len() == 1));
+            assert!(
+                steps
+                    .iter()
+                    .all(|&(_, h)| h > 0.0 && h <= dt * (1.0 + 1e-9) + 1e-300 || steps.len() == 1)
+            );
             let covered: f64 = steps.iter().map(|s| s.1).sum();
             assert!((covered - (t1 - t0)).abs() < 1e-12);
         }

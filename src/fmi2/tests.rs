@@ -1,0 +1,358 @@
+//! Native tests of the shell on a toy model (a first-order lag), without a C importer. The same
+//! rules are exercised through the real shared libraries in `tests/fmu_abi.rs`.
+
+use super::instance::{Instance, State};
+use super::model::*;
+use super::types::Status;
+use super::xml;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// x' = (u - x)/tau; outputs y = x (no feedthrough) and yd = x + u (feedthrough).
+/// A step is discarded when |x| exceeds `limit`.
+#[derive(Clone, Serialize, Deserialize)]
+struct Lag {
+    tau: f64,
+    limit: f64,
+    u: f64,
+    x: f64,
+}
+
+impl FmuModel for Lag {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_name: "Lag",
+            model_identifier: "Lag",
+            description: "first-order lag",
+            version: "1",
+            start_time: 0.0,
+            stop_time: 1.0,
+            step_size: 0.01,
+            provides_directional_derivative: true,
+            needs_resources: false,
+        }
+    }
+    fn variables() -> Vec<Variable<Self>> {
+        use Causality::*;
+        use Variability::*;
+        type V = Variable<Lag>;
+        vec![
+            V::real("time", 0, Independent, Continuous, |_| 0.0)
+                .describe("time")
+                .unit("s"),
+            V::real("tau", 1, Parameter, Fixed, |m| m.tau)
+                .real_setter(|m, v| m.tau = v, 0.1)
+                .bounds(Some(1e-6), None)
+                .describe("time constant")
+                .unit("s"),
+            V::real("limit", 2, Parameter, Tunable, |m| m.limit)
+                .real_setter(|m, v| m.limit = v, 10.0)
+                .describe("validity limit")
+                .unit("m"),
+            V::real("u", 3, Input, Continuous, |m| m.u)
+                .real_setter(|m, v| m.u = v, 0.0)
+                .describe("input")
+                .unit("m"),
+            V::real("y", 4, Output, Continuous, |m| m.x)
+                .describe("state")
+                .unit("m"),
+            V::real("yd", 5, Output, Continuous, |m| m.x + m.u)
+                .describe("state plus input")
+                .unit("m")
+                .depends_on(&["u"]),
+        ]
+    }
+    fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
+        Ok(Lag {
+            tau: 0.1,
+            limit: 10.0,
+            u: 0.0,
+            x: 0.0,
+        })
+    }
+    fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), String> {
+        Ok(())
+    }
+    fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), StepError> {
+        // Exact solution over the step.
+        let x = self.u + (self.x - self.u) * (-h / self.tau).exp();
+        if x.abs() > self.limit {
+            return Err(StepError::Discard {
+                message: format!("|y| = {} exceeds limit", x.abs()),
+                time: t,
+            });
+        }
+        self.x = x;
+        Ok(())
+    }
+    fn directional_derivative(
+        &self,
+        u: &[u32],
+        _k: &[u32],
+        dk: &[f64],
+        du: &mut [f64],
+    ) -> Result<(), String> {
+        for (i, &vr) in u.iter().enumerate() {
+            du[i] = if vr == 5 { dk.iter().sum() } else { 0.0 };
+        }
+        Ok(())
+    }
+}
+
+type Messages = Rc<RefCell<Vec<(Status, String)>>>;
+
+fn instance() -> (Instance<Lag>, Messages) {
+    let msgs: Messages = Rc::default();
+    let sink = msgs.clone();
+    let guid = xml::guid::<Lag>();
+    let inst = Instance::<Lag>::instantiate(
+        "lag",
+        true,
+        Some(&guid),
+        &guid,
+        None,
+        false,
+        Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
+    )
+    .expect("instantiate");
+    (inst, msgs)
+}
+
+fn initialized(stop: Option<f64>) -> (Instance<Lag>, Messages) {
+    let (mut i, m) = instance();
+    assert_eq!(i.setup_experiment(0.0, stop), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    (i, m)
+}
+
+#[test]
+fn the_toy_table_is_legal_and_its_xml_has_the_expected_structure() {
+    assert!(
+        xml::check_table(&Lag::variables()).is_empty(),
+        "{:?}",
+        xml::check_table(&Lag::variables())
+    );
+    let x = xml::model_description::<Lag>();
+    let order = [
+        "<CoSimulation",
+        "<UnitDefinitions",
+        "<LogCategories",
+        "<DefaultExperiment",
+        "<ModelVariables",
+        "<ModelStructure",
+    ];
+    let pos: Vec<usize> = order
+        .iter()
+        .map(|t| x.find(t).unwrap_or_else(|| panic!("{t} missing")))
+        .collect();
+    assert!(pos.windows(2).all(|w| w[0] < w[1]), "schema order violated");
+    assert!(x.contains(r#"<Unknown index="5" dependencies=""/>"#), "{x}");
+    assert!(
+        x.contains(r#"<Unknown index="6" dependencies="4"/>"#),
+        "{x}"
+    );
+    assert!(!x.contains("generationDateAndTime"));
+    let g = xml::guid::<Lag>();
+    assert_eq!(g.len(), 38);
+    assert_eq!(g, xml::guid::<Lag>(), "the GUID is deterministic");
+    assert!(x.contains(&format!("guid=\"{g}\"")));
+}
+
+#[test]
+fn a_wrong_guid_or_model_exchange_is_refused_with_a_message() {
+    let guid = xml::guid::<Lag>();
+    let msgs: Messages = Rc::default();
+    let sink = msgs.clone();
+    let r = Instance::<Lag>::instantiate(
+        "a",
+        true,
+        Some("{x}"),
+        &guid,
+        None,
+        false,
+        Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
+    );
+    assert!(r.is_err());
+    assert!(msgs.borrow()[0].1.contains("does not match"));
+    let r = Instance::<Lag>::instantiate(
+        "a",
+        false,
+        Some(&guid),
+        &guid,
+        None,
+        false,
+        Box::new(|_, _, _| {}),
+    );
+    assert!(r.is_err());
+    let r = Instance::<Lag>::instantiate(
+        " ",
+        true,
+        Some(&guid),
+        &guid,
+        None,
+        false,
+        Box::new(|_, _, _| {}),
+    );
+    assert!(r.is_err());
+}
+
+#[test]
+fn illegal_call_sequences_answer_error_and_end_the_instance() {
+    let (mut i, msgs) = instance();
+    let mut y = [0.0];
+    // Get is not allowed before initialization mode in FMI 2.0.
+    assert!(
+        i.check_state(super::instance::Call::Get, "fmi2GetReal")
+            .is_err()
+    );
+    assert_eq!(i.state(), State::Error);
+    assert!(
+        msgs.borrow()
+            .last()
+            .unwrap()
+            .1
+            .contains("illegal call sequence")
+    );
+    // Error allows Get and Reset.
+    assert!(
+        i.check_state(super::instance::Call::DoStep, "fmi2DoStep")
+            .is_err()
+    );
+    assert_eq!(i.reset(), Status::Ok);
+    assert_eq!(i.state(), State::Instantiated);
+    // EnterInitializationMode needs SetupExperiment first.
+    assert_eq!(i.enter_initialization_mode(), Status::Error);
+    let (mut i, _m) = initialized(None);
+    assert_eq!(i.get_real(&[4], &mut y), Status::Ok);
+    // A fixed parameter cannot be set after initialization.
+    assert_eq!(i.set_real(&[1], &[0.2]), Status::Error);
+}
+
+#[test]
+fn time_is_checked_adopted_and_the_stop_time_honoured() {
+    let (mut i, msgs) = initialized(Some(0.02));
+    assert_eq!(i.set_real(&[3], &[1.0]), Status::Ok);
+    assert_eq!(i.do_step(0.0, 0.01), Status::Ok);
+    // Within tolerance: adopted.
+    assert_eq!(i.do_step(0.01 + 1e-13, 0.01 - 1e-13), Status::Ok);
+    assert_eq!(i.time(), 0.02);
+    let (mut i2, _m) = initialized(Some(0.02));
+    assert_eq!(i2.do_step(0.001, 0.01), Status::Error);
+    let (mut i3, _m) = initialized(Some(0.02));
+    assert_eq!(i3.do_step(0.0, 0.03), Status::Error);
+    assert!(!msgs.borrow().iter().any(|(s, _)| *s >= Status::Error));
+    let (mut i4, _m) = initialized(None);
+    assert_eq!(i4.do_step(0.0, 0.0), Status::Error);
+    let (mut i5, _m) = initialized(None);
+    assert_eq!(i5.do_step(0.0, f64::NAN), Status::Error);
+}
+
+#[test]
+fn nan_and_out_of_range_writes_are_refused_without_changing_anything() {
+    let (mut i, msgs) = instance();
+    assert_eq!(i.set_real(&[1], &[-1.0]), Status::Discard);
+    assert_eq!(i.set_real(&[3, 1], &[1.0, f64::NAN]), Status::Discard);
+    assert_eq!(i.model().u, 0.0, "a refused call writes nothing");
+    assert!(msgs.borrow().last().unwrap().1.contains("tau"));
+    assert_eq!(i.set_real(&[99], &[1.0]), Status::Error);
+}
+
+#[test]
+fn a_discarded_step_reports_terminated_and_the_last_successful_time() {
+    let (mut i, _m) = initialized(None);
+    assert_eq!(i.set_real(&[2], &[0.5]), Status::Ok, "limit is tunable");
+    assert_eq!(i.set_real(&[3], &[1.0]), Status::Ok);
+    let mut t = 0.0;
+    let status = loop {
+        let s = i.do_step(t, 0.05);
+        if s != Status::Ok {
+            break s;
+        }
+        t += 0.05;
+    };
+    assert_eq!(status, Status::Discard);
+    assert_eq!(i.state(), State::StepFailed);
+    assert_eq!(
+        i.get_boolean_status(super::types::FMI2_TERMINATED),
+        Ok(true)
+    );
+    assert_eq!(
+        i.get_real_status(super::types::FMI2_LAST_SUCCESSFUL_TIME),
+        Ok(t)
+    );
+    assert_eq!(
+        i.get_real_status(super::types::FMI2_DO_STEP_STATUS),
+        Err(Status::Discard)
+    );
+    assert_eq!(
+        i.state(),
+        State::StepFailed,
+        "an unserved status query changes nothing"
+    );
+}
+
+#[test]
+fn serialized_states_round_trip_and_foreign_or_corrupt_bytes_are_refused() {
+    let (mut i, _m) = initialized(None);
+    i.set_real(&[3], &[1.0]);
+    i.do_step(0.0, 0.03);
+    let snap = i.snapshot();
+    let bytes = i.serialize(&snap).unwrap();
+    i.do_step(0.03, 0.03);
+    let mut y_direct = [0.0];
+    i.get_real(&[4], &mut y_direct);
+    let back = i.deserialize(&bytes).unwrap();
+    i.restore(&back);
+    i.do_step(0.03, 0.03);
+    let mut y_again = [0.0];
+    i.get_real(&[4], &mut y_again);
+    assert_eq!(
+        y_direct[0].to_bits(),
+        y_again[0].to_bits(),
+        "bit-for-bit continuation"
+    );
+
+    let mut corrupt = bytes.clone();
+    let mid = corrupt.len() / 2;
+    corrupt[mid] ^= 1;
+    assert!(i.deserialize(&corrupt).is_err());
+    assert!(i.deserialize(&bytes[..bytes.len() - 1]).is_err());
+    let mut foreign = bytes.clone();
+    foreign[15] ^= 0xff;
+    assert!(i.deserialize(&foreign).is_err());
+    assert!(i.deserialize(b"garbage").is_err());
+}
+
+#[test]
+fn directional_derivatives_check_their_references() {
+    let (mut i, _m) = initialized(None);
+    let mut du = [0.0];
+    assert_eq!(
+        i.directional_derivative(&[5], &[3], &[2.0], &mut du),
+        Status::Ok
+    );
+    assert_eq!(du[0], 2.0);
+    let (mut i, _m) = initialized(None);
+    assert_eq!(
+        i.directional_derivative(&[3], &[5], &[2.0], &mut du),
+        Status::Error
+    );
+}
+
+#[test]
+fn resource_locations_are_parsed_leniently() {
+    use super::instance::parse_resource_location as p;
+    use std::path::PathBuf;
+    let want = Some(PathBuf::from("/tmp/a b/resources"));
+    assert_eq!(p(Some("file:///tmp/a%20b/resources")), want);
+    assert_eq!(p(Some("file:///tmp/a%20b/resources/")), want);
+    assert_eq!(p(Some("file:/tmp/a%20b/resources")), want);
+    assert_eq!(p(Some("file://localhost/tmp/a%20b/resources/")), want);
+    assert_eq!(p(Some("/tmp/a b/resources")), want);
+    assert_eq!(p(Some("")), None);
+    assert_eq!(p(None), None);
+    assert_eq!(p(Some("http://x/y")), None);
+    assert_eq!(p(Some("file://otherhost/x")), None);
+}
