@@ -10,11 +10,12 @@
 //! - [`fmus`]: the thin adapters that bind a physics model to the shell (variable table, parameter
 //!   validation, stepping).
 //! - [`cosim`]: an ordinary FMI 2.0 importer and fixed-step co-simulation master (libloading).
-//! - [`plot`]: PNG plots of result CSVs.
+//! - [`results`]: result tables and their CSV form; [`plot`]: PNG plots of them.
 
 pub mod cosim;
 pub mod fmi2;
 pub mod fmus;
 pub mod integrate;
 pub mod plot;
+pub mod results;
 pub mod vehicle;

@@ -1,1 +1,127 @@
-//! PNG plots of result CSVs.
+//! PNG plots of result tables: stacked panels sharing the time axis.
+
+use crate::results::Table;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// One panel: a title and the columns drawn in it (with an optional display scale, e.g. rad to deg).
+pub struct Panel<'a> {
+    /// Panel title (with the unit).
+    pub title: &'a str,
+    /// Columns drawn in the panel.
+    pub columns: &'a [&'a str],
+    /// Factor applied to the values before drawing.
+    pub scale: f64,
+}
+
+const FONT_PATHS: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+];
+
+/// Registers a system sans-serif font once (plotters' ab_glyph backend draws text only with a
+/// registered font). Returns whether one was found; without it the plot is drawn without text.
+fn font_available() -> bool {
+    static FOUND: OnceLock<bool> = OnceLock::new();
+    *FOUND.get_or_init(|| {
+        FONT_PATHS.iter().any(|p| {
+            std::fs::read(p).is_ok_and(|bytes| {
+                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+                plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
+            })
+        })
+    })
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Draws `panels` of `table` against its `time` column into a PNG at `path`.
+pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result<(), String> {
+    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+    let time = table.column("time").ok_or_else(|| err(&"no time column"))?;
+    if time.len() < 2 {
+        return Err(err(&"fewer than two samples"));
+    }
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+    }
+    let text = font_available();
+    let height = 40 + 260 * panels.len() as u32;
+    let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = if text {
+        root.titled(title, ("sans-serif", 22)).map_err(|e| err(&e))?
+    } else {
+        root
+    };
+    let areas = root.split_evenly((panels.len(), 1));
+    let (t0, t1) = (time[0], *time.last().unwrap_or(&time[0]));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let series: Vec<(&str, Vec<f64>)> = panel
+            .columns
+            .iter()
+            .filter_map(|c| table.column(c).map(|v| (*c, v.iter().map(|x| x * panel.scale).collect())))
+            .collect();
+        let (mut lo, mut hi) = series
+            .iter()
+            .flat_map(|(_, v)| v.iter())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+        if !lo.is_finite() || !hi.is_finite() {
+            (lo, hi) = (-1.0, 1.0);
+        }
+        let pad = ((hi - lo) * 0.08).max(1e-9 * hi.abs().max(1.0));
+        let mut builder = ChartBuilder::on(area);
+        builder.margin(8);
+        if text {
+            builder
+                .caption(panel.title, ("sans-serif", 16))
+                .x_label_area_size(30)
+                .y_label_area_size(70);
+        }
+        let mut chart = builder
+            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .map_err(|e| err(&e))?;
+        if text {
+            chart
+                .configure_mesh()
+                .x_desc("time [s]")
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
+        for (k, (name, values)) in series.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            let s = chart
+                .draw_series(LineSeries::new(
+                    time.iter().copied().zip(values.iter().copied()),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?;
+            if text {
+                s.label(*name).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+        }
+        if text {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(|e| err(&e))?;
+        }
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

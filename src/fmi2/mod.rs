@@ -10,6 +10,7 @@
 pub mod export;
 pub mod instance;
 pub mod model;
+pub mod native;
 pub mod types;
 pub mod units;
 pub mod xml;

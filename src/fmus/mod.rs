@@ -1,3 +1,15 @@
 //! Adapters binding the physics models to the FMI shell: each file declares one FMU's variable
 //! table, validates its parameters and steps its model. The shell and the physics stay unaware of
 //! each other; these files are the only place where both are named.
+
+use crate::fmi2::FmuModel;
+use crate::plot::Panel;
+
+/// What the packager needs of an FMU beyond FMI itself: the equations for its documentation page and
+/// the layout of its result plot.
+pub trait Documented: FmuModel {
+    /// An HTML fragment with the model's equations, assumptions and the provenance of its numbers.
+    fn equations_html() -> String;
+    /// The panels of the result plot drawn from the reference result.
+    fn plot_panels() -> Vec<Panel<'static>>;
+}

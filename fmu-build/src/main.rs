@@ -1,0 +1,230 @@
+//! The packager: `cargo run --release -p fmu-build` builds every FMU's cdylib in release mode and
+//! writes `target/fmu/<modelIdentifier>.fmu` with
+//!
+//! - `modelDescription.xml`, generated from the model's variable table by the same code the shared
+//!   library was built from (so GUIDs match);
+//! - `binaries/linux64/<modelIdentifier>.so`, the renamed cdylib;
+//! - `documentation/index.html` (equations, variable table, the result plot) and `result.png`;
+//! - `extra/org.fmi-standard.fmi-ls-ref/<modelIdentifier>_out.csv`, the checked-in reference result
+//!   of the DefaultExperiment, with the layered-standard manifest.
+//!
+//! `--update-references` regenerates the checked-in files first (`modelDescription/<id>.xml` and
+//! `tests/reference/<id>_out.csv`) from a native run; tests fail when those drift from the code.
+
+use hssv::fmi2::{native, xml};
+use hssv::fmus::Documented;
+use hssv::results::Table;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// One shipped FMU: its cdylib package and the packaging steps for its model type.
+struct Product {
+    /// Cargo package of the cdylib.
+    package: &'static str,
+    /// File name cargo gives the cdylib.
+    library: &'static str,
+    /// Packages the FMU (generic over the model type).
+    build: fn(&Context, &Path) -> Result<PathBuf, String>,
+}
+
+/// Paths shared by every product.
+struct Context {
+    root: PathBuf,
+    out_dir: PathBuf,
+    update: bool,
+}
+
+const PRODUCTS: &[Product] = &[Product {
+    package: "hssv-longitudinal-fmu",
+    library: "libhssv_longitudinal_fmu.so",
+    build: package::<hssv::fmus::longitudinal::HssvLongitudinal>,
+}];
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("fmu-build: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let update = args.iter().any(|a| a == "--update-references");
+    if let Some(a) = args.iter().find(|a| *a != "--update-references") {
+        return Err(format!(
+            "unknown argument {a}\nusage: cargo run --release -p fmu-build [-- --update-references]"
+        ));
+    }
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .ok_or("no workspace root")?
+        .to_path_buf();
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target"));
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(&cargo);
+    cmd.current_dir(&root).args(["build", "--release"]);
+    for p in PRODUCTS {
+        cmd.args(["-p", p.package]);
+    }
+    eprintln!("fmu-build: building {} shared libraries (release)", PRODUCTS.len());
+    let status = cmd.status().map_err(|e| format!("running {cargo}: {e}"))?;
+    if !status.success() {
+        return Err("cargo build of the FMU libraries failed".into());
+    }
+    let ctx = Context {
+        out_dir: target.join("fmu"),
+        root,
+        update,
+    };
+    std::fs::create_dir_all(&ctx.out_dir).map_err(|e| e.to_string())?;
+    for p in PRODUCTS {
+        let so = target.join("release").join(p.library);
+        let fmu = (p.build)(&ctx, &so)?;
+        eprintln!("fmu-build: wrote {}", fmu.display());
+    }
+    Ok(())
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Packages the FMU of model `M` from its shared library `so`.
+fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
+    let info = M::info();
+    let id = info.model_identifier;
+    let problems = xml::check_table(&M::variables());
+    if !problems.is_empty() {
+        return Err(format!("{id}: variable table problems: {}", problems.join("; ")));
+    }
+    let description = xml::model_description::<M>();
+    let xml_path = ctx.root.join("modelDescription").join(format!("{id}.xml"));
+    let ref_path = ctx.root.join("tests/reference").join(format!("{id}_out.csv"));
+    if ctx.update {
+        std::fs::create_dir_all(xml_path.parent().unwrap_or(&ctx.root)).map_err(|e| e.to_string())?;
+        std::fs::write(&xml_path, &description).map_err(|e| e.to_string())?;
+        let run = native::simulate::<M>(&[], None, None)?;
+        if let Some(d) = &run.discarded {
+            return Err(format!("{id}: the DefaultExperiment was discarded: {d}"));
+        }
+        run.table.write_csv(&ref_path)?;
+        eprintln!("fmu-build: updated {} and {}", xml_path.display(), ref_path.display());
+    }
+    let checked_in = std::fs::read_to_string(&xml_path).unwrap_or_default();
+    if checked_in != description {
+        eprintln!(
+            "fmu-build: warning: {} differs from the generated description; run with --update-references \
+             and commit it",
+            xml_path.display()
+        );
+    }
+    let reference = Table::read_csv(&ref_path)
+        .map_err(|e| format!("{e} (generate it with --update-references)"))?;
+    let plot_path = ctx.out_dir.join(format!("{id}_result.png"));
+    hssv::plot::plot(
+        &reference,
+        &format!("{id}: DefaultExperiment"),
+        &M::plot_panels(),
+        &plot_path,
+    )?;
+
+    let fmu_path = ctx.out_dir.join(format!("{id}.fmu"));
+    let file = std::fs::File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    let mut zip = zip::ZipWriter::new(file);
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644);
+    let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
+        zip.start_file(name, options).map_err(|e| format!("{name}: {e}"))?;
+        zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))
+    };
+    add("modelDescription.xml", description.as_bytes())?;
+    add(&format!("binaries/linux64/{id}.so"), &read(so)?)?;
+    add("documentation/index.html", documentation::<M>().as_bytes())?;
+    add("documentation/result.png", &read(&plot_path)?)?;
+    add(
+        &format!("extra/org.fmi-standard.fmi-ls-ref/{id}_out.csv"),
+        reference.to_csv_string().as_bytes(),
+    )?;
+    add(
+        "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml",
+        REF_MANIFEST.as_bytes(),
+    )?;
+    zip.finish().map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    Ok(fmu_path)
+}
+
+const REF_MANIFEST: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiLayeredStandardManifest
+  xmlns:fmi-ls="http://fmi-standard.org/fmi-ls-manifest"
+  fmi-ls:fmi-ls-name="org.fmi-standard.fmi-ls-ref"
+  fmi-ls:fmi-ls-version="1.0.0"
+  fmi-ls:fmi-ls-description="Reference result of the DefaultExperiment (time and every output)"/>
+"#;
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// `documentation/index.html`: the equations, the variable table and the result plot.
+fn documentation<M: Documented>() -> String {
+    use hssv::fmi2::Access;
+    let info = M::info();
+    let mut rows = String::new();
+    for v in M::variables() {
+        let start = match v.access {
+            Access::Real { start, .. } => start.map(|x| format!("{x}")),
+            Access::Integer { start, .. } => start.map(|x| x.to_string()),
+            Access::Boolean { start, .. } => start.map(|x| x.to_string()),
+        }
+        .unwrap_or_default();
+        let bound = |b: Option<f64>| b.map(|x| x.to_string()).unwrap_or_default();
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{:?}</td><td>{:?}</td><td>{}</td><td>{}</td>\
+             <td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            v.name,
+            v.vr,
+            v.causality,
+            v.variability,
+            v.unit.unwrap_or(""),
+            start,
+            bound(v.min),
+            bound(v.max),
+            escape(v.description)
+        ));
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{name}</title>
+<style>body{{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}}
+table{{border-collapse:collapse;font-size:90%}}td,th{{border:1px solid #ccc;padding:2px 6px;vertical-align:top}}
+pre{{background:#f6f6f6;padding:1em;overflow-x:auto}}</style></head>
+<body>
+<h1>{name}</h1>
+<p>{desc}</p>
+<p>FMI 2.0 co-simulation FMU, model identifier <code>{id}</code>, generated by hssv {version}.
+DefaultExperiment: {t0} s to {t1} s, communication step {h} s.</p>
+<h2>Model</h2>
+{equations}
+<h2>Result of the DefaultExperiment</h2>
+<p><img src="result.png" alt="reference result" style="max-width:100%"></p>
+<p>The same result is shipped as <code>extra/org.fmi-standard.fmi-ls-ref/{id}_out.csv</code>.</p>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>description</th></tr>
+{rows}</table>
+</body></html>
+"#,
+        name = info.model_name,
+        desc = escape(info.description),
+        id = info.model_identifier,
+        version = env!("CARGO_PKG_VERSION"),
+        t0 = info.start_time,
+        t1 = info.stop_time,
+        h = info.step_size,
+        equations = M::equations_html(),
+    )
+}
+

@@ -1,0 +1,121 @@
+//! Native runs: a model driven through the same [`Instance`] the C functions use, without loading a
+//! shared library. This is the "native" leg of the three-way agreement (native, in-repo master,
+//! fmpy) and produces the reference results the packager ships.
+
+use super::instance::Instance;
+use super::model::{Access, Causality, FmuModel};
+use super::types::Status;
+use super::xml;
+use crate::results::Table;
+use std::cell::RefCell;
+use std::rc::Rc;
+
+/// A start value given by name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Start {
+    /// For a Real variable.
+    Real(f64),
+    /// For an Integer variable.
+    Integer(i32),
+    /// For a Boolean variable.
+    Boolean(bool),
+}
+
+/// What a native run produced.
+#[derive(Debug, Clone)]
+pub struct NativeResult {
+    /// `time` and every Real output, at the start time and after every step.
+    pub table: Table,
+    /// Messages the instance logged (status, text).
+    pub log: Vec<(Status, String)>,
+    /// Set when a step was discarded: the run ended early at the last successful time.
+    pub discarded: Option<String>,
+}
+
+/// Runs `M` from `start_time` to `stop_time` with communication step `step` (the DefaultExperiment
+/// where `None`), after applying `start` values in the instantiated state, inputs held at their
+/// start values.
+pub fn simulate<M: FmuModel>(
+    start: &[(&str, Start)],
+    stop_time: Option<f64>,
+    step: Option<f64>,
+) -> Result<NativeResult, String> {
+    let info = M::info();
+    let (t0, t1, h) = (
+        info.start_time,
+        stop_time.unwrap_or(info.stop_time),
+        step.unwrap_or(info.step_size),
+    );
+    let log: Rc<RefCell<Vec<(Status, String)>>> = Rc::default();
+    let sink = log.clone();
+    let guid = xml::guid::<M>();
+    let mut inst = Instance::<M>::instantiate(
+        "native",
+        true,
+        Some(&guid),
+        &guid,
+        None,
+        false,
+        Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
+    )?;
+    let fail = |what: &str, log: &Rc<RefCell<Vec<(Status, String)>>>| {
+        let msgs: Vec<String> = log.borrow().iter().map(|(_, m)| m.clone()).collect();
+        format!("{what} failed: {}", msgs.join("; "))
+    };
+    for (name, value) in start {
+        let Some(v) = inst.table().by_name(name) else {
+            return Err(format!("{} has no variable {name}", info.model_identifier));
+        };
+        let vr = v.vr;
+        let s = match value {
+            Start::Real(x) => inst.set_real(&[vr], &[*x]),
+            Start::Integer(x) => inst.set_integer(&[vr], &[*x]),
+            Start::Boolean(x) => inst.set_boolean(&[vr], &[*x]),
+        };
+        if s != Status::Ok {
+            return Err(fail(&format!("setting {name}"), &log));
+        }
+    }
+    if inst.setup_experiment(t0, Some(t1)) != Status::Ok
+        || inst.enter_initialization_mode() != Status::Ok
+        || inst.exit_initialization_mode() != Status::Ok
+    {
+        return Err(fail("initialization", &log));
+    }
+    let outputs: Vec<(String, u32)> = inst
+        .table()
+        .vars
+        .iter()
+        .filter(|v| v.causality == Causality::Output && matches!(v.access, Access::Real { .. }))
+        .map(|v| (v.name.to_string(), v.vr))
+        .collect();
+    let vrs: Vec<u32> = outputs.iter().map(|o| o.1).collect();
+    let mut names = vec!["time".to_string()];
+    names.extend(outputs.iter().map(|o| o.0.clone()));
+    let mut table = Table::new(names);
+    let mut values = vec![0.0; vrs.len()];
+    let mut record = |inst: &mut Instance<M>, t: f64, table: &mut Table| {
+        inst.get_real(&vrs, &mut values);
+        let mut row = vec![t];
+        row.extend_from_slice(&values);
+        table.rows.push(row);
+    };
+    record(&mut inst, t0, &mut table);
+    let n = ((t1 - t0) / h).round() as u64;
+    let mut discarded = None;
+    for k in 0..n {
+        // Times as start + k h, as fmpy computes them, so the rows line up with its results.
+        let t = t0 + k as f64 * h;
+        let t_next = if k + 1 == n { t1 } else { t0 + (k + 1) as f64 * h };
+        match inst.do_step(inst.time(), t_next - inst.time()) {
+            Status::Ok => record(&mut inst, t_next, &mut table),
+            Status::Discard => {
+                discarded = log.borrow().last().map(|m| m.1.clone());
+                break;
+            }
+            _ => return Err(fail(&format!("doStep at t = {t}"), &log)),
+        }
+    }
+    let log = log.borrow().clone();
+    Ok(NativeResult { table, log, discarded })
+}

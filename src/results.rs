@@ -1,0 +1,160 @@
+//! Result tables: named columns of samples, time first, read and written as CSV in fmpy's layout
+//! (a header of quoted names, then one row per communication point).
+
+use std::io::Write;
+use std::path::Path;
+
+/// A result table: column names and rows of values (the first column is `time`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Table {
+    /// Column names, `time` first.
+    pub names: Vec<String>,
+    /// One row per sample, as many values as names.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// An empty table with the given columns.
+    pub fn new(names: Vec<String>) -> Self {
+        Table { names, rows: Vec::new() }
+    }
+
+    /// The index of a column.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// The values of a column.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.column_index(name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+
+    /// Writes the table as CSV; values with 17 significant digits, so they read back exactly.
+    pub fn write_csv(&self, path: &Path) -> Result<(), String> {
+        if let Some(dir) = path.parent()
+            && !dir.as_os_str().is_empty()
+        {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        let mut out = std::io::BufWriter::new(
+            std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
+        );
+        let mut text = String::new();
+        self.write_to(&mut text);
+        out.write_all(text.as_bytes())
+            .and_then(|_| out.flush())
+            .map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// The CSV text.
+    pub fn to_csv_string(&self) -> String {
+        let mut s = String::new();
+        self.write_to(&mut s);
+        s
+    }
+
+    fn write_to(&self, s: &mut String) {
+        use std::fmt::Write as _;
+        let header: Vec<String> = self.names.iter().map(|n| format!("\"{n}\"")).collect();
+        s.push_str(&header.join(","));
+        s.push('\n');
+        for row in &self.rows {
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    s.push(',');
+                }
+                let _ = write!(s, "{v:.16e}");
+            }
+            s.push('\n');
+        }
+    }
+
+    /// Reads a CSV written by this module, by fmpy, or by hand (quoted or bare header names).
+    pub fn read_csv(path: &Path) -> Result<Table, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Self::parse_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Parses CSV text.
+    pub fn parse_csv(text: &str) -> Result<Table, String> {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let names: Vec<String> = reader
+            .headers()
+            .map_err(|e| e.to_string())?
+            .iter()
+            .map(|s| s.trim_matches('"').to_string())
+            .collect();
+        let mut table = Table::new(names);
+        for (line, rec) in reader.records().enumerate() {
+            let rec = rec.map_err(|e| e.to_string())?;
+            let row: Result<Vec<f64>, String> = rec
+                .iter()
+                .map(|s| {
+                    s.parse::<f64>()
+                        .map_err(|_| format!("row {}: {s:?} is not a number", line + 2))
+                })
+                .collect();
+            let row = row?;
+            if row.len() != table.names.len() {
+                return Err(format!(
+                    "row {} has {} values for {} columns",
+                    line + 2,
+                    row.len(),
+                    table.names.len()
+                ));
+            }
+            table.rows.push(row);
+        }
+        Ok(table)
+    }
+
+    /// The largest violation of the project's agreement rule (interfaces.md 7) between two tables on
+    /// the columns they share: `|a - b| <= rel * max(range, max|x|) + 1e-12` per signal. Returns the
+    /// worst column and its ratio of difference to allowance (<= 1 means equal), or an error when the
+    /// tables have different lengths or times.
+    pub fn agreement(&self, other: &Table, rel: f64) -> Result<(String, f64, f64), String> {
+        if self.rows.len() != other.rows.len() {
+            return Err(format!("{} rows against {}", self.rows.len(), other.rows.len()));
+        }
+        let mut worst = (String::new(), 0.0, 0.0);
+        for (i, name) in self.names.iter().enumerate() {
+            let Some(j) = other.column_index(name) else {
+                continue;
+            };
+            let a: Vec<f64> = self.rows.iter().map(|r| r[i]).collect();
+            let b: Vec<f64> = other.rows.iter().map(|r| r[j]).collect();
+            let max_abs = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let (lo, hi) = a
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+            let allowance = rel * (hi - lo).max(max_abs) + 1e-12;
+            let diff = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            let ratio = diff / allowance;
+            if ratio >= worst.1 {
+                worst = (name.clone(), ratio, diff);
+            }
+        }
+        Ok(worst)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_round_trips_exactly() {
+        let mut t = Table::new(vec!["time".into(), "x".into()]);
+        t.rows.push(vec![0.0, 0.1]);
+        t.rows.push(vec![1e-3, std::f64::consts::PI * 1e-7]);
+        let back = Table::parse_csv(&t.to_csv_string()).unwrap();
+        assert_eq!(back, t);
+        assert!(t.to_csv_string().starts_with("\"time\",\"x\"\n"));
+        let (col, ratio, _) = t.agreement(&back, 1e-9).unwrap();
+        assert!(ratio == 0.0, "{col}");
+    }
+}
