@@ -104,9 +104,9 @@ pub fn simulate<M: FmuModel>(
     let n = ((t1 - t0) / h).round() as u64;
     let mut discarded = None;
     for k in 0..n {
-        // Times as start + k h, as fmpy computes them, so the rows line up with its results.
+        // Communication points start + k h, as fmpy computes them, so rows line up with its results.
         let t = t0 + k as f64 * h;
-        let t_next = if k + 1 == n { t1 } else { t0 + (k + 1) as f64 * h };
+        let t_next = t0 + (k + 1) as f64 * h;
         match inst.do_step(inst.time(), t_next - inst.time()) {
             Status::Ok => record(&mut inst, t_next, &mut table),
             Status::Discard => {
