@@ -144,6 +144,9 @@ pub struct Planing {
     pub immersion: f64,
     /// Planing angle `α_p` (rad); 0 when the transom is inside the cavity.
     pub alpha_p: f64,
+    /// Which wall the transom touches when planing: true for the lower wall (transom below the
+    /// cavity axis, `w > 0` or `Δz > 0`), false for the upper wall or no contact.
+    pub lower_wall: bool,
 }
 
 impl Planing {
@@ -410,7 +413,7 @@ impl Benchmark {
 
     /// The planing law shared by both immersion forms (hssv-model 1.5):
     /// `F = −c_p V² [1 − (R'/(h' + R'))²] (1 + h')/(1 + 2h') α_p` with `h' = h/R`, zero for `h ≤ 0`.
-    fn planing_law(&self, immersion: f64, alpha_p: f64) -> Planing {
+    fn planing_law(&self, immersion: f64, alpha_p: f64, lower_wall: bool) -> Planing {
         if immersion.is_nan() || immersion <= 0.0 {
             return Planing::default();
         }
@@ -425,6 +428,7 @@ impl Benchmark {
             force,
             immersion,
             alpha_p,
+            lower_wall,
         }
     }
 
@@ -438,7 +442,7 @@ impl Benchmark {
         let p = &self.params;
         let immersion = p.l * w.abs() / p.v - self.cavity.r_c + p.r;
         let alpha_p = (w - w.signum() * self.cavity.r_dot) / p.v;
-        self.planing_law(immersion, alpha_p)
+        self.planing_law(immersion, alpha_p, w > 0.0)
     }
 
     /// Memory-form planing (hssv-model 1.6) from the present `(z, θ)` and the delayed
@@ -457,7 +461,7 @@ impl Benchmark {
         }
         let immersion = dz.abs() - (self.cavity.r_c - p.r);
         let alpha_p = theta - delayed[1] + delayed[2] / p.v - dz.signum() * self.cavity.r_dot / p.v;
-        self.planing_law(immersion, alpha_p)
+        self.planing_law(immersion, alpha_p, dz > 0.0)
     }
 
     /// The planing at state `x` with delayed state `delayed = [z, θ, w](t − τ)` (ignored without
