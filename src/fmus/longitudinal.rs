@@ -144,7 +144,7 @@ impl HssvLongitudinal {
             theta,
             w,
             q,
-            w / self.params.v,
+            w / self.model.params().v,
             self.planing_force_newton(),
             self.planing.immersion,
             self.model.cavity().r_c,
@@ -172,7 +172,7 @@ impl HssvLongitudinal {
                 "the state became non-finite: x = {x:?}, dx/dt = {dx:?}"
             ));
         }
-        let alpha = x[2] / self.params.v;
+        let alpha = x[2] / self.model.params().v;
         if alpha.abs() > MAX_ANGLE {
             return Some(format!(
                 "angle of attack alpha = w/V = {alpha:.4} rad exceeds the small-angle validity limit {MAX_ANGLE} rad"
@@ -366,7 +366,7 @@ impl FmuModel for HssvLongitudinal {
             out(
                 "alpha",
                 14,
-                |m| m.state[2] / m.params.v,
+                |m| m.state[2] / m.model.params().v,
                 "rad",
                 "Angle of attack at the cavitator (nose), w/V, body frame",
             ),
