@@ -59,7 +59,8 @@ pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result
     let root = BitMapBackend::new(path, (1000, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let root = if text {
-        root.titled(title, ("sans-serif", 22)).map_err(|e| err(&e))?
+        root.titled(title, ("sans-serif", 22))
+            .map_err(|e| err(&e))?
     } else {
         root
     };
@@ -69,12 +70,18 @@ pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result
         let series: Vec<(&str, Vec<f64>)> = panel
             .columns
             .iter()
-            .filter_map(|c| table.column(c).map(|v| (*c, v.iter().map(|x| x * panel.scale).collect())))
+            .filter_map(|c| {
+                table
+                    .column(c)
+                    .map(|v| (*c, v.iter().map(|x| x * panel.scale).collect()))
+            })
             .collect();
         let (mut lo, mut hi) = series
             .iter()
             .flat_map(|(_, v)| v.iter())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
         if !lo.is_finite() || !hi.is_finite() {
             (lo, hi) = (-1.0, 1.0);
         }

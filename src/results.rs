@@ -16,7 +16,10 @@ pub struct Table {
 impl Table {
     /// An empty table with the given columns.
     pub fn new(names: Vec<String>) -> Self {
-        Table { names, rows: Vec::new() }
+        Table {
+            names,
+            rows: Vec::new(),
+        }
     }
 
     /// The index of a column.
@@ -118,7 +121,11 @@ impl Table {
     /// tables have different lengths or times.
     pub fn agreement(&self, other: &Table, rel: f64) -> Result<(String, f64, f64), String> {
         if self.rows.len() != other.rows.len() {
-            return Err(format!("{} rows against {}", self.rows.len(), other.rows.len()));
+            return Err(format!(
+                "{} rows against {}",
+                self.rows.len(),
+                other.rows.len()
+            ));
         }
         let mut worst = (String::new(), 0.0, 0.0);
         for (i, name) in self.names.iter().enumerate() {
@@ -130,9 +137,14 @@ impl Table {
             let max_abs = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let (lo, hi) = a
                 .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                    (l.min(x), h.max(x))
+                });
             let allowance = rel * (hi - lo).max(max_abs) + 1e-12;
-            let diff = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            let diff = a
+                .iter()
+                .zip(&b)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
             let ratio = diff / allowance;
             if ratio >= worst.1 {
                 worst = (name.clone(), ratio, diff);

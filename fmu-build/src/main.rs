@@ -69,7 +69,10 @@ fn run() -> Result<(), String> {
     for p in PRODUCTS {
         cmd.args(["-p", p.package]);
     }
-    eprintln!("fmu-build: building {} shared libraries (release)", PRODUCTS.len());
+    eprintln!(
+        "fmu-build: building {} shared libraries (release)",
+        PRODUCTS.len()
+    );
     let status = cmd.status().map_err(|e| format!("running {cargo}: {e}"))?;
     if !status.success() {
         return Err("cargo build of the FMU libraries failed".into());
@@ -98,20 +101,31 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
     let id = info.model_identifier;
     let problems = xml::check_table(&M::variables());
     if !problems.is_empty() {
-        return Err(format!("{id}: variable table problems: {}", problems.join("; ")));
+        return Err(format!(
+            "{id}: variable table problems: {}",
+            problems.join("; ")
+        ));
     }
     let description = xml::model_description::<M>();
     let xml_path = ctx.root.join("modelDescription").join(format!("{id}.xml"));
-    let ref_path = ctx.root.join("tests/reference").join(format!("{id}_out.csv"));
+    let ref_path = ctx
+        .root
+        .join("tests/reference")
+        .join(format!("{id}_out.csv"));
     if ctx.update {
-        std::fs::create_dir_all(xml_path.parent().unwrap_or(&ctx.root)).map_err(|e| e.to_string())?;
+        std::fs::create_dir_all(xml_path.parent().unwrap_or(&ctx.root))
+            .map_err(|e| e.to_string())?;
         std::fs::write(&xml_path, &description).map_err(|e| e.to_string())?;
         let run = native::simulate::<M>(&[], None, None)?;
         if let Some(d) = &run.discarded {
             return Err(format!("{id}: the DefaultExperiment was discarded: {d}"));
         }
         run.table.write_csv(&ref_path)?;
-        eprintln!("fmu-build: updated {} and {}", xml_path.display(), ref_path.display());
+        eprintln!(
+            "fmu-build: updated {} and {}",
+            xml_path.display(),
+            ref_path.display()
+        );
     }
     let checked_in = std::fs::read_to_string(&xml_path).unwrap_or_default();
     if checked_in != description {
@@ -132,13 +146,15 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
     )?;
 
     let fmu_path = ctx.out_dir.join(format!("{id}.fmu"));
-    let file = std::fs::File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    let file =
+        std::fs::File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
     let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
-        zip.start_file(name, options).map_err(|e| format!("{name}: {e}"))?;
+        zip.start_file(name, options)
+            .map_err(|e| format!("{name}: {e}"))?;
         zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))
     };
     add("modelDescription.xml", description.as_bytes())?;
@@ -153,7 +169,8 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
         "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml",
         REF_MANIFEST.as_bytes(),
     )?;
-    zip.finish().map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    zip.finish()
+        .map_err(|e| format!("{}: {e}", fmu_path.display()))?;
     Ok(fmu_path)
 }
 
@@ -166,7 +183,9 @@ const REF_MANIFEST: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 "#;
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// `documentation/index.html`: the equations, the variable table and the result plot.
@@ -227,4 +246,3 @@ DefaultExperiment: {t0} s to {t1} s, communication step {h} s.</p>
         equations = M::equations_html(),
     )
 }
-

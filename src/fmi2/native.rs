@@ -117,5 +117,9 @@ pub fn simulate<M: FmuModel>(
         }
     }
     let log = log.borrow().clone();
-    Ok(NativeResult { table, log, discarded })
+    Ok(NativeResult {
+        table,
+        log,
+        discarded,
+    })
 }
