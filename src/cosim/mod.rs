@@ -1,1 +1,24 @@
-//! The in-repo FMI 2.0 co-simulation master.
+//! The in-repo FMI 2.0 co-simulation master: an ordinary importer that runs anyone's FMI 2.0 CS
+//! FMU, not only ours.
+//!
+//! - [`loader`]: `.fmu` archive or unpacked folder → [`Fmu`] (model description, shared library,
+//!   the 34 functions resolved eagerly).
+//! - [`model_description`]: the parts of `modelDescription.xml` a master needs.
+//! - [`instance`]: [`Instance`], a safe wrapper of one `fmi2Component`.
+//! - [`log`]: the FMU's log messages, collected per instance (C logger shim in `logger.c`).
+//! - [`ffi`]: the FMI 2.0 C types and function table (importer side).
+
+pub mod error;
+pub mod ffi;
+pub mod instance;
+pub mod loader;
+pub mod log;
+pub mod model_description;
+
+pub use error::{CosimError, Result, Status};
+pub use instance::{FmuState, Instance, InstanceOptions};
+pub use loader::Fmu;
+pub use log::{LogLevel, LogMessage};
+pub use model_description::{
+    Causality, ModelDescription, ScalarVariable, Value, VarType, Variability,
+};
