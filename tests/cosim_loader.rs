@@ -6,7 +6,10 @@ mod support;
 use hssv::cosim::{CosimError, Fmu, InstanceOptions, LogLevel, Status, VarType};
 
 fn quiet() -> InstanceOptions {
-    InstanceOptions { log_level: LogLevel::Off, ..InstanceOptions::default() }
+    InstanceOptions {
+        log_level: LogLevel::Off,
+        ..InstanceOptions::default()
+    }
 }
 
 #[test]
@@ -24,11 +27,18 @@ fn loads_an_unpacked_folder_and_a_zip_archive() {
     support::zip_fmu(&fx.root, &archive);
     let zipped = Fmu::load(&archive).unwrap();
     let extracted = zipped.root().to_path_buf();
-    assert!(extracted.join("binaries/linux64/c_feedthrough.so").is_file());
+    assert!(
+        extracted
+            .join("binaries/linux64/c_feedthrough.so")
+            .is_file()
+    );
     let inst = zipped.instantiate("z", &quiet()).unwrap();
     drop(inst);
     drop(zipped);
-    assert!(!extracted.exists(), "the extracted archive is removed with the last user");
+    assert!(
+        !extracted.exists(),
+        "the extracted archive is removed with the last user"
+    );
 }
 
 #[test]
@@ -42,7 +52,10 @@ fn every_missing_symbol_is_named() {
         other => panic!("expected MissingSymbols, got {other}"),
     }
     let text = err.to_string();
-    assert!(text.contains("fmi2CancelStep") && text.contains("fmi2GetStringStatus"), "{text}");
+    assert!(
+        text.contains("fmi2CancelStep") && text.contains("fmi2GetStringStatus"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -50,7 +63,10 @@ fn a_missing_library_names_the_expected_path() {
     let fx = support::build(&[]);
     std::fs::remove_file(fx.root.join("binaries/linux64/c_feedthrough.so")).unwrap();
     let err = Fmu::load(&fx.root).unwrap_err().to_string();
-    assert!(err.contains("binaries/linux64/c_feedthrough.so") && err.contains("not found"), "{err}");
+    assert!(
+        err.contains("binaries/linux64/c_feedthrough.so") && err.contains("not found"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -62,7 +78,9 @@ fn the_guid_is_passed_and_a_mismatch_reports_the_fmus_log() {
     assert!(log[0].message.contains(support::GUID), "{log:?}");
 
     let md = fx.root.join("modelDescription.xml");
-    let xml = std::fs::read_to_string(&md).unwrap().replace(support::GUID, "{stale}");
+    let xml = std::fs::read_to_string(&md)
+        .unwrap()
+        .replace(support::GUID, "{stale}");
     std::fs::write(&md, xml).unwrap();
     let stale = Fmu::load(&fx.root).unwrap();
     match stale.instantiate("bad", &quiet()).unwrap_err() {
@@ -70,7 +88,10 @@ fn the_guid_is_passed_and_a_mismatch_reports_the_fmus_log() {
             assert_eq!(instance, "bad");
             assert_eq!(messages.len(), 1);
             assert_eq!(messages[0].status, Status::Error);
-            assert!(messages[0].message.contains("GUID mismatch") && messages[0].message.contains("{stale}"));
+            assert!(
+                messages[0].message.contains("GUID mismatch")
+                    && messages[0].message.contains("{stale}")
+            );
         }
         other => panic!("expected Instantiate, got {other}"),
     }
@@ -81,7 +102,12 @@ fn logger_formats_varargs_and_keeps_percent_signs_and_the_resource_uri() {
     let fx = support::build(&[]);
     let fmu = Fmu::load(&fx.root).unwrap();
     assert!(fmu.resource_location().starts_with("file:///"));
-    assert!(fmu.resource_location().ends_with("/fmu%20dir%20100%25/resources"), "{}", fmu.resource_location());
+    assert!(
+        fmu.resource_location()
+            .ends_with("/fmu%20dir%20100%25/resources"),
+        "{}",
+        fmu.resource_location()
+    );
     let inst = fmu.instantiate("plant", &quiet()).unwrap();
     let m = &inst.log().messages()[0];
     assert_eq!(m.instance, "plant");
@@ -89,7 +115,11 @@ fn logger_formats_varargs_and_keeps_percent_signs_and_the_resource_uri() {
     assert_eq!(m.status, Status::Ok);
     assert_eq!(
         m.message,
-        format!("instantiated 'plant' with GUID {}; resources at {}; 100% ok", support::GUID, fmu.resource_location())
+        format!(
+            "instantiated 'plant' with GUID {}; resources at {}; 100% ok",
+            support::GUID,
+            fmu.resource_location()
+        )
     );
 }
 
@@ -101,7 +131,8 @@ fn drop_frees_the_instance() {
     // SAFETY: the fixture exports `int fixture_live_instances(void)`.
     let lib = unsafe { libloading::Library::new(fmu.library_path()) }.unwrap();
     // SAFETY: signature as declared in c_feedthrough.c.
-    let live = unsafe { lib.get::<unsafe extern "C" fn() -> i32>(b"fixture_live_instances\0") }.unwrap();
+    let live =
+        unsafe { lib.get::<unsafe extern "C" fn() -> i32>(b"fixture_live_instances\0") }.unwrap();
     // SAFETY: no arguments, reads a counter.
     let count = || unsafe { live() };
     assert_eq!(count(), 0);
@@ -160,16 +191,33 @@ fn get_set_step_state_and_status_round_trip() {
 
     // Non-OK statuses are typed errors with the FMU's words.
     match inst.get_real(&[99], &mut after).unwrap_err() {
-        CosimError::Fmi { function, status, messages, .. } => {
+        CosimError::Fmi {
+            function,
+            status,
+            messages,
+            ..
+        } => {
             assert_eq!((function, status), ("fmi2GetReal", Status::Error));
             assert!(messages[0].message.contains("unknown value reference 99"));
         }
         other => panic!("{other}"),
     }
-    assert!(matches!(inst.deserialize_fmu_state(b"junk"), Err(CosimError::Fmi { .. })));
-    assert!(matches!(inst.cancel_step(), Err(CosimError::Fmi { status: Status::Error, .. })));
+    assert!(matches!(
+        inst.deserialize_fmu_state(b"junk"),
+        Err(CosimError::Fmi { .. })
+    ));
+    assert!(matches!(
+        inst.cancel_step(),
+        Err(CosimError::Fmi {
+            status: Status::Error,
+            ..
+        })
+    ));
     // A wrong buffer length is refused before the FMU is called.
-    assert!(matches!(inst.get_real(&[1, 2], &mut after), Err(CosimError::Config(_))));
+    assert!(matches!(
+        inst.get_real(&[1, 2], &mut after),
+        Err(CosimError::Config(_))
+    ));
 
     inst.terminate().unwrap();
     inst.reset().unwrap();
@@ -183,7 +231,11 @@ fn get_set_step_state_and_status_round_trip() {
 #[test]
 fn malformed_model_description_is_an_error_naming_the_file() {
     let fx = support::build(&[]);
-    std::fs::write(fx.root.join("modelDescription.xml"), "<fmiModelDescription fmiVersion=\"2.0\"").unwrap();
+    std::fs::write(
+        fx.root.join("modelDescription.xml"),
+        "<fmiModelDescription fmiVersion=\"2.0\"",
+    )
+    .unwrap();
     let err = Fmu::load(&fx.root).unwrap_err().to_string();
     assert!(err.contains("modelDescription.xml"), "{err}");
 }

@@ -1,8 +1,8 @@
 //! Per-instance collection of the messages an FMU logs.
 //!
-//! Each [`Instance`](super::Instance) owns a boxed [`LogEnv`] whose address is passed to
+//! Each [`Instance`](super::Instance) owns a boxed `LogEnv` whose address is passed to
 //! `fmi2Instantiate` as `componentEnvironment`. The FMU calls the C shim `hssv_cosim_logger`
-//! (`logger.c`) with that pointer; the shim formats the message and calls [`log_sink`], the first
+//! (`logger.c`) with that pointer; the shim formats the message and calls `log_sink`, the first
 //! field of `LogEnv`, which stores the message and prints it if the verbosity asks for it.
 //! Errors returned by the instance carry the messages logged during the failing call.
 

@@ -6,13 +6,18 @@
 //! - [`model_description`]: the parts of `modelDescription.xml` a master needs.
 //! - [`instance`]: [`Instance`], a safe wrapper of one `fmi2Component`.
 //! - [`log`]: the FMU's log messages, collected per instance (C logger shim in `logger.c`).
+//! - [`master`]: connecting several instances and stepping them with a fixed communication step.
+//! - [`cli`]: the `hssv cosim` command.
 //! - [`ffi`]: the FMI 2.0 C types and function table (importer side).
 
+pub mod cli;
 pub mod error;
 pub mod ffi;
+pub mod input;
 pub mod instance;
 pub mod loader;
 pub mod log;
+pub mod master;
 pub mod model_description;
 
 pub use error::{CosimError, Result, Status};

@@ -194,10 +194,7 @@ impl ModelDescription {
         let mut default_experiment = DefaultExperiment::default();
         let mut variables: Vec<ScalarVariable> = Vec::new();
         // The ScalarVariable being read: its attributes and, once seen, its type element.
-        let mut open_var: Option<(
-            HashMap<String, String>,
-            Option<(VarType, HashMap<String, String>)>,
-        )> = None;
+        let mut open_var: Option<OpenVar> = None;
         let mut depth = 0usize;
         loop {
             let event = reader
@@ -208,10 +205,10 @@ impl ModelDescription {
                 Event::Empty(e) => (Some(e), true),
                 Event::End(e) => {
                     depth = depth.saturating_sub(1);
-                    if e.local_name().as_ref() == b"ScalarVariable" {
-                        if let Some(var) = open_var.take() {
-                            variables.push(finish_variable(var, variables.len() + 1)?);
-                        }
+                    if e.local_name().as_ref() == b"ScalarVariable"
+                        && let Some(var) = open_var.take()
+                    {
+                        variables.push(finish_variable(var, variables.len() + 1)?);
                     }
                     continue;
                 }

@@ -1,0 +1,1036 @@
+//! The fixed-step co-simulation master.
+//!
+//! Several named instances, connected output → input (explicitly, or by equal variable names),
+//! stepped with one fixed communication step in one of two orders:
+//!
+//! - **Gauss-Seidel** (default): the instances step one after the other in the order given; just
+//!   before its step each instance receives the latest outputs of its sources, so an instance
+//!   listed after its source sees that source's output at the end of the current step
+//!   (plant-then-controller: the controller computes u(t+h) from y(t+h)).
+//! - **Jacobi**: all instances step from the same values, then all links are copied: every link
+//!   is one step late, and connected inputs are 0 (false) during the first step, as in fmpy's SSP
+//!   master (interfaces.md 7).
+//!
+//! External inputs (an [`InputTable`]) are set before each step at the step's start time and
+//! held during the step, as fmpy's `simulate_fmu` does. Every output (Real, Integer, Boolean) is
+//! recorded after initialization and after every step; the columns are named like fmpy's
+//! (`time` first; `instance.name` when there are several instances, just `name` for one).
+
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use super::error::{CosimError, Result, Status};
+use super::input::InputTable;
+use super::instance::Instance;
+use super::log::LogMessage;
+use super::model_description::{Causality, ScalarVariable, Value, VarType, Variability};
+
+/// The order in which instances step and links are copied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Order {
+    /// One instance after the other, in the order given; links within a step are immediate.
+    #[default]
+    GaussSeidel,
+    /// All instances step in parallel from the previous step's values; links one step late.
+    Jacobi,
+}
+
+/// One end of a connection: `instance.variable`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Endpoint {
+    /// The instance name.
+    pub instance: String,
+    /// The variable name.
+    pub variable: String,
+}
+
+/// A connection between an output and an input, e.g. `plant.q -> controller.q`.
+///
+/// Parsed from `a.x -> b.y` or `a.x=b.y`; the direction follows the causalities, so
+/// `b.y=a.x` means the same.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Connection {
+    /// One end (normally the output).
+    pub from: Endpoint,
+    /// The other end (normally the input).
+    pub to: Endpoint,
+}
+
+impl std::str::FromStr for Connection {
+    type Err = String;
+    fn from_str(text: &str) -> std::result::Result<Connection, String> {
+        let (a, b) = text
+            .split_once("->")
+            .or_else(|| text.split_once('='))
+            .ok_or_else(|| format!("connection '{text}' is not of the form a.x=b.y or a.x->b.y"))?;
+        let end = |s: &str| -> std::result::Result<Endpoint, String> {
+            let s = s.trim();
+            let (instance, variable) = s
+                .split_once('.')
+                .filter(|(i, v)| !i.is_empty() && !v.is_empty())
+                .ok_or_else(|| {
+                    format!("'{s}' in connection '{text}' is not of the form instance.variable")
+                })?;
+            Ok(Endpoint {
+                instance: instance.to_string(),
+                variable: variable.to_string(),
+            })
+        };
+        Ok(Connection {
+            from: end(a)?,
+            to: end(b)?,
+        })
+    }
+}
+
+/// Start time, stop time, communication step and order of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Experiment {
+    /// Start time (s).
+    pub start_time: f64,
+    /// Stop time (s).
+    pub stop_time: f64,
+    /// Communication step (s).
+    pub step: f64,
+    /// Stepping order.
+    pub order: Order,
+    /// Passed to `fmi2SetupExperiment` if given.
+    pub tolerance: Option<f64>,
+}
+
+/// Why a run ended before the stop time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Discarded {
+    /// The instance whose `fmi2DoStep` returned Discard.
+    pub instance: String,
+    /// The start time of the refused step.
+    pub step_start: f64,
+    /// `fmi2LastSuccessfulTime` as reported by the FMU (`None` if it could not say).
+    pub last_successful_time: Option<f64>,
+    /// What the FMU logged during the refused step.
+    pub messages: Vec<LogMessage>,
+}
+
+/// Timing of the stepping loop (initialization and file output excluded).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Timing {
+    /// Communication steps taken.
+    pub steps: usize,
+    /// Wall time of the stepping loop.
+    pub total: Duration,
+    /// Of which inside `fmi2DoStep` (all instances).
+    pub in_do_step: Duration,
+}
+
+impl Timing {
+    /// Wall time per step, in nanoseconds.
+    pub fn per_step_ns(&self) -> f64 {
+        self.total.as_nanos() as f64 / self.steps.max(1) as f64
+    }
+
+    /// The master's own cost per step in nanoseconds: everything outside `fmi2DoStep`, i.e.
+    /// input interpolation, link copying, the get/set calls, recording and the clock reads.
+    pub fn overhead_per_step_ns(&self) -> f64 {
+        self.total.saturating_sub(self.in_do_step).as_nanos() as f64 / self.steps.max(1) as f64
+    }
+}
+
+/// The recorded outputs of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// Column names, `time` first.
+    pub columns: Vec<String>,
+    /// Row-major values, `columns.len()` per row.
+    pub values: Vec<f64>,
+}
+
+impl Recording {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.values.len() / self.columns.len().max(1)
+    }
+
+    /// One row.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let w = self.columns.len();
+        &self.values[i * w..(i + 1) * w]
+    }
+
+    /// The column called `name`, if recorded.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let c = self.columns.iter().position(|n| n == name)?;
+        Some(
+            self.values
+                .chunks_exact(self.columns.len())
+                .map(|row| row[c])
+                .collect(),
+        )
+    }
+
+    /// Writes the recording as CSV in fmpy's layout: a header of quoted names, `"time"` first,
+    /// then one row per communication point, numbers in shortest round-trip form.
+    pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let mut text = String::with_capacity(self.values.len() * 12 + 64);
+        let header: Vec<String> = self
+            .columns
+            .iter()
+            .map(|c| format!("\"{}\"", c.replace('"', "\"\"")))
+            .collect();
+        text.push_str(&header.join(","));
+        text.push('\n');
+        for row in self.values.chunks_exact(self.columns.len().max(1)) {
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    text.push(',');
+                }
+                write_number(&mut text, *v);
+            }
+            text.push('\n');
+        }
+        std::fs::write(path, text).map_err(|e| CosimError::io(path, e))
+    }
+}
+
+fn write_number(out: &mut String, v: f64) {
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        let _ = write!(out, "{v:e}");
+    }
+}
+
+/// The outcome of [`Master::run`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// The recorded outputs.
+    pub recording: Recording,
+    /// Set if an FMU discarded a step: the run stopped there (the recording ends at the last
+    /// completed communication point).
+    pub discarded: Option<Discarded>,
+    /// Timing of the stepping loop.
+    pub timing: Timing,
+}
+
+/// Outputs of one instance by base type, with a cache of their latest values.
+#[derive(Debug, Default)]
+struct Outputs {
+    real_vrs: Vec<u32>,
+    real: Vec<f64>,
+    int_vrs: Vec<u32>,
+    int: Vec<i32>,
+    bool_vrs: Vec<u32>,
+    boolean: Vec<bool>,
+    /// Document order for recording: (type, index into the typed cache).
+    order: Vec<(VarType, usize)>,
+}
+
+/// Where a connected input's value comes from.
+#[derive(Debug, Clone, Copy)]
+struct Source {
+    unit: usize,
+    ty: VarType,
+    slot: usize,
+}
+
+/// Inputs of one instance set by the master, by base type.
+#[derive(Debug)]
+struct Feeds<S> {
+    real_vrs: Vec<u32>,
+    real_src: Vec<S>,
+    real: Vec<f64>,
+    int_vrs: Vec<u32>,
+    int_src: Vec<S>,
+    int: Vec<i32>,
+    bool_vrs: Vec<u32>,
+    bool_src: Vec<S>,
+    boolean: Vec<bool>,
+}
+
+impl<S> Default for Feeds<S> {
+    fn default() -> Self {
+        Feeds {
+            real_vrs: Vec::new(),
+            real_src: Vec::new(),
+            real: Vec::new(),
+            int_vrs: Vec::new(),
+            int_src: Vec::new(),
+            int: Vec::new(),
+            bool_vrs: Vec::new(),
+            bool_src: Vec::new(),
+            boolean: Vec::new(),
+        }
+    }
+}
+
+impl<S: Copy> Feeds<S> {
+    fn push(&mut self, ty: VarType, vr: u32, source: S) {
+        match ty {
+            VarType::Real => {
+                self.real_vrs.push(vr);
+                self.real_src.push(source);
+                self.real.push(0.0);
+            }
+            VarType::Integer => {
+                self.int_vrs.push(vr);
+                self.int_src.push(source);
+                self.int.push(0);
+            }
+            VarType::Boolean => {
+                self.bool_vrs.push(vr);
+                self.bool_src.push(source);
+                self.boolean.push(false);
+            }
+            VarType::String => {}
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.real_vrs.is_empty() && self.int_vrs.is_empty() && self.bool_vrs.is_empty()
+    }
+
+    /// Sets the buffered values.
+    fn apply(&self, instance: &Instance) -> Result<()> {
+        if !self.real_vrs.is_empty() {
+            instance.set_real(&self.real_vrs, &self.real)?;
+        }
+        if !self.int_vrs.is_empty() {
+            instance.set_integer(&self.int_vrs, &self.int)?;
+        }
+        if !self.bool_vrs.is_empty() {
+            instance.set_boolean(&self.bool_vrs, &self.boolean)?;
+        }
+        Ok(())
+    }
+}
+
+struct Unit {
+    instance: Instance,
+    outputs: Outputs,
+    links: Feeds<Source>,
+    /// External inputs: the column of the input table.
+    external: Feeds<usize>,
+    starts: Vec<(u32, Value, bool)>,
+}
+
+impl Unit {
+    fn refresh_outputs(&mut self) -> Result<()> {
+        let o = &mut self.outputs;
+        if !o.real_vrs.is_empty() {
+            self.instance.get_real(&o.real_vrs, &mut o.real)?;
+        }
+        if !o.int_vrs.is_empty() {
+            self.instance.get_integer(&o.int_vrs, &mut o.int)?;
+        }
+        if !o.bool_vrs.is_empty() {
+            self.instance.get_boolean(&o.bool_vrs, &mut o.boolean)?;
+        }
+        Ok(())
+    }
+
+    fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.instance.fmu().model_description().variable(name)
+    }
+}
+
+/// A set of connected instances and the settings of a run.
+pub struct Master {
+    units: Vec<Unit>,
+    inputs: Option<InputTable>,
+    /// (unit, vr) of every input already fed by a link or the input table.
+    fed: Vec<(usize, u32, String)>,
+}
+
+impl std::fmt::Debug for Master {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Master")
+            .field(
+                "instances",
+                &self
+                    .units
+                    .iter()
+                    .map(|u| u.instance.name())
+                    .collect::<Vec<_>>(),
+            )
+            .finish()
+    }
+}
+
+impl Master {
+    /// A master over `instances`, which step in this order (Gauss-Seidel). Instance names must
+    /// be unique.
+    pub fn new(instances: Vec<Instance>) -> Result<Master> {
+        if instances.is_empty() {
+            return Err(CosimError::Config("no FMU to simulate".into()));
+        }
+        let mut units = Vec::with_capacity(instances.len());
+        for (i, instance) in instances.into_iter().enumerate() {
+            if units
+                .iter()
+                .any(|u: &Unit| u.instance.name() == instance.name())
+            {
+                return Err(CosimError::Config(format!(
+                    "two instances are called '{}' (number {} and an earlier one); give them distinct names",
+                    instance.name(),
+                    i + 1
+                )));
+            }
+            let mut outputs = Outputs::default();
+            for v in instance.fmu().model_description().outputs() {
+                let slot = match v.ty {
+                    VarType::Real => {
+                        outputs.real_vrs.push(v.value_reference);
+                        outputs.real.push(0.0);
+                        outputs.real.len() - 1
+                    }
+                    VarType::Integer => {
+                        outputs.int_vrs.push(v.value_reference);
+                        outputs.int.push(0);
+                        outputs.int.len() - 1
+                    }
+                    VarType::Boolean => {
+                        outputs.bool_vrs.push(v.value_reference);
+                        outputs.boolean.push(false);
+                        outputs.boolean.len() - 1
+                    }
+                    VarType::String => continue,
+                };
+                outputs.order.push((v.ty, slot));
+            }
+            units.push(Unit {
+                instance,
+                outputs,
+                links: Feeds::default(),
+                external: Feeds::default(),
+                starts: Vec::new(),
+            });
+        }
+        Ok(Master {
+            units,
+            inputs: None,
+            fed: Vec::new(),
+        })
+    }
+
+    /// The instances, in stepping order.
+    pub fn instances(&self) -> impl Iterator<Item = &Instance> {
+        self.units.iter().map(|u| &u.instance)
+    }
+
+    fn unit_index(&self, name: &str) -> Result<usize> {
+        self.units
+            .iter()
+            .position(|u| u.instance.name() == name)
+            .ok_or_else(|| {
+                CosimError::Config(format!(
+                    "no instance called '{name}' (instances: {})",
+                    self.units
+                        .iter()
+                        .map(|u| u.instance.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })
+    }
+
+    fn lookup(&self, end: &Endpoint) -> Result<(usize, &ScalarVariable)> {
+        let u = self.unit_index(&end.instance)?;
+        let v = self.units[u].variable(&end.variable).ok_or_else(|| {
+            CosimError::Config(format!(
+                "instance '{}' has no variable '{}'",
+                end.instance, end.variable
+            ))
+        })?;
+        Ok((u, v))
+    }
+
+    /// Resolves `instance.variable`, or a bare `variable` when there is a single instance.
+    fn resolve(&self, target: &str) -> Result<(usize, &ScalarVariable)> {
+        if let Some((i, v)) = target.split_once('.')
+            && let Ok(u) = self.unit_index(i)
+            && let Some(var) = self.units[u].variable(v)
+        {
+            return Ok((u, var));
+        }
+        if self.units.len() == 1
+            && let Some(var) = self.units[0].variable(target)
+        {
+            return Ok((0, var));
+        }
+        Err(CosimError::Config(if self.units.len() == 1 {
+            format!(
+                "'{target}' is not a variable of '{}'",
+                self.units[0].instance.name()
+            )
+        } else {
+            format!(
+                "'{target}' names no variable; write instance.variable (instances: {})",
+                self.units
+                    .iter()
+                    .map(|u| u.instance.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        }))
+    }
+
+    fn is_fed(&self, unit: usize, vr: u32, ty: VarType) -> Option<&str> {
+        self.fed
+            .iter()
+            .find(|(u, r, _)| *u == unit && *r == vr)
+            .filter(|_| ty != VarType::String)
+            .map(|(_, _, by)| by.as_str())
+    }
+
+    /// Connects an output to an input (the direction follows the causalities).
+    pub fn connect(&mut self, connection: &Connection) -> Result<()> {
+        let (mut a, mut b) = (&connection.from, &connection.to);
+        {
+            let (_, va) = self.lookup(a)?;
+            let (_, vb) = self.lookup(b)?;
+            if va.causality == Causality::Input && vb.causality == Causality::Output {
+                std::mem::swap(&mut a, &mut b);
+            }
+        }
+        let (ua, va) = self.lookup(a)?;
+        let (ub, vb) = self.lookup(b)?;
+        let name = |e: &Endpoint| format!("{}.{}", e.instance, e.variable);
+        if va.causality != Causality::Output || vb.causality != Causality::Input {
+            return Err(CosimError::Config(format!(
+                "cannot connect {} to {}: a connection joins an output to an input",
+                name(a),
+                name(b)
+            )));
+        }
+        if va.ty != vb.ty || va.ty == VarType::String {
+            return Err(CosimError::Config(format!(
+                "cannot connect {} ({:?}) to {} ({:?}): connections join Real, Integer or Boolean variables of equal type",
+                name(a),
+                va.ty,
+                name(b),
+                vb.ty
+            )));
+        }
+        if ua == ub {
+            return Err(CosimError::Config(format!(
+                "cannot connect {} to {}: both belong to the same instance",
+                name(a),
+                name(b)
+            )));
+        }
+        let (ty, out_vr, in_vr) = (va.ty, va.value_reference, vb.value_reference);
+        if let Some(by) = self.is_fed(ub, in_vr, ty) {
+            return Err(CosimError::Config(format!(
+                "{} is already fed by {by}",
+                name(b)
+            )));
+        }
+        let slot = self.units[ua]
+            .outputs
+            .order
+            .iter()
+            .zip(
+                self.units[ua]
+                    .instance
+                    .fmu()
+                    .model_description()
+                    .outputs()
+                    .filter(|v| v.ty != VarType::String),
+            )
+            .find(|(_, v)| v.value_reference == out_vr && v.ty == ty)
+            .map(|((_, slot), _)| *slot)
+            .ok_or_else(|| CosimError::Config(format!("{} is not a recorded output", name(a))))?;
+        self.units[ub]
+            .links
+            .push(ty, in_vr, Source { unit: ua, ty, slot });
+        self.fed.push((ub, in_vr, name(a)));
+        Ok(())
+    }
+
+    /// Connects every input not yet fed to the output of the same name in another instance.
+    /// Returns the connections made; an input matched by outputs of several instances is an
+    /// error (connect it explicitly).
+    pub fn connect_by_name(&mut self) -> Result<Vec<Connection>> {
+        let mut made = Vec::new();
+        for ub in 0..self.units.len() {
+            let inputs: Vec<ScalarVariable> = self.units[ub]
+                .instance
+                .fmu()
+                .model_description()
+                .variables
+                .iter()
+                .filter(|v| v.causality == Causality::Input && v.ty != VarType::String)
+                .cloned()
+                .collect();
+            for input in inputs {
+                if self.is_fed(ub, input.value_reference, input.ty).is_some() {
+                    continue;
+                }
+                let sources: Vec<usize> = (0..self.units.len())
+                    .filter(|&ua| ua != ub)
+                    .filter(|&ua| {
+                        self.units[ua]
+                            .variable(&input.name)
+                            .is_some_and(|v| v.causality == Causality::Output && v.ty == input.ty)
+                    })
+                    .collect();
+                match sources.as_slice() {
+                    [] => {}
+                    [ua] => {
+                        let c = Connection {
+                            from: Endpoint {
+                                instance: self.units[*ua].instance.name().into(),
+                                variable: input.name.clone(),
+                            },
+                            to: Endpoint {
+                                instance: self.units[ub].instance.name().into(),
+                                variable: input.name.clone(),
+                            },
+                        };
+                        self.connect(&c)?;
+                        made.push(c);
+                    }
+                    several => {
+                        return Err(CosimError::Config(format!(
+                            "input {}.{} matches outputs of several instances ({}); connect it explicitly",
+                            self.units[ub].instance.name(),
+                            input.name,
+                            several
+                                .iter()
+                                .map(|&u| self.units[u].instance.name())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(made)
+    }
+
+    /// Sets a start value: `instance.variable` (or `variable` for a single instance) to `value`
+    /// parsed according to the variable's type. Applied before initialization (inputs during
+    /// initialization mode).
+    pub fn set_start(&mut self, target: &str, value: &str) -> Result<()> {
+        let (u, var) = self.resolve(target)?;
+        if var.causality == Causality::Independent || var.variability == Variability::Constant {
+            return Err(CosimError::Config(format!(
+                "'{target}' cannot be given a start value: it is {}",
+                if var.causality == Causality::Independent {
+                    "the independent variable"
+                } else {
+                    "a constant"
+                }
+            )));
+        }
+        let parsed = Value::parse(var.ty, value)
+            .map_err(|e| CosimError::Config(format!("{target}: {e}")))?;
+        let (vr, is_input) = (var.value_reference, var.causality == Causality::Input);
+        let ty = var.ty;
+        let starts = &mut self.units[u].starts;
+        starts.retain(|(r, v, _)| !(*r == vr && value_type(v) == ty));
+        starts.push((vr, parsed, is_input));
+        Ok(())
+    }
+
+    /// Feeds inputs from a table: each column goes to every not-connected input of that name
+    /// (`instance.name` picks one instance).
+    pub fn set_inputs(&mut self, table: InputTable) -> Result<()> {
+        for (column, name) in table.names().iter().enumerate() {
+            let mut targets: Vec<(usize, u32, VarType)> = Vec::new();
+            let explicit = name.split_once('.').and_then(|(i, v)| {
+                let u = self.unit_index(i).ok()?;
+                let var = self.units[u].variable(v)?;
+                Some((u, var.clone()))
+            });
+            let candidates: Vec<(usize, ScalarVariable)> = match explicit {
+                Some(one) => vec![one],
+                None => (0..self.units.len())
+                    .filter_map(|u| self.units[u].variable(name).map(|v| (u, v.clone())))
+                    .collect(),
+            };
+            for (u, var) in &candidates {
+                if var.causality != Causality::Input {
+                    continue;
+                }
+                if let Some(by) = self.is_fed(*u, var.value_reference, var.ty) {
+                    return Err(CosimError::Config(format!(
+                        "input column '{name}': {}.{} is already fed by {by}",
+                        self.units[*u].instance.name(),
+                        var.name
+                    )));
+                }
+                if var.ty == VarType::String {
+                    return Err(CosimError::Config(format!(
+                        "input column '{name}': String inputs cannot be fed from CSV"
+                    )));
+                }
+                targets.push((*u, var.value_reference, var.ty));
+            }
+            if targets.is_empty() {
+                let inputs: Vec<String> = self
+                    .units
+                    .iter()
+                    .flat_map(|u| {
+                        let prefix = if self.units.len() > 1 {
+                            format!("{}.", u.instance.name())
+                        } else {
+                            String::new()
+                        };
+                        u.instance
+                            .fmu()
+                            .model_description()
+                            .variables
+                            .iter()
+                            .filter(|v| v.causality == Causality::Input)
+                            .map(move |v| format!("{prefix}{}", v.name))
+                    })
+                    .collect();
+                return Err(CosimError::Config(format!(
+                    "input column '{name}' matches no input (inputs: {})",
+                    if inputs.is_empty() {
+                        "none".to_string()
+                    } else {
+                        inputs.join(", ")
+                    }
+                )));
+            }
+            for (u, vr, ty) in targets {
+                self.units[u].external.push(ty, vr, column);
+                self.fed.push((u, vr, format!("input column '{name}'")));
+            }
+        }
+        self.inputs = Some(table);
+        Ok(())
+    }
+
+    /// The recorded column names: `time`, then every output (prefixed by `instance.` when there
+    /// are several instances).
+    pub fn columns(&self) -> Vec<String> {
+        let mut columns = vec!["time".to_string()];
+        let prefix = self.units.len() > 1;
+        for u in &self.units {
+            for v in u
+                .instance
+                .fmu()
+                .model_description()
+                .outputs()
+                .filter(|v| v.ty != VarType::String)
+            {
+                columns.push(if prefix {
+                    format!("{}.{}", u.instance.name(), v.name)
+                } else {
+                    v.name.clone()
+                });
+            }
+        }
+        columns
+    }
+
+    fn set_external(&mut self, unit: usize, t: f64) -> Result<()> {
+        let Some(table) = &self.inputs else {
+            return Ok(());
+        };
+        let u = &mut self.units[unit];
+        if u.external.is_empty() {
+            return Ok(());
+        }
+        let e = &mut u.external;
+        for (v, &c) in e.real.iter_mut().zip(&e.real_src) {
+            *v = table.interpolate(c, t);
+        }
+        for (v, &c) in e.int.iter_mut().zip(&e.int_src) {
+            *v = table.hold(c, t).round() as i32;
+        }
+        for (v, &c) in e.boolean.iter_mut().zip(&e.bool_src) {
+            *v = table.hold(c, t) != 0.0;
+        }
+        e.apply(&u.instance)
+    }
+
+    /// Copies the cached source outputs into `unit`'s connected inputs and sets them.
+    fn set_links(&mut self, unit: usize) -> Result<()> {
+        if self.units[unit].links.is_empty() {
+            return Ok(());
+        }
+        // Gather first (sources are other units), then set.
+        let mut links = std::mem::take(&mut self.units[unit].links);
+        for (v, s) in links.real.iter_mut().zip(&links.real_src) {
+            *v = self.source_value(s);
+        }
+        for (v, s) in links.int.iter_mut().zip(&links.int_src) {
+            *v = self.source_value(s) as i32;
+        }
+        for (v, s) in links.boolean.iter_mut().zip(&links.bool_src) {
+            *v = self.source_value(s) != 0.0;
+        }
+        let result = links.apply(&self.units[unit].instance);
+        self.units[unit].links = links;
+        result
+    }
+
+    fn source_value(&self, s: &Source) -> f64 {
+        let o = &self.units[s.unit].outputs;
+        match s.ty {
+            VarType::Real => o.real[s.slot],
+            VarType::Integer => f64::from(o.int[s.slot]),
+            VarType::Boolean => f64::from(u8::from(o.boolean[s.slot])),
+            VarType::String => 0.0,
+        }
+    }
+
+    fn zero_links(&mut self, unit: usize) -> Result<()> {
+        let unit = &mut self.units[unit];
+        let l = &mut unit.links;
+        l.real.iter_mut().for_each(|v| *v = 0.0);
+        l.int.iter_mut().for_each(|v| *v = 0);
+        l.boolean.iter_mut().for_each(|v| *v = false);
+        l.apply(&unit.instance)
+    }
+
+    fn record(&self, t: f64, values: &mut Vec<f64>) {
+        values.push(t);
+        for u in &self.units {
+            let o = &u.outputs;
+            for &(ty, slot) in &o.order {
+                values.push(match ty {
+                    VarType::Real => o.real[slot],
+                    VarType::Integer => f64::from(o.int[slot]),
+                    VarType::Boolean => f64::from(u8::from(o.boolean[slot])),
+                    VarType::String => f64::NAN,
+                });
+            }
+        }
+    }
+
+    /// Communication points from start to stop: start + k·step, the last one exactly stop.
+    fn grid(&self, e: &Experiment) -> Result<Vec<f64>> {
+        if !(e.step > 0.0 && e.step.is_finite()) {
+            return Err(CosimError::Config(format!(
+                "the step must be a positive number, not {}",
+                e.step
+            )));
+        }
+        if !(e.start_time.is_finite() && e.stop_time.is_finite() && e.stop_time > e.start_time) {
+            return Err(CosimError::Config(format!(
+                "the stop time ({}) must be after the start time ({})",
+                e.stop_time, e.start_time
+            )));
+        }
+        let ratio = (e.stop_time - e.start_time) / e.step;
+        if ratio > 1e9 {
+            return Err(CosimError::Config(format!(
+                "{ratio:.3e} steps is too many; use a larger step"
+            )));
+        }
+        let whole = (ratio - ratio.round()).abs() <= 1e-9 * ratio.max(1.0);
+        let n = if whole {
+            ratio.round().max(1.0)
+        } else {
+            ratio.ceil()
+        } as usize;
+        if !whole
+            && let Some(u) = self.units.iter().find(|u| {
+                !u.instance
+                    .fmu()
+                    .model_description()
+                    .co_simulation
+                    .can_handle_variable_communication_step_size
+            })
+        {
+            return Err(CosimError::Config(format!(
+                "stop time − start time ({}) is not a multiple of the step ({}), and '{}' cannot \
+                     handle a shorter last step (canHandleVariableCommunicationStepSize=false)",
+                e.stop_time - e.start_time,
+                e.step,
+                u.instance.name()
+            )));
+        }
+        let mut grid: Vec<f64> = (0..n).map(|k| e.start_time + k as f64 * e.step).collect();
+        grid.push(e.stop_time);
+        Ok(grid)
+    }
+
+    /// Initializes every instance and steps them from start to stop time.
+    ///
+    /// Sequence per instance (in order): `fmi2SetupExperiment`, start values of non-inputs,
+    /// `fmi2EnterInitializationMode`, start values of inputs, external inputs at the start time;
+    /// then connected inputs (Gauss-Seidel: from the sources' initial outputs, in order;
+    /// Jacobi: 0), `fmi2ExitInitializationMode`, the first row. Each step: external inputs at
+    /// the step's start, connected inputs, `fmi2DoStep`, outputs. At the end `fmi2Terminate`.
+    /// A Discard stops the run with [`RunResult::discarded`] set; other failures are errors.
+    pub fn run(&mut self, e: &Experiment) -> Result<RunResult> {
+        let grid = self.grid(e)?;
+        let columns = self.columns();
+        let mut values = Vec::with_capacity(grid.len() * columns.len());
+
+        for u in 0..self.units.len() {
+            let unit = &self.units[u];
+            unit.instance
+                .setup_experiment(e.tolerance, e.start_time, Some(e.stop_time))?;
+            set_values(&unit.instance, unit.starts.iter().filter(|s| !s.2))?;
+            unit.instance.enter_initialization_mode()?;
+            set_values(&unit.instance, unit.starts.iter().filter(|s| s.2))?;
+            self.set_external(u, e.start_time)?;
+        }
+        for u in 0..self.units.len() {
+            match e.order {
+                Order::Jacobi => self.zero_links(u)?,
+                Order::GaussSeidel => {
+                    let sources: Vec<usize> = self.units[u]
+                        .links
+                        .real_src
+                        .iter()
+                        .chain(&self.units[u].links.int_src)
+                        .chain(&self.units[u].links.bool_src)
+                        .map(|s| s.unit)
+                        .collect();
+                    for s in sources {
+                        self.units[s].refresh_outputs()?;
+                    }
+                    self.set_links(u)?;
+                }
+            }
+        }
+        for u in &mut self.units {
+            u.instance.exit_initialization_mode()?;
+        }
+        for u in &mut self.units {
+            u.refresh_outputs()?;
+        }
+        self.record(e.start_time, &mut values);
+
+        let mut timing = Timing::default();
+        let mut discarded = None;
+        let loop_start = Instant::now();
+        'steps: for (k, w) in grid.windows(2).enumerate() {
+            let (t, h) = (w[0], w[1] - w[0]);
+            for u in 0..self.units.len() {
+                self.set_external(u, t)?;
+                if e.order == Order::GaussSeidel || k > 0 {
+                    self.set_links(u)?;
+                }
+                if e.order == Order::GaussSeidel {
+                    let started = Instant::now();
+                    let stepped = self.units[u].instance.do_step(t, h, true);
+                    timing.in_do_step += started.elapsed();
+                    if let Some(d) = self.discard(u, t, stepped)? {
+                        discarded = Some(d);
+                        break 'steps;
+                    }
+                    self.units[u].refresh_outputs()?;
+                }
+            }
+            if e.order == Order::Jacobi {
+                for u in 0..self.units.len() {
+                    let started = Instant::now();
+                    let stepped = self.units[u].instance.do_step(t, h, true);
+                    timing.in_do_step += started.elapsed();
+                    if let Some(d) = self.discard(u, t, stepped)? {
+                        discarded = Some(d);
+                        break 'steps;
+                    }
+                }
+                for u in &mut self.units {
+                    u.refresh_outputs()?;
+                }
+            }
+            timing.steps += 1;
+            self.record(w[1], &mut values);
+        }
+        timing.total = loop_start.elapsed();
+
+        for u in &self.units {
+            u.instance.terminate()?;
+        }
+        Ok(RunResult {
+            recording: Recording { columns, values },
+            discarded,
+            timing,
+        })
+    }
+
+    /// Turns a Discard of `fmi2DoStep` into [`Discarded`]; passes other errors on.
+    fn discard(&self, u: usize, t: f64, stepped: Result<()>) -> Result<Option<Discarded>> {
+        match stepped {
+            Ok(()) => Ok(None),
+            Err(CosimError::Fmi {
+                status: Status::Discard,
+                instance,
+                messages,
+                ..
+            }) => {
+                let last_successful_time = self.units[u].instance.last_successful_time().ok();
+                Ok(Some(Discarded {
+                    instance,
+                    step_start: t,
+                    last_successful_time,
+                    messages,
+                }))
+            }
+            Err(other) => Err(other),
+        }
+    }
+}
+
+fn value_type(v: &Value) -> VarType {
+    match v {
+        Value::Real(_) => VarType::Real,
+        Value::Integer(_) => VarType::Integer,
+        Value::Boolean(_) => VarType::Boolean,
+        Value::String(_) => VarType::String,
+    }
+}
+
+fn set_values<'a>(
+    instance: &Instance,
+    values: impl Iterator<Item = &'a (u32, Value, bool)>,
+) -> Result<()> {
+    for (vr, value, _) in values {
+        match value {
+            Value::Real(v) => instance.set_real(&[*vr], &[*v])?,
+            Value::Integer(v) => instance.set_integer(&[*vr], &[*v])?,
+            Value::Boolean(v) => instance.set_boolean(&[*vr], &[*v])?,
+            Value::String(v) => instance.set_string(&[*vr], &[v.as_str()])?,
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_connections_in_both_spellings() {
+        let a: Connection = "plant.q -> controller.q".parse().unwrap();
+        let b: Connection = "plant.q=controller.q".parse().unwrap();
+        assert_eq!(a, b);
+        assert_eq!(
+            a.from,
+            Endpoint {
+                instance: "plant".into(),
+                variable: "q".into()
+            }
+        );
+        assert!("plant.q".parse::<Connection>().is_err());
+        assert!(
+            "plant=controller.q"
+                .parse::<Connection>()
+                .unwrap_err()
+                .contains("instance.variable")
+        );
+    }
+
+    #[test]
+    fn numbers_are_written_round_trip() {
+        let mut s = String::new();
+        for v in [0.0, 0.1, 1e-7, 2.5e20, -3.0, 1.0 / 3.0] {
+            s.clear();
+            write_number(&mut s, v);
+            assert_eq!(s.parse::<f64>().unwrap(), v, "{s}");
+        }
+    }
+}
