@@ -352,7 +352,13 @@ fn the_command_reports_user_errors_without_panicking() {
 
 #[test]
 fn help_explains_every_flag() {
-    let help = Cli::command().render_long_help().to_string();
+    let help = Cli::command()
+        .name("hssv cosim")
+        .render_long_help()
+        .to_string();
+    if std::env::var_os("SHOW_HELP").is_some() {
+        println!("{help}");
+    }
     for flag in [
         "--stop-time",
         "--step",

@@ -87,6 +87,30 @@ fn c_string(what: &str, text: &str) -> Result<CString> {
         .map_err(|_| CosimError::Config(format!("{what} '{text}' contains a NUL character")))
 }
 
+/// `fmi2Boolean` values for a call: on the stack for the common small case (no allocation in
+/// the stepping loop), on the heap beyond.
+enum IntBuffer {
+    Stack([c_int; 32], usize),
+    Heap(Vec<c_int>),
+}
+
+impl IntBuffer {
+    fn zeroed(len: usize) -> IntBuffer {
+        if len <= 32 {
+            IntBuffer::Stack([0; 32], len)
+        } else {
+            IntBuffer::Heap(vec![0; len])
+        }
+    }
+
+    fn as_mut_slice(&mut self) -> &mut [c_int] {
+        match self {
+            IntBuffer::Stack(a, len) => &mut a[..*len],
+            IntBuffer::Heap(v) => v,
+        }
+    }
+}
+
 fn check_len(function: &str, vrs: usize, values: usize) -> Result<()> {
     if vrs == values {
         Ok(())
@@ -343,7 +367,8 @@ impl Instance {
     pub fn get_boolean(&self, vrs: &[ValueReference], values: &mut [bool]) -> Result<()> {
         check_len("fmi2GetBoolean", vrs.len(), values.len())?;
         let mark = self.guard("fmi2GetBoolean")?;
-        let mut raw_values: Vec<c_int> = vec![0; vrs.len()];
+        let mut buffer = IntBuffer::zeroed(vrs.len());
+        let raw_values = buffer.as_mut_slice();
         // SAFETY: both buffers have `vrs.len()` elements; fmi2Boolean is a C int.
         let raw = unsafe {
             (self.fmu.inner.functions.get_boolean)(
@@ -354,8 +379,8 @@ impl Instance {
             )
         };
         self.check("fmi2GetBoolean", mark, raw)?;
-        for (v, r) in values.iter_mut().zip(raw_values) {
-            *v = r != 0;
+        for (v, r) in values.iter_mut().zip(raw_values.iter()) {
+            *v = *r != 0;
         }
         Ok(())
     }
@@ -364,7 +389,11 @@ impl Instance {
     pub fn set_boolean(&self, vrs: &[ValueReference], values: &[bool]) -> Result<()> {
         check_len("fmi2SetBoolean", vrs.len(), values.len())?;
         let mark = self.guard("fmi2SetBoolean")?;
-        let raw_values: Vec<c_int> = values.iter().map(|&b| c_int::from(b)).collect();
+        let mut buffer = IntBuffer::zeroed(vrs.len());
+        let raw_values = buffer.as_mut_slice();
+        for (r, &b) in raw_values.iter_mut().zip(values) {
+            *r = c_int::from(b);
+        }
         // SAFETY: both buffers have `vrs.len()` elements.
         let raw = unsafe {
             (self.fmu.inner.functions.set_boolean)(
