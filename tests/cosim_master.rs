@@ -222,6 +222,18 @@ fn a_discarded_step_stops_the_run_at_the_last_successful_time() {
     );
     assert_eq!(r.recording.rows(), 4, "rows at 0, 0.1, 0.2, 0.3");
     assert_eq!(r.timing.steps, 3);
+
+    // After a reset the same master runs again, the start values applied anew.
+    m.reset().unwrap();
+    m.set_start("discard_after", "10").unwrap();
+    let again = m.run(&experiment(1.0, 0.1, Order::GaussSeidel)).unwrap();
+    assert!(again.discarded.is_none());
+    assert_eq!(again.recording.rows(), 11);
+    assert_eq!(
+        again.recording.row(3),
+        r.recording.row(3),
+        "same trajectory up to the discard"
+    );
 }
 
 #[test]
@@ -376,8 +388,8 @@ fn help_explains_every_flag() {
     }
 }
 
-/// The master's own cost per step. Run with
-/// `cargo test --test cosim_master overhead -- --ignored --nocapture`.
+/// The master's own cost per step (best of 5 runs of 200 000 steps each, since the machine is
+/// shared). Run with `cargo test --test cosim_master overhead -- --ignored --nocapture`.
 #[test]
 #[ignore = "timing measurement, run explicitly"]
 fn overhead() {
@@ -385,23 +397,26 @@ fn overhead() {
     let fmu = Fmu::load(&fx.root).unwrap();
     for (label, names) in [("1 FMU", vec!["a"]), ("2 FMUs in a loop", vec!["a", "b"])] {
         for order in [Order::GaussSeidel, Order::Jacobi] {
-            let instances = names
-                .iter()
-                .map(|n| fmu.instantiate(n, &quiet()).unwrap())
-                .collect();
-            let mut m = Master::new(instances).unwrap();
-            if names.len() == 2 {
-                m.connect(&"b.y -> a.u".parse().unwrap()).unwrap();
-                m.connect(&"a.x -> b.u".parse().unwrap()).unwrap();
+            let (mut total, mut in_step, mut overhead) = (f64::MAX, f64::MAX, f64::MAX);
+            for _ in 0..5 {
+                let instances = names
+                    .iter()
+                    .map(|n| fmu.instantiate(n, &quiet()).unwrap())
+                    .collect();
+                let mut m = Master::new(instances).unwrap();
+                if names.len() == 2 {
+                    m.connect(&"b.y -> a.u".parse().unwrap()).unwrap();
+                    m.connect(&"a.x -> b.u".parse().unwrap()).unwrap();
+                }
+                let t = m.run(&experiment(200.0, 1e-3, order)).unwrap().timing;
+                assert_eq!(t.steps, 200_000);
+                total = total.min(t.per_step_ns());
+                in_step = in_step.min(t.in_do_step.as_nanos() as f64 / t.steps as f64);
+                overhead = overhead.min(t.overhead_per_step_ns());
             }
-            let r = m.run(&experiment(200.0, 1e-3, order)).unwrap();
-            let t = r.timing;
             println!(
-                "{label}, {order:?}: {} steps, {:.0} ns/step total, {:.0} ns/step in fmi2DoStep, {:.0} ns/step master overhead",
-                t.steps,
-                t.per_step_ns(),
-                t.in_do_step.as_nanos() as f64 / t.steps as f64,
-                t.overhead_per_step_ns()
+                "{label}, {order:?}: best of 5 x 200000 steps: {total:.0} ns/step total, \
+                 {in_step:.0} ns/step in fmi2DoStep, {overhead:.0} ns/step master overhead"
             );
         }
     }

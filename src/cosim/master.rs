@@ -119,7 +119,7 @@ pub struct Timing {
     pub steps: usize,
     /// Wall time of the stepping loop.
     pub total: Duration,
-    /// Of which inside `fmi2DoStep` (all instances).
+    /// Of which inside `fmi2DoStep` (all instances), estimated from every 8th step.
     pub in_do_step: Duration,
 }
 
@@ -309,7 +309,6 @@ impl<S: Copy> Feeds<S> {
 struct Unit {
     instance: Instance,
     outputs: Outputs,
-    links: Feeds<Source>,
     /// External inputs: the column of the input table.
     external: Feeds<usize>,
     starts: Vec<(u32, Value, bool)>,
@@ -338,6 +337,9 @@ impl Unit {
 /// A set of connected instances and the settings of a run.
 pub struct Master {
     units: Vec<Unit>,
+    /// Connected inputs per unit (beside `units`, so they can be filled from other units'
+    /// cached outputs without a copy).
+    links: Vec<Feeds<Source>>,
     inputs: Option<InputTable>,
     /// (unit, vr) of every input already fed by a link or the input table.
     fed: Vec<(usize, u32, String)>,
@@ -402,13 +404,14 @@ impl Master {
             units.push(Unit {
                 instance,
                 outputs,
-                links: Feeds::default(),
                 external: Feeds::default(),
                 starts: Vec::new(),
             });
         }
+        let links = units.iter().map(|_| Feeds::default()).collect();
         Ok(Master {
             units,
+            links,
             inputs: None,
             fed: Vec::new(),
         })
@@ -542,9 +545,7 @@ impl Master {
             .find(|(_, v)| v.value_reference == out_vr && v.ty == ty)
             .map(|((_, slot), _)| *slot)
             .ok_or_else(|| CosimError::Config(format!("{} is not a recorded output", name(a))))?;
-        self.units[ub]
-            .links
-            .push(ty, in_vr, Source { unit: ua, ty, slot });
+        self.links[ub].push(ty, in_vr, Source { unit: ua, ty, slot });
         self.fed.push((ub, in_vr, name(a)));
         Ok(())
     }
@@ -752,42 +753,29 @@ impl Master {
 
     /// Copies the cached source outputs into `unit`'s connected inputs and sets them.
     fn set_links(&mut self, unit: usize) -> Result<()> {
-        if self.units[unit].links.is_empty() {
+        let links = &mut self.links[unit];
+        if links.is_empty() {
             return Ok(());
         }
-        // Gather first (sources are other units), then set.
-        let mut links = std::mem::take(&mut self.units[unit].links);
+        let units = &self.units;
         for (v, s) in links.real.iter_mut().zip(&links.real_src) {
-            *v = self.source_value(s);
+            *v = source_value(units, s);
         }
         for (v, s) in links.int.iter_mut().zip(&links.int_src) {
-            *v = self.source_value(s) as i32;
+            *v = source_value(units, s) as i32;
         }
         for (v, s) in links.boolean.iter_mut().zip(&links.bool_src) {
-            *v = self.source_value(s) != 0.0;
+            *v = source_value(units, s) != 0.0;
         }
-        let result = links.apply(&self.units[unit].instance);
-        self.units[unit].links = links;
-        result
-    }
-
-    fn source_value(&self, s: &Source) -> f64 {
-        let o = &self.units[s.unit].outputs;
-        match s.ty {
-            VarType::Real => o.real[s.slot],
-            VarType::Integer => f64::from(o.int[s.slot]),
-            VarType::Boolean => f64::from(u8::from(o.boolean[s.slot])),
-            VarType::String => 0.0,
-        }
+        links.apply(&units[unit].instance)
     }
 
     fn zero_links(&mut self, unit: usize) -> Result<()> {
-        let unit = &mut self.units[unit];
-        let l = &mut unit.links;
+        let l = &mut self.links[unit];
         l.real.iter_mut().for_each(|v| *v = 0.0);
         l.int.iter_mut().for_each(|v| *v = 0);
         l.boolean.iter_mut().for_each(|v| *v = false);
-        l.apply(&unit.instance)
+        l.apply(&self.units[unit].instance)
     }
 
     fn record(&self, t: f64, values: &mut Vec<f64>) {
@@ -861,6 +849,8 @@ impl Master {
     /// Jacobi: 0), `fmi2ExitInitializationMode`, the first row. Each step: external inputs at
     /// the step's start, connected inputs, `fmi2DoStep`, outputs. At the end `fmi2Terminate`.
     /// A Discard stops the run with [`RunResult::discarded`] set; other failures are errors.
+    ///
+    /// The instances end terminated: call [`Master::reset`] before running again.
     pub fn run(&mut self, e: &Experiment) -> Result<RunResult> {
         let grid = self.grid(e)?;
         let columns = self.columns();
@@ -879,12 +869,12 @@ impl Master {
             match e.order {
                 Order::Jacobi => self.zero_links(u)?,
                 Order::GaussSeidel => {
-                    let sources: Vec<usize> = self.units[u]
-                        .links
+                    let l = &self.links[u];
+                    let sources: Vec<usize> = l
                         .real_src
                         .iter()
-                        .chain(&self.units[u].links.int_src)
-                        .chain(&self.units[u].links.bool_src)
+                        .chain(&l.int_src)
+                        .chain(&l.bool_src)
                         .map(|s| s.unit)
                         .collect();
                     for s in sources {
@@ -903,6 +893,7 @@ impl Master {
         self.record(e.start_time, &mut values);
 
         let mut timing = Timing::default();
+        let mut clock = SampledClock::default();
         let mut discarded = None;
         let loop_start = Instant::now();
         'steps: for (k, w) in grid.windows(2).enumerate() {
@@ -913,9 +904,7 @@ impl Master {
                     self.set_links(u)?;
                 }
                 if e.order == Order::GaussSeidel {
-                    let started = Instant::now();
-                    let stepped = self.units[u].instance.do_step(t, h, true);
-                    timing.in_do_step += started.elapsed();
+                    let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {
                         discarded = Some(d);
                         break 'steps;
@@ -925,9 +914,7 @@ impl Master {
             }
             if e.order == Order::Jacobi {
                 for u in 0..self.units.len() {
-                    let started = Instant::now();
-                    let stepped = self.units[u].instance.do_step(t, h, true);
-                    timing.in_do_step += started.elapsed();
+                    let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {
                         discarded = Some(d);
                         break 'steps;
@@ -941,15 +928,33 @@ impl Master {
             self.record(w[1], &mut values);
         }
         timing.total = loop_start.elapsed();
+        timing.in_do_step = clock.estimate(timing.steps);
 
         for u in &self.units {
-            u.instance.terminate()?;
+            let terminated = u.instance.terminate();
+            // After a Discard the refusing instance may also refuse to terminate; the Discard
+            // is the news, so keep it rather than the follow-up error.
+            match (&discarded, terminated) {
+                (_, Ok(())) => {}
+                (Some(d), Err(_)) if d.instance == u.instance.name() => {}
+                (_, Err(e)) => return Err(e),
+            }
         }
         Ok(RunResult {
             recording: Recording { columns, values },
             discarded,
             timing,
         })
+    }
+
+    /// `fmi2Reset` on every instance: back to the state after instantiation, start values
+    /// included, so that [`Master::run`] can run again (start values set with
+    /// [`Master::set_start`] are applied again by the next run).
+    pub fn reset(&mut self) -> Result<()> {
+        for u in &self.units {
+            u.instance.reset()?;
+        }
+        Ok(())
     }
 
     /// Turns a Discard of `fmi2DoStep` into [`Discarded`]; passes other errors on.
@@ -972,6 +977,53 @@ impl Master {
             }
             Err(other) => Err(other),
         }
+    }
+}
+
+/// Times `fmi2DoStep` on every [`SampledClock::EVERY`]-th step only, so that the clock reads
+/// (about 20 ns each) do not inflate the overhead they are meant to separate out.
+#[derive(Debug, Default)]
+struct SampledClock {
+    sampled: Duration,
+    sampled_steps: usize,
+    last_step: Option<usize>,
+}
+
+impl SampledClock {
+    const EVERY: usize = 8;
+
+    fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
+        if !step.is_multiple_of(Self::EVERY) {
+            return f();
+        }
+        if self.last_step != Some(step) {
+            self.last_step = Some(step);
+            self.sampled_steps += 1;
+        }
+        let started = Instant::now();
+        let result = f();
+        self.sampled += started.elapsed();
+        result
+    }
+
+    /// The estimated time in `fmi2DoStep` over `steps` steps.
+    fn estimate(&self, steps: usize) -> Duration {
+        if self.sampled_steps == 0 {
+            return Duration::ZERO;
+        }
+        self.sampled
+            .mul_f64(steps as f64 / self.sampled_steps as f64)
+    }
+}
+
+/// The cached value of a connection's source, as f64.
+fn source_value(units: &[Unit], s: &Source) -> f64 {
+    let o = &units[s.unit].outputs;
+    match s.ty {
+        VarType::Real => o.real[s.slot],
+        VarType::Integer => f64::from(o.int[s.slot]),
+        VarType::Boolean => f64::from(u8::from(o.boolean[s.slot])),
+        VarType::String => 0.0,
     }
 }
 
