@@ -93,6 +93,14 @@ pub struct CosimSummary {
     pub experiment: Experiment,
 }
 
+impl CosimSummary {
+    /// Whether the run reached the stop time (no step was discarded). A caller may want a
+    /// non-zero exit status otherwise; the results up to the discard are written either way.
+    pub fn completed(&self) -> bool {
+        self.discarded.is_none()
+    }
+}
+
 /// Splits `NAME=PATH`; a bare path (or an existing file containing `=`) has no name.
 fn split_name(arg: &str) -> (Option<&str>, &str) {
     match arg.split_once('=') {

@@ -130,7 +130,8 @@ impl InputTable {
         self.times.partition_point(|&x| x <= t).checked_sub(1)
     }
 
-    /// Signal `column` at `t`, interpolated linearly (held beyond the ends).
+    /// Signal `column` at `t`, interpolated linearly (held beyond the ends). `column` indexes
+    /// [`InputTable::names`]; an index out of range panics.
     pub fn interpolate(&self, column: usize, t: f64) -> f64 {
         let values = &self.columns[column];
         match self.row_at(t) {
@@ -145,6 +146,7 @@ impl InputTable {
     }
 
     /// Signal `column` at `t`, held from the last row at or before `t` (zero-order hold).
+    /// `column` indexes [`InputTable::names`]; an index out of range panics.
     pub fn hold(&self, column: usize, t: f64) -> f64 {
         self.columns[column][self.row_at(t).unwrap_or(0)]
     }

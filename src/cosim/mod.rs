@@ -6,7 +6,10 @@
 //! - [`model_description`]: the parts of `modelDescription.xml` a master needs.
 //! - [`instance`]: [`Instance`], a safe wrapper of one `fmi2Component`.
 //! - [`log`]: the FMU's log messages, collected per instance (C logger shim in `logger.c`).
-//! - [`master`]: connecting several instances and stepping them with a fixed communication step.
+//! - [`master`]: connecting several instances and stepping them with a fixed communication
+//!   step (Gauss-Seidel or Jacobi), recording every output (CSV in fmpy's layout).
+//! - [`input`]: input time series from CSV, interpolated.
+//! - [`error`]: [`CosimError`] and the FMI [`Status`].
 //! - [`cli`]: the `hssv cosim` command.
 //! - [`ffi`]: the FMI 2.0 C types and function table (importer side).
 
