@@ -1,1 +1,3 @@
 //! Vehicle physics, free of FMI: the longitudinal Dzielski-Kurdila benchmark and the 6-DOF model.
+
+pub mod sixdof;

@@ -1,0 +1,320 @@
+//! Force and moment subsystems. Each takes typed inputs and returns a [`Wrench`]: a force and a
+//! moment **in body axes, about the c.g.** (moments as `r x F` with `r` from the c.g. to the point
+//! of application; the seed's "force x arm" form with arms pointing to the c.g. is the same thing,
+//! hssv-model 2.1).
+//!
+//! Assembly order (hssv-model 2.1 eq. 5-6, the order of [`super::plant::rigid_rhs`]): thrust,
+//! cavitator, fins 1..4, planing, gravity.
+
+use super::cavity::CavitySection;
+use super::params::{CavitatorModel, Derived, PlantParams};
+use nalgebra::{Matrix3, Vector3};
+use std::f64::consts::PI;
+
+/// A force and a moment, body axes, about the c.g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wrench {
+    /// Force, body axes [N].
+    pub force: Vector3<f64>,
+    /// Moment about the c.g., body axes [N m].
+    pub moment: Vector3<f64>,
+}
+
+impl Wrench {
+    /// The zero wrench.
+    pub fn zero() -> Self {
+        Wrench {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+        }
+    }
+
+    /// A force applied at `r` (from the c.g., body axes).
+    pub fn at(r: &Vector3<f64>, force: Vector3<f64>) -> Self {
+        Wrench {
+            force,
+            moment: r.cross(&force),
+        }
+    }
+}
+
+impl std::ops::Add for Wrench {
+    type Output = Wrench;
+    fn add(self, o: Wrench) -> Wrench {
+        Wrench {
+            force: self.force + o.force,
+            moment: self.moment + o.moment,
+        }
+    }
+}
+
+/// Rigid-body motion relative to the (still) water, body axes at the c.g.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyMotion {
+    /// Velocity of the c.g. `[u, v, w]`, body axes [m/s].
+    pub v_b: Vector3<f64>,
+    /// Angular velocity `[p, q, r]`, body axes [rad/s].
+    pub omega: Vector3<f64>,
+}
+
+impl BodyMotion {
+    /// Velocity of the body point at `r` (from the c.g., body axes), body axes [m/s].
+    pub fn velocity_at(&self, r: &Vector3<f64>) -> Vector3<f64> {
+        self.v_b + self.omega.cross(r)
+    }
+}
+
+/// Thrust `f_t = [T, 0, 0]` along body x through the c.g. (hssv-model 2.7): no moment.
+pub fn thrust(t: f64) -> Wrench {
+    Wrench {
+        force: Vector3::new(t, 0.0, 0.0),
+        moment: Vector3::zeros(),
+    }
+}
+
+/// Inputs of the cavitator force (hssv-model 2.3).
+#[derive(Debug, Clone, Copy)]
+pub struct CavitatorInputs {
+    /// Force model.
+    pub model: CavitatorModel,
+    /// Water density [kg/m^3].
+    pub rho: f64,
+    /// Disk area `pi R_n^2` [m^2].
+    pub area: f64,
+    /// Drag coefficient `C_x = C_x0 (1 + sigma)` at the present sigma [-].
+    pub c_x: f64,
+    /// Cavitator position from the c.g., body axes [m].
+    pub r_c: Vector3<f64>,
+    /// Pitch deflection `delta_c,p` [rad] (positive: force up, along -z).
+    pub delta_pitch: f64,
+    /// Yaw deflection `delta_c,y` [rad] (positive: force along -y).
+    pub delta_yaw: f64,
+}
+
+/// The cavitator wrench (hssv-model 2.3), applied at `r_c`.
+///
+/// `BenchmarkLift`: `f_c = -q_c A C_x [1, alpha_y, alpha_p]` with `alpha_p = w_c/|v_c| + delta_p`,
+/// `alpha_y = v_c/|v_c| + delta_y`. `DiskNormal`: `f_c = -q_c A C_x cos(alpha_c) n` with the disk
+/// normal `n = [cos dp cos dy, cos dp sin dy, sin dp]` (body axes) and `cos(alpha_c) = v_c.n/|v_c|`.
+/// `v_c` (body axes) is the cavitator's velocity through the water; the caller guarantees
+/// `|v_c| > 0`.
+pub fn cavitator(inp: &CavitatorInputs, motion: &BodyMotion) -> Wrench {
+    let vc = motion.velocity_at(&inp.r_c);
+    let speed = vc.norm();
+    let qa = 0.5 * inp.rho * speed * speed * inp.area * inp.c_x;
+    let force = match inp.model {
+        CavitatorModel::BenchmarkLift => {
+            let a_p = vc.z / speed + inp.delta_pitch;
+            let a_y = vc.y / speed + inp.delta_yaw;
+            -qa * Vector3::new(1.0, a_y, a_p)
+        }
+        CavitatorModel::DiskNormal => {
+            let (sp, cp) = inp.delta_pitch.sin_cos();
+            let (sy, cy) = inp.delta_yaw.sin_cos();
+            let n = Vector3::new(cp * cy, cp * sy, sp);
+            let cos_a = vc.dot(&n) / speed;
+            -qa * cos_a * n
+        }
+    };
+    Wrench::at(&inp.r_c, force)
+}
+
+/// Roll angle `phi_i` of fin `i` (0-based) in the "+" layout, measured from +y toward +z
+/// (hssv-model 2.4): fin 1 starboard (0), fin 2 bottom (90 deg), fin 3 port, fin 4 top.
+pub const FIN_ROLL_ANGLES: [f64; 4] = [0.0, 0.5 * PI, PI, 1.5 * PI];
+
+/// Radial unit vector `e_i = [0, cos phi_i, sin phi_i]` of fin `i`, body axes. Exact zeros are
+/// used for the four "+" angles so that the layout's mirror symmetries hold bit for bit.
+pub fn fin_radial(i: usize) -> Vector3<f64> {
+    match i {
+        0 => Vector3::new(0.0, 1.0, 0.0),
+        1 => Vector3::new(0.0, 0.0, 1.0),
+        2 => Vector3::new(0.0, -1.0, 0.0),
+        _ => Vector3::new(0.0, 0.0, -1.0),
+    }
+}
+
+/// Body-fixed (undeflected) normal `n_i = x x e_i = [0, -sin phi_i, cos phi_i]` of fin `i`, body
+/// axes.
+pub fn fin_normal(i: usize) -> Vector3<f64> {
+    Vector3::x().cross(&fin_radial(i))
+}
+
+/// Wetted span of a fin (hssv-model 2.4): `s_w = clamp(R + s - max(R, r*), 0, s)` with the radius
+/// `r* = e.d + sqrt(R_c^2 - |d|^2 + (e.d)^2)` at which the fin leaves the cavity. Returns
+/// `(s_w, max(R, r*))`. Fully wetted (`s_w = s`, root at `R`) when the root of the square root is
+/// not positive or the body axis lies outside the section (`|d| >= R_c`): a documented
+/// simplification. The clamps are the seed's slope discontinuities.
+pub fn wetted_span(
+    radius: f64,
+    span: f64,
+    e: &Vector3<f64>,
+    section: &CavitySection,
+) -> (f64, f64) {
+    let d = &section.offset;
+    let ed = e.dot(d);
+    let disc = section.radius * section.radius - d.norm_squared() + ed * ed;
+    if disc <= 0.0 || d.norm() >= section.radius {
+        return (span, radius);
+    }
+    let r_star = ed + disc.sqrt();
+    let root = radius.max(r_star);
+    ((radius + span - root).clamp(0.0, span), root)
+}
+
+/// Inputs of the fin forces (hssv-model 2.4).
+#[derive(Debug, Clone, Copy)]
+pub struct FinInputs {
+    /// Water density [kg/m^3].
+    pub rho: f64,
+    /// Body radius `R` (fin root) [m].
+    pub radius: f64,
+    /// Fin span `s` [m].
+    pub span: f64,
+    /// Fin chord `c` [m].
+    pub chord: f64,
+    /// Calibrated `C_La,f cos(Lambda)` [1/rad].
+    pub lift_slope: f64,
+    /// Profile drag coefficient `C_D0,f` [-].
+    pub drag_coefficient: f64,
+    /// Transom centre from the c.g., body axes [m].
+    pub r_t: Vector3<f64>,
+    /// Applied deflections `delta_f^1..4` [rad].
+    pub deltas: [f64; 4],
+}
+
+/// The four fins' wrench and their relative immersions `eta_i = s_w,i / s`.
+///
+/// Per fin: `v_f = v_B + omega x r_f` at `r_f = r_t + r_cp e_i` with `r_cp = max(R, r*) + s_w/2`,
+/// `alpha = delta_i + v_f.n_i/|v_f|`, force `-1/2 rho |v_f|^2 c s_w C_La cos(Lambda) alpha n_i`
+/// plus the optional drag `1/2 rho |v_f|^2 c s_w C_D0 (-v_f/|v_f|)`, all body axes.
+pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (Wrench, [f64; 4]) {
+    let mut total = Wrench::zero();
+    let mut eta = [0.0; 4];
+    for (i, eta_i) in eta.iter_mut().enumerate() {
+        let e = fin_radial(i);
+        let n = fin_normal(i);
+        let (s_w, root) = wetted_span(inp.radius, inp.span, &e, section);
+        *eta_i = s_w / inp.span;
+        if s_w <= 0.0 {
+            continue;
+        }
+        let r_f = inp.r_t + (root + 0.5 * s_w) * e;
+        let v_f = motion.velocity_at(&r_f);
+        let speed = v_f.norm();
+        if speed <= 0.0 {
+            continue;
+        }
+        let q_area = 0.5 * inp.rho * speed * speed * inp.chord * s_w;
+        let alpha = inp.deltas[i] + v_f.dot(&n) / speed;
+        let mut f = -q_area * inp.lift_slope * alpha * n;
+        if inp.drag_coefficient != 0.0 {
+            f -= q_area * inp.drag_coefficient * v_f / speed;
+        }
+        total = total + Wrench::at(&r_f, f);
+    }
+    (total, eta)
+}
+
+/// Inputs of the planing force (hssv-model 2.5).
+#[derive(Debug, Clone, Copy)]
+pub struct PlaningInputs {
+    /// Water density [kg/m^3].
+    pub rho: f64,
+    /// Body radius `R` [m].
+    pub radius: f64,
+    /// Leading coefficient (1 by default) [-].
+    pub coefficient: f64,
+    /// Transom centre from the c.g., body axes [m].
+    pub r_t: Vector3<f64>,
+    /// Planing drag along -x on (default off).
+    pub drag: bool,
+}
+
+/// Result of the planing computation, besides the wrench.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaningState {
+    /// Immersion `h = |d_t| + R - R_c` [m] (planing iff > 0).
+    pub immersion: f64,
+    /// Planing angle `alpha_p` [rad] (positive = penetrating); 0 without planing.
+    pub alpha_p: f64,
+    /// Magnitude of the radial planing force [N].
+    pub force: f64,
+}
+
+/// The planing wrench at the transom (hssv-model 2.5). With `n = -d_t/|d_t|` (body axes, the
+/// direction of immersion), `a` the aft-pointing cavity tangent (body axes) and `R' = (R_c - R)/R`:
+/// `alpha_p = -n.a - Rdot_c/|v|` (with `Rdot_c/|v| = dR_c/dxi`) and
+/// `f_p = -c rho pi R^2 |v|^2 [1 - (R'/(h'+R'))^2] (1+h')/(1+2h') alpha_p n`, radial and applied on
+/// the body axis at `r_t`, so it has no roll moment (V9). Requires `R_c > R` (the caller checks).
+pub fn planing(inp: &PlaningInputs, speed: f64, section: &CavitySection) -> (Wrench, PlaningState) {
+    let d = section.offset;
+    let dn = d.norm();
+    let h = dn + inp.radius - section.radius;
+    if !(h > 0.0) || dn <= 0.0 {
+        return (
+            Wrench::zero(),
+            PlaningState {
+                immersion: h,
+                alpha_p: 0.0,
+                force: 0.0,
+            },
+        );
+    }
+    let n = -d / dn;
+    let hp = h / inp.radius;
+    let rp = (section.radius - inp.radius) / inp.radius;
+    let alpha_p = -n.dot(&section.tangent_aft) - section.dradius_dxi;
+    let ratio = rp / (hp + rp);
+    let mag = inp.coefficient
+        * inp.rho
+        * PI
+        * inp.radius
+        * inp.radius
+        * speed
+        * speed
+        * (1.0 - ratio * ratio)
+        * (1.0 + hp)
+        / (1.0 + 2.0 * hp);
+    let mut f = -mag * alpha_p * n;
+    let fmag = (mag * alpha_p).abs();
+    if inp.drag {
+        f.x -= fmag * alpha_p.abs();
+    }
+    (
+        Wrench::at(&inp.r_t, f),
+        PlaningState {
+            immersion: h,
+            alpha_p,
+            force: fmag,
+        },
+    )
+}
+
+/// Gravity `f_g = DCM_EB [0, 0, m g]` at the c.g. (hssv-model 2.7, VERIFIED): no moment. Buoyancy
+/// is zero (the body is in gas).
+pub fn gravity(mass: f64, g: f64, dcm_be: &Matrix3<f64>) -> Wrench {
+    Wrench {
+        force: dcm_be.transpose() * Vector3::new(0.0, 0.0, mass * g),
+        moment: Vector3::zeros(),
+    }
+}
+
+/// The cavitator inputs for the present deflections and sigma.
+pub fn cavitator_inputs(
+    p: &PlantParams,
+    d: &Derived,
+    delta_pitch: f64,
+    delta_yaw: f64,
+    sigma: f64,
+) -> CavitatorInputs {
+    CavitatorInputs {
+        model: p.cavitator_model,
+        rho: p.rho,
+        area: PI * p.cavitator_radius * p.cavitator_radius,
+        c_x: p.c_x0 * (1.0 + sigma),
+        r_c: d.r_c(),
+        delta_pitch,
+        delta_yaw,
+    }
+}

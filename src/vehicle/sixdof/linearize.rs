@@ -1,0 +1,342 @@
+//! Jacobian linearization `(A, B, C, D)` of the 6-DOF plant about the zero-incidence level trim
+//! (interfaces.md 4, normative; hssv-model 3 and V10, V13).
+//!
+//! - The cavity memory is frozen: the offset is `d = 0` at every station
+//!   ([`CavityMode::Frozen`]), so there is no planing and no delay in the linear model.
+//! - The actuator lags are left out: `B` is with respect to the *applied* deflections, and
+//!   `tau_act` is reported beside the matrices.
+//! - States: the 12 rigid-body states `u v w p q r x_n y_e z_d phi theta psi`; inputs: the plant
+//!   inputs of interfaces.md 3 (`delta_c_pitch delta_c_yaw delta_f1..4 thrust sigma`); outputs:
+//!   every plant output except `planing_force` and `transom_offset` (both identically zero with the
+//!   memory frozen, and not differentiable there, being magnitudes), see [`LINEAR_OUTPUTS`].
+//!
+//! Derivatives: central differences with one Richardson extrapolation,
+//! `D = (4 D(h/2) - D(h))/3` (error `O(h^4)`), with `h = 1e-4` times a per-variable scale
+//! ([`perturbation_scale`]). Verified accuracy (test `linearization_steps_agree`): the matrices
+//! agree with a plain central difference at `h = 1e-5 * scale` to better than 1e-7 relative to
+//! each matrix's largest entry.
+
+use super::PlantError;
+use super::cavity::{self, CavityMode};
+use super::params::PlantParams;
+use super::plant::{INPUT_NAMES, PlantInputs, PlantOutputs, Vehicle, rigid_rhs, transom_query};
+use super::rigid_body::RIGID_STATE_NAMES;
+use super::trim::trim;
+use nalgebra::DMatrix;
+use serde::Serialize;
+use serde::ser::{SerializeMap, Serializer};
+
+/// The outputs of the linear model, by plant FMU variable name (interfaces.md 3).
+pub const LINEAR_OUTPUTS: [&str; 27] = [
+    "u",
+    "v",
+    "w",
+    "p",
+    "q",
+    "r",
+    "x_n",
+    "y_e",
+    "z_d",
+    "phi",
+    "theta",
+    "psi",
+    "alpha",
+    "beta",
+    "V",
+    "V_dot",
+    "fin_immersion1",
+    "fin_immersion2",
+    "fin_immersion3",
+    "fin_immersion4",
+    "cavity_radius_transom",
+    "delta_c_pitch_act",
+    "delta_c_yaw_act",
+    "delta_f1_act",
+    "delta_f2_act",
+    "delta_f3_act",
+    "delta_f4_act",
+];
+
+/// Named values serialized as a JSON object in the given order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedValues(pub Vec<(String, f64)>);
+
+impl Serialize for NamedValues {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for (k, v) in &self.0 {
+            m.serialize_entry(k, v)?;
+        }
+        m.end()
+    }
+}
+
+impl NamedValues {
+    /// The value of `name`, if present.
+    pub fn get(&self, name: &str) -> Option<f64> {
+        self.0.iter().find(|(k, _)| k == name).map(|(_, v)| *v)
+    }
+}
+
+/// The trim block of the linearization JSON: `{"state": {..}, "input": {..}}`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrimPoint {
+    /// Trim state by state name.
+    pub state: NamedValues,
+    /// Trim inputs by input name.
+    pub input: NamedValues,
+}
+
+/// One linearization point; serializes to exactly the per-point JSON of interfaces.md 4, plus
+/// `tau_act` beside.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Linearization {
+    /// Speed [m/s].
+    #[serde(rename = "V")]
+    pub speed: f64,
+    /// Cavitation number [-].
+    pub sigma: f64,
+    /// Trim state and inputs.
+    pub trim: TrimPoint,
+    /// State names (columns of `A`, `C`).
+    pub states: Vec<String>,
+    /// Input names (columns of `B`, `D`).
+    pub inputs: Vec<String>,
+    /// Output names (rows of `C`, `D`).
+    pub outputs: Vec<String>,
+    /// `A = d x_dot / d x`, row-major.
+    #[serde(rename = "A")]
+    pub a: Vec<Vec<f64>>,
+    /// `B = d x_dot / d u`, row-major.
+    #[serde(rename = "B")]
+    pub b: Vec<Vec<f64>>,
+    /// `C = d y / d x`, row-major.
+    #[serde(rename = "C")]
+    pub c: Vec<Vec<f64>>,
+    /// `D = d y / d u`, row-major.
+    #[serde(rename = "D")]
+    pub d: Vec<Vec<f64>>,
+    /// Actuator time constant left out of the model [s].
+    pub tau_act: f64,
+}
+
+fn to_dmatrix(m: &[Vec<f64>]) -> DMatrix<f64> {
+    let rows = m.len();
+    let cols = m.first().map_or(0, |r| r.len());
+    DMatrix::from_fn(rows, cols, |i, j| m[i][j])
+}
+
+impl Linearization {
+    /// `A` as a matrix.
+    pub fn a_matrix(&self) -> DMatrix<f64> {
+        to_dmatrix(&self.a)
+    }
+    /// `B` as a matrix.
+    pub fn b_matrix(&self) -> DMatrix<f64> {
+        to_dmatrix(&self.b)
+    }
+    /// `C` as a matrix.
+    pub fn c_matrix(&self) -> DMatrix<f64> {
+        to_dmatrix(&self.c)
+    }
+    /// `D` as a matrix.
+    pub fn d_matrix(&self) -> DMatrix<f64> {
+        to_dmatrix(&self.d)
+    }
+    /// Index of a state by name.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.states.iter().position(|s| s == name)
+    }
+    /// Index of an input by name.
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|s| s == name)
+    }
+    /// Index of an output by name.
+    pub fn output_index(&self, name: &str) -> Option<usize> {
+        self.outputs.iter().position(|s| s == name)
+    }
+    /// The JSON text of interfaces.md 4.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a linearization always serializes")
+    }
+}
+
+/// Perturbation scale of each state and input (the finite-difference step is a fraction of it):
+/// velocities scale with the speed, rates and angles with 1 rad(/s), positions with 1 m,
+/// deflections with 1 rad, thrust with the trim thrust, sigma with sigma.
+pub fn perturbation_scale(speed: f64, inputs: &PlantInputs) -> ([f64; 12], [f64; 8]) {
+    let mut xs = [1.0; 12];
+    xs[0] = speed;
+    xs[1] = speed;
+    xs[2] = speed;
+    let mut us = [1.0; 8];
+    us[6] = inputs.thrust.abs().max(1.0);
+    us[7] = inputs.sigma.abs();
+    (xs, us)
+}
+
+/// Derivatives and outputs with the memory frozen: `(x_dot[12], y[27])`.
+fn frozen_eval(
+    v: &Vehicle,
+    x: &[f64; 12],
+    u: &[f64; 8],
+) -> Result<([f64; 12], [f64; 27]), PlantError> {
+    let inp = PlantInputs::from_array(u);
+    let q = transom_query(v, 0.0, x, 0.0, inp.sigma);
+    let section = cavity::section(v.params(), CavityMode::Frozen, &q)?;
+    let defl = inp.deflections();
+    let e = rigid_rhs(v, x, &defl, inp.thrust, inp.sigma, &section)?;
+    let named = PlantOutputs::from_evaluation(x, &defl, &e).named();
+    let mut y = [0.0; 27];
+    for (k, name) in LINEAR_OUTPUTS.iter().enumerate() {
+        y[k] = named
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, val)| *val)
+            .expect("every linear output is a plant output");
+    }
+    Ok((e.rigid_dot, y))
+}
+
+/// Central difference of `(x_dot, y)` along one direction, optionally with one Richardson step.
+fn column(
+    v: &Vehicle,
+    x: &[f64; 12],
+    u: &[f64; 8],
+    dir_state: Option<usize>,
+    dir_input: Option<usize>,
+    h: f64,
+    richardson: bool,
+) -> Result<([f64; 12], [f64; 27]), PlantError> {
+    let diff = |h: f64| -> Result<([f64; 12], [f64; 27]), PlantError> {
+        let (mut xp, mut xm, mut up, mut um) = (*x, *x, *u, *u);
+        if let Some(j) = dir_state {
+            xp[j] += h;
+            xm[j] -= h;
+        }
+        if let Some(j) = dir_input {
+            up[j] += h;
+            um[j] -= h;
+        }
+        let (fp, yp) = frozen_eval(v, &xp, &up)?;
+        let (fm, ym) = frozen_eval(v, &xm, &um)?;
+        let mut f = [0.0; 12];
+        let mut y = [0.0; 27];
+        for i in 0..12 {
+            f[i] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+        for i in 0..27 {
+            y[i] = (yp[i] - ym[i]) / (2.0 * h);
+        }
+        Ok((f, y))
+    };
+    let (f1, y1) = diff(h)?;
+    if !richardson {
+        return Ok((f1, y1));
+    }
+    let (f2, y2) = diff(0.5 * h)?;
+    let mut f = [0.0; 12];
+    let mut y = [0.0; 27];
+    for i in 0..12 {
+        f[i] = (4.0 * f2[i] - f1[i]) / 3.0;
+    }
+    for i in 0..27 {
+        y[i] = (4.0 * y2[i] - y1[i]) / 3.0;
+    }
+    Ok((f, y))
+}
+
+/// Relative finite-difference step of [`linearize`] (times [`perturbation_scale`]).
+pub const FD_STEP: f64 = 1e-4;
+
+/// Linearizes with a given relative step (exposed for the accuracy study).
+pub fn linearize_with_step(
+    params: &PlantParams,
+    speed: f64,
+    sigma: f64,
+    rel_step: f64,
+    richardson: bool,
+) -> Result<Linearization, PlantError> {
+    let tr = trim(params, speed, sigma)?;
+    let v = Vehicle::new(params.clone())?;
+    let x = tr.state;
+    let u = tr.inputs.to_array();
+    let (xs, us) = perturbation_scale(speed, &tr.inputs);
+    let mut a = vec![vec![0.0; 12]; 12];
+    let mut c = vec![vec![0.0; 12]; 27];
+    let mut b = vec![vec![0.0; 8]; 12];
+    let mut d = vec![vec![0.0; 8]; 27];
+    let col =
+        |ds: Option<usize>, di: Option<usize>, h: f64| column(&v, &x, &u, ds, di, h, richardson);
+    for j in 0..12 {
+        let (f, y) = col(Some(j), None, rel_step * xs[j])?;
+        for i in 0..12 {
+            a[i][j] = f[i];
+        }
+        for i in 0..27 {
+            c[i][j] = y[i];
+        }
+    }
+    for j in 0..8 {
+        let (f, y) = col(None, Some(j), rel_step * us[j])?;
+        for i in 0..12 {
+            b[i][j] = f[i];
+        }
+        for i in 0..27 {
+            d[i][j] = y[i];
+        }
+    }
+    let state = NamedValues(
+        RIGID_STATE_NAMES
+            .iter()
+            .zip(x)
+            .map(|(n, v)| (n.to_string(), v))
+            .collect(),
+    );
+    let input = NamedValues(
+        INPUT_NAMES
+            .iter()
+            .zip(u)
+            .map(|(n, v)| (n.to_string(), v))
+            .collect(),
+    );
+    Ok(Linearization {
+        speed,
+        sigma,
+        trim: TrimPoint { state, input },
+        states: RIGID_STATE_NAMES.iter().map(|s| s.to_string()).collect(),
+        inputs: INPUT_NAMES.iter().map(|s| s.to_string()).collect(),
+        outputs: LINEAR_OUTPUTS.iter().map(|s| s.to_string()).collect(),
+        a,
+        b,
+        c,
+        d,
+        tau_act: params.tau_act,
+    })
+}
+
+/// The linearization at the zero-incidence level trim at `(speed, sigma)` (interfaces.md 4).
+pub fn linearize(
+    params: &PlantParams,
+    speed: f64,
+    sigma: f64,
+) -> Result<Linearization, PlantError> {
+    linearize_with_step(params, speed, sigma, FD_STEP, true)
+}
+
+/// Linearizations at every `(V, sigma)` point, in the given order (the first failing point's error
+/// is returned, naming the point).
+pub fn linearize_grid(
+    params: &PlantParams,
+    points: &[(f64, f64)],
+) -> Result<Vec<Linearization>, PlantError> {
+    points
+        .iter()
+        .map(|&(speed, sigma)| {
+            linearize(params, speed, sigma).map_err(|e| PlantError {
+                quantity: e.quantity.clone(),
+                message: format!("at V = {speed}, sigma = {sigma}: {}", e.message),
+            })
+        })
+        .collect()
+}

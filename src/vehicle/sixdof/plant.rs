@@ -1,0 +1,649 @@
+//! The 6-DOF plant: rigid body, cavitator path length, actuator lags and the cavity history, its
+//! derivatives, fixed-step RK4 stepping and the outputs of interfaces.md 3.
+//!
+//! # Plant state
+//! `[f64; NX]` with `NX = 19`: the 12 rigid-body states of [`super::rigid_body`] (0..12), the
+//! cumulative cavitator path length `s` [m] (12, `s_dot = |v_c|`, used to age the cavity sections),
+//! and the six applied deflections `delta_c_pitch, delta_c_yaw, delta_f1..4` [rad] (13..19), each a
+//! first-order lag `delta_dot = (clamp(cmd, +-delta_max) - delta)/tau_act` (interfaces.md 3). The
+//! cavity [`History`] completes the state (hssv-model 2.6): it is cloned and serialized with it.
+
+use super::PlantError;
+use super::cavity::{self, CavityMode, CavitySection, StationQuery, dcm_body_to_earth};
+use super::forces::{self, BodyMotion, FinInputs, PlaningInputs, PlaningState};
+use super::params::{Derived, PlantParams};
+use super::rigid_body::{MassProperties, rigid_body_derivatives};
+use crate::integrate::{History, rk4_step, substeps};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Number of plant states (12 rigid + path length + 6 actuators).
+pub const NX: usize = 19;
+/// Index of the cavitator path length in the plant state.
+pub const IDX_PATH: usize = 12;
+/// Index of the first actuator state (`delta_c_pitch_act`) in the plant state.
+pub const IDX_ACT: usize = 13;
+
+/// Lowest forward speed `u` of the validity domain [m/s]. Below it the cavity model (built for
+/// high speed) is meaningless; the plant returns an error naming `u`.
+pub const MIN_FORWARD_SPEED: f64 = 1.0;
+
+/// Names of the plant inputs (interfaces.md 3), in the order of [`PlantInputs::to_array`].
+pub const INPUT_NAMES: [&str; 8] = [
+    "delta_c_pitch",
+    "delta_c_yaw",
+    "delta_f1",
+    "delta_f2",
+    "delta_f3",
+    "delta_f4",
+    "thrust",
+    "sigma",
+];
+
+/// Names of the applied deflections (outputs), in actuator-state order.
+pub const APPLIED_NAMES: [&str; 6] = [
+    "delta_c_pitch_act",
+    "delta_c_yaw_act",
+    "delta_f1_act",
+    "delta_f2_act",
+    "delta_f3_act",
+    "delta_f4_act",
+];
+
+/// The parameters together with the quantities derived from them (always consistent: only built
+/// by [`Vehicle::new`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vehicle {
+    params: PlantParams,
+    derived: Derived,
+}
+
+impl Vehicle {
+    /// Validates `params` and derives mass properties, positions and the fin calibration.
+    pub fn new(params: PlantParams) -> Result<Self, PlantError> {
+        let derived = params.derive()?;
+        Ok(Vehicle { params, derived })
+    }
+    /// The parameters.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+    /// The derived quantities.
+    pub fn derived(&self) -> &Derived {
+        &self.derived
+    }
+    /// Mass and principal inertias about the c.g.
+    pub fn mass_properties(&self) -> MassProperties {
+        let d = &self.derived;
+        MassProperties {
+            mass: d.mass,
+            inertia: [d.i_xx, d.i_cg, d.i_cg],
+        }
+    }
+}
+
+/// Inputs of the plant (interfaces.md 3): commanded deflections (rad, conventions of hssv-model
+/// 2.3-2.4), thrust along body x (N) and the cavitation number (-). Held constant over a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlantInputs {
+    /// Cavitator pitch deflection command [rad] (positive: cavitator force up).
+    pub delta_c_pitch: f64,
+    /// Cavitator yaw deflection command [rad] (positive: cavitator force toward -y).
+    pub delta_c_yaw: f64,
+    /// Fin deflection commands `delta_f1..4` [rad] (fin 1 starboard, 2 bottom, 3 port, 4 top).
+    pub delta_f: [f64; 4],
+    /// Thrust along body x [N].
+    pub thrust: f64,
+    /// Cavitation number [-].
+    pub sigma: f64,
+}
+
+impl PlantInputs {
+    /// The six deflections in actuator order (`delta_c_pitch, delta_c_yaw, delta_f1..4`).
+    pub fn deflections(&self) -> [f64; 6] {
+        let f = self.delta_f;
+        [self.delta_c_pitch, self.delta_c_yaw, f[0], f[1], f[2], f[3]]
+    }
+    /// All inputs in the order of [`INPUT_NAMES`].
+    pub fn to_array(&self) -> [f64; 8] {
+        let d = self.deflections();
+        [d[0], d[1], d[2], d[3], d[4], d[5], self.thrust, self.sigma]
+    }
+    /// Inverse of [`PlantInputs::to_array`].
+    pub fn from_array(a: &[f64; 8]) -> Self {
+        PlantInputs {
+            delta_c_pitch: a[0],
+            delta_c_yaw: a[1],
+            delta_f: [a[2], a[3], a[4], a[5]],
+            thrust: a[6],
+            sigma: a[7],
+        }
+    }
+}
+
+/// The plant evaluated at one instant: rigid-body derivatives and the force-model diagnostics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    /// Time derivative of the 12 rigid-body states.
+    pub rigid_dot: [f64; 12],
+    /// Planing at the transom.
+    pub planing: PlaningState,
+    /// Relative wetted span of fins 1..4 [-].
+    pub fin_immersion: [f64; 4],
+    /// Cavity section at the transom.
+    pub section: CavitySection,
+    /// Cavitator speed through the water `|v_c|` [m/s].
+    pub cavitator_speed: f64,
+}
+
+/// The station query for the transom section (`xi = L`) of rigid state `x`.
+pub fn transom_query(
+    v: &Vehicle,
+    t: f64,
+    x: &[f64; 12],
+    path_length: f64,
+    sigma: f64,
+) -> StationQuery {
+    let motion = motion_of(x);
+    let r_c = v.derived.r_c();
+    StationQuery {
+        t,
+        xi: v.params.length,
+        x_e: Vector3::new(x[6], x[7], x[8]),
+        dcm_be: dcm_body_to_earth(x[9], x[10], x[11]),
+        r_c,
+        v_c: motion.velocity_at(&r_c),
+        path_length,
+        sigma,
+    }
+}
+
+fn motion_of(x: &[f64; 12]) -> BodyMotion {
+    BodyMotion {
+        v_b: Vector3::new(x[0], x[1], x[2]),
+        omega: Vector3::new(x[3], x[4], x[5]),
+    }
+}
+
+/// Checks the rigid state against the validity domain (finite values, forward speed).
+pub fn check_state(x: &[f64; 12]) -> Result<(), PlantError> {
+    for (k, xi) in x.iter().enumerate() {
+        if !xi.is_finite() {
+            let name = super::rigid_body::RIGID_STATE_NAMES[k];
+            return Err(PlantError::new(
+                name,
+                format!("state {name} is not finite ({xi})"),
+            ));
+        }
+    }
+    if x[0] < MIN_FORWARD_SPEED {
+        return Err(PlantError::new(
+            "u",
+            format!(
+                "forward speed u = {} m/s is below the validity domain (u >= {MIN_FORWARD_SPEED} m/s)",
+                x[0]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The rigid-body right-hand side with every force subsystem, for a given cavity section at the
+/// transom. No heap allocation on success.
+///
+/// Assembly order (hssv-model 2.1 eqs. 5-6): thrust, cavitator, fins 1..4, planing, gravity; every
+/// wrench in body axes about the c.g. `defl` are the applied deflections in actuator order.
+/// Errors name the quantity: a state outside the domain, `sigma` when the cavity at the transom is
+/// no wider than the body (`R_c(L) <= R`: the transom is wetted in straight flight and the planing
+/// law has no meaning, hssv-model 1.4 validity), `theta` at the Euler singularity.
+pub fn rigid_rhs(
+    v: &Vehicle,
+    x: &[f64; 12],
+    defl: &[f64; 6],
+    thrust: f64,
+    sigma: f64,
+    section: &CavitySection,
+) -> Result<Evaluation, PlantError> {
+    let p = &v.params;
+    let d = &v.derived;
+    check_state(x)?;
+    if !(section.radius > p.radius) {
+        return Err(PlantError::new(
+            "sigma",
+            format!(
+                "the cavity no longer clears the transom: R_c(L) = {} m <= R = {} m (sigma = {sigma})",
+                section.radius, p.radius
+            ),
+        ));
+    }
+    let motion = motion_of(x);
+    let dcm_be = dcm_body_to_earth(x[9], x[10], x[11]);
+    let r_c = d.r_c();
+    let cavitator_speed = motion.velocity_at(&r_c).norm();
+
+    let w_thrust = forces::thrust(thrust);
+    let w_cav = forces::cavitator(
+        &forces::cavitator_inputs(p, d, defl[0], defl[1], sigma),
+        &motion,
+    );
+    let fin_in = FinInputs {
+        rho: p.rho,
+        radius: p.radius,
+        span: p.fin_span,
+        chord: p.fin_chord,
+        lift_slope: d.fin_lift_slope_cos_sweep,
+        drag_coefficient: p.fin_drag_coefficient,
+        r_t: d.r_t(),
+        deltas: [defl[2], defl[3], defl[4], defl[5]],
+    };
+    let (w_fins, fin_immersion) = forces::fins(&fin_in, &motion, section);
+    let pl_in = PlaningInputs {
+        rho: p.rho,
+        radius: p.radius,
+        coefficient: p.planing_coefficient,
+        r_t: d.r_t(),
+        drag: p.planing_drag,
+    };
+    let (w_pl, planing) = forces::planing(&pl_in, motion.v_b.norm(), section);
+    let w_g = forces::gravity(d.mass, p.g, &dcm_be);
+    let total = w_thrust + w_cav + w_fins + w_pl + w_g;
+    let rigid_dot = rigid_body_derivatives(&v.mass_properties(), x, &total)?;
+    Ok(Evaluation {
+        rigid_dot,
+        planing,
+        fin_immersion,
+        section: *section,
+        cavitator_speed,
+    })
+}
+
+/// Every output of the plant FMU (interfaces.md 3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PlantOutputs {
+    /// c.g. velocity, body axes [m/s].
+    pub u: f64,
+    /// c.g. velocity, body axes [m/s].
+    pub v: f64,
+    /// c.g. velocity, body axes [m/s].
+    pub w: f64,
+    /// Roll rate, body axes [rad/s].
+    pub p: f64,
+    /// Pitch rate, body axes [rad/s].
+    pub q: f64,
+    /// Yaw rate, body axes [rad/s].
+    pub r: f64,
+    /// c.g. North position, Earth axes [m].
+    pub x_n: f64,
+    /// c.g. East position, Earth axes [m].
+    pub y_e: f64,
+    /// c.g. depth (Down), Earth axes [m].
+    pub z_d: f64,
+    /// Roll angle (3-2-1) [rad].
+    pub phi: f64,
+    /// Pitch angle (3-2-1) [rad].
+    pub theta: f64,
+    /// Heading (3-2-1) [rad].
+    pub psi: f64,
+    /// Angle of attack `atan2(w, u)` at the c.g. [rad].
+    pub alpha: f64,
+    /// Sideslip `atan2(v, u)` at the c.g. [rad].
+    pub beta: f64,
+    /// Speed `|v_B|` of the c.g. [m/s].
+    pub speed: f64,
+    /// `dV/dt` from the state derivatives [m/s^2].
+    pub speed_dot: f64,
+    /// Magnitude of the planing force at the transom [N].
+    pub planing_force: f64,
+    /// Relative wetted span of fins 1..4 [-].
+    pub fin_immersion: [f64; 4],
+    /// Cavity section radius at the transom [m].
+    pub cavity_radius_transom: f64,
+    /// Offset `|d_t|` of the cavity-section centre from the body axis at the transom [m].
+    pub transom_offset: f64,
+    /// Applied deflections in actuator order [rad].
+    pub applied: [f64; 6],
+}
+
+/// Number of named outputs (see [`PlantOutputs::named`]).
+pub const N_OUTPUTS: usize = 29;
+
+impl PlantOutputs {
+    /// Builds the outputs from the rigid state, the applied deflections and an evaluation.
+    pub fn from_evaluation(x: &[f64; 12], applied: &[f64; 6], e: &Evaluation) -> Self {
+        let speed = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        let dv = &e.rigid_dot;
+        PlantOutputs {
+            u: x[0],
+            v: x[1],
+            w: x[2],
+            p: x[3],
+            q: x[4],
+            r: x[5],
+            x_n: x[6],
+            y_e: x[7],
+            z_d: x[8],
+            phi: x[9],
+            theta: x[10],
+            psi: x[11],
+            alpha: x[2].atan2(x[0]),
+            beta: x[1].atan2(x[0]),
+            speed,
+            speed_dot: (x[0] * dv[0] + x[1] * dv[1] + x[2] * dv[2]) / speed,
+            planing_force: e.planing.force,
+            fin_immersion: e.fin_immersion,
+            cavity_radius_transom: e.section.radius,
+            transom_offset: e.section.offset.norm(),
+            applied: *applied,
+        }
+    }
+
+    /// `(FMU variable name, value)` of every output (interfaces.md 3).
+    pub fn named(&self) -> [(&'static str, f64); N_OUTPUTS] {
+        let a = &self.applied;
+        let f = &self.fin_immersion;
+        [
+            ("u", self.u),
+            ("v", self.v),
+            ("w", self.w),
+            ("p", self.p),
+            ("q", self.q),
+            ("r", self.r),
+            ("x_n", self.x_n),
+            ("y_e", self.y_e),
+            ("z_d", self.z_d),
+            ("phi", self.phi),
+            ("theta", self.theta),
+            ("psi", self.psi),
+            ("alpha", self.alpha),
+            ("beta", self.beta),
+            ("V", self.speed),
+            ("V_dot", self.speed_dot),
+            ("planing_force", self.planing_force),
+            ("fin_immersion1", f[0]),
+            ("fin_immersion2", f[1]),
+            ("fin_immersion3", f[2]),
+            ("fin_immersion4", f[3]),
+            ("cavity_radius_transom", self.cavity_radius_transom),
+            ("transom_offset", self.transom_offset),
+            (APPLIED_NAMES[0], a[0]),
+            (APPLIED_NAMES[1], a[1]),
+            (APPLIED_NAMES[2], a[2]),
+            (APPLIED_NAMES[3], a[3]),
+            (APPLIED_NAMES[4], a[4]),
+            (APPLIED_NAMES[5], a[5]),
+        ]
+    }
+}
+
+/// The 6-DOF plant with its cavity memory (hssv-model 2). `Clone` + serde: the history buffer is
+/// part of the state, so a clone or a postcard round-trip continues bit for bit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plant {
+    vehicle: Vehicle,
+    t: f64,
+    t_start: f64,
+    x: [f64; NX],
+    history: History,
+    inputs: PlantInputs,
+}
+
+fn check_inputs(p: &PlantParams, u: &PlantInputs) -> Result<(), PlantError> {
+    for (name, val) in INPUT_NAMES.iter().zip(u.to_array()) {
+        if !val.is_finite() {
+            return Err(PlantError::new(
+                name,
+                format!("input {name} is not finite ({val})"),
+            ));
+        }
+    }
+    // The profile validates sigma (positive, cavity reaching the transom).
+    cavity::profile(p, p.length, u.sigma)?;
+    Ok(())
+}
+
+impl Plant {
+    /// A plant at time `t0` in rigid state `x0` (layout of [`super::rigid_body`]), with the
+    /// actuators at the (clamped) commands of `inputs` and the normative straight level past path
+    /// as cavity history (hssv-model 2.6 step 6).
+    pub fn new(
+        params: PlantParams,
+        t0: f64,
+        x0: &[f64; 12],
+        inputs: &PlantInputs,
+    ) -> Result<Self, PlantError> {
+        let vehicle = Vehicle::new(params)?;
+        check_state(x0)?;
+        check_inputs(&vehicle.params, inputs)?;
+        let mut x = [0.0; NX];
+        x[..12].copy_from_slice(x0);
+        let dm = vehicle.params.delta_max;
+        for (k, c) in inputs.deflections().iter().enumerate() {
+            x[IDX_ACT + k] = c.clamp(-dm, dm);
+        }
+        let q = transom_query(&vehicle, t0, x0, 0.0, inputs.sigma);
+        let p_c0 = q.x_e + q.dcm_be * q.r_c;
+        let speed0 = (x0[0] * x0[0] + x0[1] * x0[1] + x0[2] * x0[2]).sqrt();
+        let history = cavity::initial_history(
+            t0,
+            p_c0,
+            speed0,
+            x0[11],
+            inputs.sigma,
+            vehicle.params.history_span,
+        );
+        let plant = Plant {
+            vehicle,
+            t: t0,
+            t_start: t0,
+            x,
+            history,
+            inputs: *inputs,
+        };
+        // Fail now, not at the first step, if the initial point is outside the domain.
+        plant.evaluate(t0, &plant.x, inputs)?;
+        Ok(plant)
+    }
+
+    /// A plant at the zero-incidence level trim at `(speed, sigma)` ([`super::trim()`]), with the
+    /// trim inputs.
+    pub fn trimmed(
+        params: PlantParams,
+        t0: f64,
+        speed: f64,
+        sigma: f64,
+    ) -> Result<Self, PlantError> {
+        let tr = super::trim::trim(&params, speed, sigma)?;
+        Plant::new(params, t0, &tr.state, &tr.inputs)
+    }
+
+    /// Present time [s].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+    /// Present plant state (layout in the module documentation).
+    pub fn state(&self) -> &[f64; NX] {
+        &self.x
+    }
+    /// The rigid-body part of the state.
+    pub fn rigid_state(&self) -> [f64; 12] {
+        let mut r = [0.0; 12];
+        r.copy_from_slice(&self.x[..12]);
+        r
+    }
+    /// The vehicle (parameters and derived quantities).
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+    /// The cavity history (part of the state).
+    pub fn history(&self) -> &History {
+        &self.history
+    }
+    /// The inputs of the last step (or of construction).
+    pub fn inputs(&self) -> &PlantInputs {
+        &self.inputs
+    }
+
+    fn mode(&self) -> CavityMode<'_> {
+        if self.vehicle.params.memory_effect {
+            let horizon = self.history.newest_time() - self.vehicle.params.history_span;
+            CavityMode::Memory {
+                history: &self.history,
+                oldest_valid: if horizon < self.t_start {
+                    f64::NEG_INFINITY
+                } else {
+                    horizon
+                },
+            }
+        } else {
+            CavityMode::Tube
+        }
+    }
+
+    /// Evaluates the plant at `(t, x)` with the present history: derivatives and diagnostics.
+    /// `t` must not be earlier than the newest history sample minus the delay (RK4 stages are).
+    pub fn evaluate(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+    ) -> Result<(Evaluation, [f64; NX]), PlantError> {
+        let mut xr = [0.0; 12];
+        xr.copy_from_slice(&x[..12]);
+        let mut defl = [0.0; 6];
+        defl.copy_from_slice(&x[IDX_ACT..IDX_ACT + 6]);
+        let q = transom_query(&self.vehicle, t, &xr, x[IDX_PATH], inputs.sigma);
+        let section = cavity::section(&self.vehicle.params, self.mode(), &q)?;
+        let e = rigid_rhs(
+            &self.vehicle,
+            &xr,
+            &defl,
+            inputs.thrust,
+            inputs.sigma,
+            &section,
+        )?;
+        let mut dx = [0.0; NX];
+        dx[..12].copy_from_slice(&e.rigid_dot);
+        dx[IDX_PATH] = e.cavitator_speed;
+        let p = &self.vehicle.params;
+        for (k, c) in inputs.deflections().iter().enumerate() {
+            dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
+        }
+        Ok((e, dx))
+    }
+
+    /// The time derivative of the plant state at `(t, x)` under `inputs` (history as it stands).
+    pub fn derivatives(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+    ) -> Result<[f64; NX], PlantError> {
+        self.evaluate(t, x, inputs).map(|(_, dx)| dx)
+    }
+
+    /// Advances from `t` (which must be the present time) by `h` with fixed RK4 steps of at most
+    /// `internal_step`, inputs held constant, pushing a history sample after every internal step.
+    ///
+    /// On error (validity domain left, cavity not clearing the transom, bad input) the plant stays
+    /// at the last successful internal step ([`Plant::time`] says where) and the error names the
+    /// quantity. The state never holds NaN.
+    pub fn step(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &PlantInputs,
+        internal_step: f64,
+    ) -> Result<(), PlantError> {
+        if (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
+            return Err(PlantError::new(
+                "time",
+                format!("step starts at t = {t} but the plant is at t = {}", self.t),
+            ));
+        }
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(PlantError::new(
+                "step",
+                format!("step size must be finite and >= 0, got {h}"),
+            ));
+        }
+        let tau = self.vehicle.params.tau_act;
+        if !(internal_step.is_finite() && internal_step > 0.0 && internal_step <= tau) {
+            return Err(PlantError::new(
+                "internal_step",
+                format!(
+                    "internal_step must be in (0, tau_act = {tau}] s for a stable actuator lag, got {internal_step}"
+                ),
+            ));
+        }
+        check_inputs(&self.vehicle.params, inputs)?;
+        self.inputs = *inputs;
+        let t_end = self.t + h;
+        for (ti, hi) in substeps(self.t, t_end, internal_step) {
+            let mut failure: Option<PlantError> = None;
+            let x_new = {
+                let mut f = |tt: f64, xx: &[f64; NX]| match self.derivatives(tt, xx, inputs) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        [0.0; NX]
+                    }
+                };
+                rk4_step(&mut f, ti, &self.x, hi)
+            };
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            if let Some(k) = x_new.iter().position(|v| !v.is_finite()) {
+                let name = if k < 12 {
+                    super::rigid_body::RIGID_STATE_NAMES[k]
+                } else if k == IDX_PATH {
+                    "path_length"
+                } else {
+                    APPLIED_NAMES[k - IDX_ACT]
+                };
+                return Err(PlantError::new(
+                    name,
+                    format!("state {name} became non-finite"),
+                ));
+            }
+            let t_new = ti + hi;
+            let (_, dx) = self.evaluate(t_new, &x_new, inputs)?;
+            self.push_history(t_new, &x_new, &dx, inputs.sigma);
+            self.x = x_new;
+            self.t = t_new;
+        }
+        self.t = t_end;
+        Ok(())
+    }
+
+    /// Logs the cavitator position, velocity (with acceleration), path length and sigma.
+    fn push_history(&mut self, t: f64, x: &[f64; NX], dx: &[f64; NX], sigma: f64) {
+        let dcm = dcm_body_to_earth(x[9], x[10], x[11]);
+        let r_c = self.vehicle.derived.r_c();
+        let v = Vector3::new(x[0], x[1], x[2]);
+        let om = Vector3::new(x[3], x[4], x[5]);
+        let vd = Vector3::new(dx[0], dx[1], dx[2]);
+        let omd = Vector3::new(dx[3], dx[4], dx[5]);
+        let p_c = Vector3::new(x[6], x[7], x[8]) + dcm * r_c;
+        let v_c_body = v + om.cross(&r_c);
+        let pd = dcm * v_c_body;
+        // Inertial acceleration of the cavitator point, body axes, then Earth axes.
+        let a_body = vd + om.cross(&v) + omd.cross(&r_c) + om.cross(&om.cross(&r_c));
+        let pdd = dcm * a_body;
+        let vals = [p_c.x, p_c.y, p_c.z, pd.x, pd.y, pd.z, x[IDX_PATH], sigma];
+        let ders = [pd.x, pd.y, pd.z, pdd.x, pdd.y, pdd.z, dx[IDX_PATH], 0.0];
+        self.history.push(t, &vals, &ders);
+    }
+
+    /// Every output of interfaces.md 3 at the present state and the last inputs.
+    pub fn outputs(&self) -> Result<PlantOutputs, PlantError> {
+        let (e, _) = self.evaluate(self.t, &self.x, &self.inputs)?;
+        let mut applied = [0.0; 6];
+        applied.copy_from_slice(&self.x[IDX_ACT..IDX_ACT + 6]);
+        Ok(PlantOutputs::from_evaluation(
+            &self.rigid_state(),
+            &applied,
+            &e,
+        ))
+    }
+}

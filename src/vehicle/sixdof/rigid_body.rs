@@ -1,0 +1,80 @@
+//! The 12-state rigid body at the c.g. (hssv-model 2.1, seed eqs. 1-4, VERIFIED).
+//!
+//! State layout (indices of `[f64; 12]`): `u v w` (0..3, c.g. velocity, body axes, m/s), `p q r`
+//! (3..6, body rates, rad/s), `x_n y_e z_d` (6..9, c.g. position, Earth axes North-East-Down, m),
+//! `phi theta psi` (9..12, 3-2-1 Euler angles, rad).
+//!
+//! Equations: `f_B = m (v_dot + omega x v)`, `m_B = I omega_dot + omega x (I omega)` (body axes,
+//! about the c.g., `I = diag(I_xx, I_cg, I_cg)` by axial symmetry); `x_E_dot = DCM_BE v_B`;
+//! `phi_dot = p + (q sin phi + r cos phi) tan theta`, `theta_dot = q cos phi - r sin phi`,
+//! `psi_dot = (q sin phi + r cos phi)/cos theta`.
+//!
+//! **Singularity.** The 3-2-1 kinematics are singular at `theta = +-90 deg` (`cos theta = 0`).
+//! [`rigid_body_derivatives`] returns an error naming `theta` when `|cos theta| <`
+//! [`COS_THETA_MIN`] (about 89.94 deg), instead of producing huge or infinite rates. A
+//! supercavitating vehicle never flies there (the cavity model is invalid long before).
+
+use super::PlantError;
+use super::cavity::dcm_body_to_earth;
+use super::forces::Wrench;
+use nalgebra::Vector3;
+
+/// Guard of the Euler singularity: `|cos theta|` below this is an error (theta within about 0.06 deg
+/// of +-90 deg).
+pub const COS_THETA_MIN: f64 = 1e-3;
+
+/// Names of the 12 rigid-body states, as the plant FMU names them (interfaces.md 3).
+pub const RIGID_STATE_NAMES: [&str; 12] = [
+    "u", "v", "w", "p", "q", "r", "x_n", "y_e", "z_d", "phi", "theta", "psi",
+];
+
+/// Mass properties of the rigid body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Mass [kg].
+    pub mass: f64,
+    /// Principal moments of inertia about the c.g. `[I_xx, I_yy, I_zz]`, body axes [kg m^2].
+    pub inertia: [f64; 3],
+}
+
+/// The time derivative of the 12 rigid-body states under the wrench `w` (body axes, about the
+/// c.g.). Errors name `theta` at the Euler singularity.
+pub fn rigid_body_derivatives(
+    mp: &MassProperties,
+    x: &[f64; 12],
+    w: &Wrench,
+) -> Result<[f64; 12], PlantError> {
+    let v = Vector3::new(x[0], x[1], x[2]);
+    let om = Vector3::new(x[3], x[4], x[5]);
+    let (phi, theta, psi) = (x[9], x[10], x[11]);
+    let (st, ct) = theta.sin_cos();
+    if ct.abs() < COS_THETA_MIN {
+        return Err(PlantError::new(
+            "theta",
+            format!(
+                "pitch angle theta = {theta} rad is at the 3-2-1 Euler singularity (|cos theta| < {COS_THETA_MIN})"
+            ),
+        ));
+    }
+    let i = Vector3::from(mp.inertia);
+    let h = i.component_mul(&om);
+    let v_dot = w.force / mp.mass - om.cross(&v);
+    let om_dot = (w.moment - om.cross(&h)).component_div(&i);
+    let pos_dot = dcm_body_to_earth(phi, theta, psi) * v;
+    let (sf, cf) = phi.sin_cos();
+    let qs_rc = x[4] * sf + x[5] * cf;
+    Ok([
+        v_dot.x,
+        v_dot.y,
+        v_dot.z,
+        om_dot.x,
+        om_dot.y,
+        om_dot.z,
+        pos_dot.x,
+        pos_dot.y,
+        pos_dot.z,
+        x[3] + qs_rc * st / ct,
+        x[4] * cf - x[5] * sf,
+        qs_rc / ct,
+    ])
+}
