@@ -9,10 +9,10 @@
 //!
 //! | index | channel | derivative pushed with it |
 //! |---|---|---|
-//! | 0..3 | `p_c`, cavitator position, Earth axes (N, E, D) [m] | `p_c_dot` |
-//! | 3..6 | `p_c_dot`, cavitator inertial velocity, Earth axes [m/s] | cavitator acceleration |
-//! | 6 | `s`, cumulative cavitator path length [m] | `|p_c_dot|` |
-//! | 7 | `sigma`, cavitation number at formation [-] | 0 |
+//! | 0..3 | `p_c`, cavitator position, Earth axes (N, E, D) \[m\] | `p_c_dot` |
+//! | 3..6 | `p_c_dot`, cavitator inertial velocity, Earth axes \[m/s\] | cavitator acceleration |
+//! | 6 | `s`, cumulative cavitator path length \[m\] | `|p_c_dot|` |
+//! | 7 | `sigma`, cavitation number at formation \[-\] | 0 |
 //!
 //! The section a distance `xi` aft of the cavitator was formed at the time `t_f` at which the
 //! cavitator was a path length `xi` behind its present position: `s(t) - s(t_f) = xi` (at
@@ -65,7 +65,7 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     let k1 = 1.0 - x / l_c;
     let k1a = k1.abs();
     let arg = 1.0 - a * k1a.powf(40.0 / 17.0);
-    if !(arg > 0.0) {
+    if arg.is_nan() || arg <= 0.0 {
         return Err(PlantError::new(
             "sigma",
             format!(
@@ -83,13 +83,13 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
 /// The cavity cross-section at a body station, as the force models see it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CavitySection {
-    /// Section radius `R_c(xi)` [m].
+    /// Section radius `R_c(xi)` \[m\].
     pub radius: f64,
-    /// Profile slope `dR_c/dxi` at the station [-] (negative aft of the maximum radius).
+    /// Profile slope `dR_c/dxi` at the station \[-\] (negative aft of the maximum radius).
     pub dradius_dxi: f64,
-    /// Offset `d` from the body axis to the section centre, body axes (x component 0) [m].
+    /// Offset `d` from the body axis to the section centre, body axes (x component 0) \[m\].
     pub offset: Vector3<f64>,
-    /// Aft-pointing unit tangent of the cavity centreline at the section, body axes [-].
+    /// Aft-pointing unit tangent of the cavity centreline at the section, body axes \[-\].
     pub tangent_aft: Vector3<f64>,
 }
 
@@ -131,21 +131,21 @@ pub fn dcm_body_to_earth(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 /// What the cavity lookup needs of the vehicle at the present instant.
 #[derive(Debug, Clone, Copy)]
 pub struct StationQuery {
-    /// Present time [s].
+    /// Present time \[s\].
     pub t: f64,
-    /// Distance aft of the cavitator [m].
+    /// Distance aft of the cavitator \[m\].
     pub xi: f64,
-    /// c.g. position, Earth axes [m].
+    /// c.g. position, Earth axes \[m\].
     pub x_e: Vector3<f64>,
     /// Body-to-Earth DCM.
     pub dcm_be: Matrix3<f64>,
-    /// Cavitator position from the c.g., body axes [m].
+    /// Cavitator position from the c.g., body axes \[m\].
     pub r_c: Vector3<f64>,
-    /// Cavitator velocity relative to the water, body axes [m/s].
+    /// Cavitator velocity relative to the water, body axes \[m/s\].
     pub v_c: Vector3<f64>,
-    /// Present cumulative cavitator path length [m].
+    /// Present cumulative cavitator path length \[m\].
     pub path_length: f64,
-    /// Present cavitation number [-].
+    /// Present cavitation number \[-\].
     pub sigma: f64,
 }
 
@@ -168,7 +168,7 @@ pub fn section(
         CavityMode::Tube => {
             let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
             let vc = q.v_c.norm();
-            if !(vc > 0.0) {
+            if vc.is_nan() || vc <= 0.0 {
                 return Err(PlantError::new(
                     "V",
                     "cavitator speed is zero: no cavity direction",
@@ -201,7 +201,7 @@ fn memory_section(
     let mut ch = [0.0; HIST_WIDTH];
     let target = q.path_length - q.xi;
     let speed_now = q.v_c.norm();
-    if !(speed_now > 1e-6) {
+    if speed_now.is_nan() || speed_now <= 1e-6 {
         return Err(PlantError::new(
             "V",
             "cavitator speed is zero: the cavity memory cannot be aged",
@@ -259,7 +259,7 @@ fn memory_section(
     }
     let vel = Vector3::new(ch[3], ch[4], ch[5]);
     let vn = vel.norm();
-    if !(vn > 0.0) {
+    if vn.is_nan() || vn <= 0.0 {
         return Err(PlantError::new(
             "V",
             "cavity memory: the stored cavitator velocity is zero",

@@ -14,9 +14,9 @@ use std::f64::consts::PI;
 /// A force and a moment, body axes, about the c.g.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Wrench {
-    /// Force, body axes [N].
+    /// Force, body axes \[N\].
     pub force: Vector3<f64>,
-    /// Moment about the c.g., body axes [N m].
+    /// Moment about the c.g., body axes \[N m\].
     pub moment: Vector3<f64>,
 }
 
@@ -51,14 +51,14 @@ impl std::ops::Add for Wrench {
 /// Rigid-body motion relative to the (still) water, body axes at the c.g.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyMotion {
-    /// Velocity of the c.g. `[u, v, w]`, body axes [m/s].
+    /// Velocity of the c.g. `[u, v, w]`, body axes \[m/s\].
     pub v_b: Vector3<f64>,
-    /// Angular velocity `[p, q, r]`, body axes [rad/s].
+    /// Angular velocity `[p, q, r]`, body axes \[rad/s\].
     pub omega: Vector3<f64>,
 }
 
 impl BodyMotion {
-    /// Velocity of the body point at `r` (from the c.g., body axes), body axes [m/s].
+    /// Velocity of the body point at `r` (from the c.g., body axes), body axes \[m/s\].
     pub fn velocity_at(&self, r: &Vector3<f64>) -> Vector3<f64> {
         self.v_b + self.omega.cross(r)
     }
@@ -77,17 +77,17 @@ pub fn thrust(t: f64) -> Wrench {
 pub struct CavitatorInputs {
     /// Force model.
     pub model: CavitatorModel,
-    /// Water density [kg/m^3].
+    /// Water density \[kg/m^3\].
     pub rho: f64,
-    /// Disk area `pi R_n^2` [m^2].
+    /// Disk area `pi R_n^2` \[m^2\].
     pub area: f64,
-    /// Drag coefficient `C_x = C_x0 (1 + sigma)` at the present sigma [-].
+    /// Drag coefficient `C_x = C_x0 (1 + sigma)` at the present sigma \[-\].
     pub c_x: f64,
-    /// Cavitator position from the c.g., body axes [m].
+    /// Cavitator position from the c.g., body axes \[m\].
     pub r_c: Vector3<f64>,
-    /// Pitch deflection `delta_c,p` [rad] (positive: force up, along -z).
+    /// Pitch deflection `delta_c,p` \[rad\] (positive: force up, along -z).
     pub delta_pitch: f64,
-    /// Yaw deflection `delta_c,y` [rad] (positive: force along -y).
+    /// Yaw deflection `delta_c,y` \[rad\] (positive: force along -y).
     pub delta_yaw: f64,
 }
 
@@ -165,21 +165,21 @@ pub fn wetted_span(
 /// Inputs of the fin forces (hssv-model 2.4).
 #[derive(Debug, Clone, Copy)]
 pub struct FinInputs {
-    /// Water density [kg/m^3].
+    /// Water density \[kg/m^3\].
     pub rho: f64,
-    /// Body radius `R` (fin root) [m].
+    /// Body radius `R` (fin root) \[m\].
     pub radius: f64,
-    /// Fin span `s` [m].
+    /// Fin span `s` \[m\].
     pub span: f64,
-    /// Fin chord `c` [m].
+    /// Fin chord `c` \[m\].
     pub chord: f64,
-    /// Calibrated `C_La,f cos(Lambda)` [1/rad].
+    /// Calibrated `C_La,f cos(Lambda)` \[1/rad\].
     pub lift_slope: f64,
-    /// Profile drag coefficient `C_D0,f` [-].
+    /// Profile drag coefficient `C_D0,f` \[-\].
     pub drag_coefficient: f64,
-    /// Transom centre from the c.g., body axes [m].
+    /// Transom centre from the c.g., body axes \[m\].
     pub r_t: Vector3<f64>,
-    /// Applied deflections `delta_f^1..4` [rad].
+    /// Applied deflections `delta_f^1..4` \[rad\].
     pub deltas: [f64; 4],
 }
 
@@ -219,13 +219,13 @@ pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (W
 /// Inputs of the planing force (hssv-model 2.5).
 #[derive(Debug, Clone, Copy)]
 pub struct PlaningInputs {
-    /// Water density [kg/m^3].
+    /// Water density \[kg/m^3\].
     pub rho: f64,
-    /// Body radius `R` [m].
+    /// Body radius `R` \[m\].
     pub radius: f64,
-    /// Leading coefficient (1 by default) [-].
+    /// Leading coefficient (1 by default) \[-\].
     pub coefficient: f64,
-    /// Transom centre from the c.g., body axes [m].
+    /// Transom centre from the c.g., body axes \[m\].
     pub r_t: Vector3<f64>,
     /// Planing drag along -x on (default off).
     pub drag: bool,
@@ -234,11 +234,11 @@ pub struct PlaningInputs {
 /// Result of the planing computation, besides the wrench.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaningState {
-    /// Immersion `h = |d_t| + R - R_c` [m] (planing iff > 0).
+    /// Immersion `h = |d_t| + R - R_c` \[m\] (planing iff > 0).
     pub immersion: f64,
-    /// Planing angle `alpha_p` [rad] (positive = penetrating); 0 without planing.
+    /// Planing angle `alpha_p` \[rad\] (positive = penetrating); 0 without planing.
     pub alpha_p: f64,
-    /// Magnitude of the radial planing force [N].
+    /// Magnitude of the radial planing force \[N\].
     pub force: f64,
 }
 
@@ -251,7 +251,7 @@ pub fn planing(inp: &PlaningInputs, speed: f64, section: &CavitySection) -> (Wre
     let d = section.offset;
     let dn = d.norm();
     let h = dn + inp.radius - section.radius;
-    if !(h > 0.0) || dn <= 0.0 {
+    if h.is_nan() || h <= 0.0 || dn <= 0.0 {
         return (
             Wrench::zero(),
             PlaningState {

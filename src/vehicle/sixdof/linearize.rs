@@ -91,10 +91,10 @@ pub struct TrimPoint {
 /// `tau_act` beside.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Linearization {
-    /// Speed [m/s].
+    /// Speed \[m/s\].
     #[serde(rename = "V")]
     pub speed: f64,
-    /// Cavitation number [-].
+    /// Cavitation number \[-\].
     pub sigma: f64,
     /// Trim state and inputs.
     pub trim: TrimPoint,
@@ -116,7 +116,7 @@ pub struct Linearization {
     /// `D = d y / d u`, row-major.
     #[serde(rename = "D")]
     pub d: Vec<Vec<f64>>,
-    /// Actuator time constant left out of the model [s].
+    /// Actuator time constant left out of the model \[s\].
     pub tau_act: f64,
 }
 

@@ -7,8 +7,8 @@
 //! - [`cavity`]: the Logvinovich profile and the cavity section with memory (hssv-model 2.6).
 //! - [`plant`]: the plant (rigid body + path length + actuator lags + cavity history), its
 //!   derivatives, RK4 stepping and outputs (interfaces.md 3).
-//! - [`trim`]: the zero-incidence level trim (interfaces.md 4).
-//! - [`linearize`]: the Jacobian linearization about the trim with memory frozen, and its JSON.
+//! - [`mod@trim`]: the zero-incidence level trim (interfaces.md 4).
+//! - [`mod@linearize`]: the Jacobian linearization about the trim with memory frozen, and its JSON.
 //!
 //! Frames: body axes x forward, y starboard, z down, origin at the c.g.; Earth axes North, East,
 //! Down. SI units, radians.

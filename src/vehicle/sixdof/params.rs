@@ -35,39 +35,39 @@ pub enum CavitatorModel {
 /// collapses onto the longitudinal benchmark in the pitch plane (V13).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantParams {
-    /// Water density `rho` [kg/m^3]. Default 1000: a project decision (hssv-model 1.2; the benchmark
+    /// Water density `rho` \[kg/m^3\]. Default 1000: a project decision (hssv-model 1.2; the benchmark
     /// is normalised and does not fix it).
     pub rho: f64,
-    /// Gravity `g` [m/s^2]. Default 9.81, RECONSTRUCTED (benchmark table).
+    /// Gravity `g` \[m/s^2\]. Default 9.81, RECONSTRUCTED (benchmark table).
     pub g: f64,
-    /// Body length `L`, cavitator to transom [m]. Default 1.8, RECONSTRUCTED (benchmark).
+    /// Body length `L`, cavitator to transom \[m\]. Default 1.8, RECONSTRUCTED (benchmark).
     pub length: f64,
-    /// Body (cylinder) radius `R` [m]. Default 0.0508, RECONSTRUCTED (benchmark).
+    /// Body (cylinder) radius `R` \[m\]. Default 0.0508, RECONSTRUCTED (benchmark).
     pub radius: f64,
-    /// Cavitator (disk) radius `R_n` [m]. Default 0.0191, RECONSTRUCTED (benchmark).
+    /// Cavitator (disk) radius `R_n` \[m\]. Default 0.0191, RECONSTRUCTED (benchmark).
     pub cavitator_radius: f64,
-    /// Fin span `s`, radial, from the body surface [m]. Default `2 R` = 0.1016: NOT RECOVERED,
+    /// Fin span `s`, radial, from the body surface \[m\]. Default `2 R` = 0.1016: NOT RECOVERED,
     /// **arbitrary** substitute (hssv-model 2.2).
     pub fin_span: f64,
-    /// Fin chord `c` [m]. Default `R` = 0.0508: NOT RECOVERED, **arbitrary** substitute (hssv-model
+    /// Fin chord `c` \[m\]. Default `R` = 0.0508: NOT RECOVERED, **arbitrary** substitute (hssv-model
     /// 2.2). It enters only through the wetted area `c s_w` and is absorbed by the lift-slope
     /// calibration at the reference point.
     pub fin_chord: f64,
-    /// Density ratio `m_bar = rho_m / rho` [-]. Default 2, RECONSTRUCTED (benchmark).
+    /// Density ratio `m_bar = rho_m / rho` \[-\]. Default 2, RECONSTRUCTED (benchmark).
     pub density_ratio: f64,
     /// Cavity profile variant (hssv-model 1.4). Default [`CavityVariant::Variant1`], RECONSTRUCTED.
     pub cavity_variant: CavityVariant,
-    /// Cavitation number at which the fin lift slope is calibrated [-]. Default 0.03 (the benchmark's
+    /// Cavitation number at which the fin lift slope is calibrated \[-\]. Default 0.03 (the benchmark's
     /// sigma, RECONSTRUCTED). The sigma *input* never changes the calibration (interfaces.md 3).
     pub calibration_sigma: f64,
-    /// Multiplier on the geometric mass [-]. Default 1 (mass from the cone+cylinder geometry).
+    /// Multiplier on the geometric mass \[-\]. Default 1 (mass from the cone+cylinder geometry).
     pub mass_scale: f64,
-    /// Multiplier on the geometric moments of inertia [-]. Default 1.
+    /// Multiplier on the geometric moments of inertia \[-\]. Default 1.
     pub inertia_scale: f64,
-    /// Disk drag coefficient at sigma = 0, `C_x0` [-]. Default 0.82, RECONSTRUCTED for the benchmark
+    /// Disk drag coefficient at sigma = 0, `C_x0` \[-\]. Default 0.82, RECONSTRUCTED for the benchmark
     /// (the value is VERIFIED as a constant in third-party code, hssv-model 1.2).
     pub c_x0: f64,
-    /// Fin effectiveness `n` (fin lift / cavitator lift coefficient) [-]. Default 0.5,
+    /// Fin effectiveness `n` (fin lift / cavitator lift coefficient) \[-\]. Default 0.5,
     /// RECONSTRUCTED (benchmark). The fin lift slope is calibrated from it (hssv-model 2.4).
     pub fin_effectiveness: f64,
     /// Cavitator force model (hssv-model 2.3). Default [`CavitatorModel::BenchmarkLift`].
@@ -76,11 +76,11 @@ pub struct PlantParams {
     /// is VERIFIED, the implementation RECONSTRUCTED) or off (a straight tube along `-v_c` from the
     /// cavitator). Default true.
     pub memory_effect: bool,
-    /// Fin sweepback angle `Lambda` [rad]. Default 0, NOT RECOVERED. The normative calibration fixes
+    /// Fin sweepback angle `Lambda` \[rad\]. Default 0, NOT RECOVERED. The normative calibration fixes
     /// the product `C_La,f cos(Lambda)`, so under that calibration the sweep changes only the
     /// reported `C_La,f`, not the forces (hssv-model 2.4: "the calibration absorbs cos Lambda").
     pub fin_sweep: f64,
-    /// Fin profile drag coefficient `C_D0,f` [-]. Default 0 (hssv-model 2.4: non-zero breaks the
+    /// Fin profile drag coefficient `C_D0,f` \[-\]. Default 0 (hssv-model 2.4: non-zero breaks the
     /// benchmark collapse), NOT RECOVERED.
     pub fin_drag_coefficient: f64,
     /// Optional planing drag `|f_p| |alpha_p|` along `-x` at the transom (hssv-model 2.5).
@@ -89,16 +89,16 @@ pub struct PlantParams {
     /// Optional buoyant rise of the cavity sections, `-g tau^2/2` along Earth z (hssv-model 1.6,
     /// 2.6 step 3). Default false, RECONSTRUCTED.
     pub buoyant_drift: bool,
-    /// Leading coefficient of the planing force, multiplying `rho pi R^2 |v|^2` [-]. Default 1,
+    /// Leading coefficient of the planing force, multiplying `rho pi R^2 |v|^2` \[-\]. Default 1,
     /// RECONSTRUCTED (hssv-model 1.5 asks that it be configurable: third-party code omits pi or
     /// uses 1/2).
     pub planing_coefficient: f64,
-    /// Actuator time constant `tau_act` [s] of every deflection (first-order lag). Default 0.01,
+    /// Actuator time constant `tau_act` \[s\] of every deflection (first-order lag). Default 0.01,
     /// interfaces.md 3 (a design choice, NOT RECOVERED for the vehicle).
     pub tau_act: f64,
-    /// Actuator position limit `delta_max` [rad], symmetric. Default 0.35, interfaces.md 3.
+    /// Actuator position limit `delta_max` \[rad\], symmetric. Default 0.35, interfaces.md 3.
     pub delta_max: f64,
-    /// Length of cavitator path kept in the history buffer [s]. Default 0.1 s, four times the
+    /// Length of cavitator path kept in the history buffer \[s\]. Default 0.1 s, four times the
     /// delay `L/V` at 75 m/s (memory for speeds down to 18 m/s). A project choice.
     pub history_span: f64,
 }
@@ -138,37 +138,37 @@ impl Default for PlantParams {
 /// Quantities derived from [`PlantParams`] (all COMPUTED from the geometry, hssv-model 1.2, 2.2, 2.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Derived {
-    /// Mass `m` [kg]: `(7/9) m_bar rho pi R^2 L`, times `mass_scale` (22.700 kg by default, V3).
+    /// Mass `m` \[kg\]: `(7/9) m_bar rho pi R^2 L`, times `mass_scale` (22.700 kg by default, V3).
     pub mass: f64,
-    /// Centre of gravity aft of the cavitator, `x_g = (17/28) L` [m] (1.0929 m, V3).
+    /// Centre of gravity aft of the cavitator, `x_g = (17/28) L` \[m\] (1.0929 m, V3).
     pub x_g: f64,
-    /// Roll inertia about the c.g. `I_xx = (11/30) m_bar rho pi R^4 L`, times `inertia_scale` [kg m^2].
+    /// Roll inertia about the c.g. `I_xx = (11/30) m_bar rho pi R^4 L`, times `inertia_scale` \[kg m^2\].
     pub i_xx: f64,
-    /// Pitch = yaw inertia about the c.g. `I_cg = I_nose - m x_g^2`, times `inertia_scale` [kg m^2]
+    /// Pitch = yaw inertia about the c.g. `I_cg = I_nose - m x_g^2`, times `inertia_scale` \[kg m^2\]
     /// (3.956 kg m^2 by default, V3).
     pub i_cg: f64,
-    /// Cavitator position from the c.g., body axes [m]: `[x_g, 0, 0]` (hssv-model 2.2, normative).
+    /// Cavitator position from the c.g., body axes \[m\]: `[x_g, 0, 0]` (hssv-model 2.2, normative).
     pub r_c: [f64; 3],
-    /// Transom centre from the c.g., body axes [m]: `[-(L - x_g), 0, 0]` (hssv-model 2.2).
+    /// Transom centre from the c.g., body axes \[m\]: `[-(L - x_g), 0, 0]` (hssv-model 2.2).
     pub r_t: [f64; 3],
     /// Wetted fin span in the calibration condition (straight flight, d = 0, sigma =
-    /// `calibration_sigma`) [m] (0.062225 m by default).
+    /// `calibration_sigma`) \[m\] (0.062225 m by default).
     pub fin_wetted_span_trim: f64,
-    /// Relative fin immersion `eta` in the calibration condition [-] (0.6124 by default).
+    /// Relative fin immersion `eta` in the calibration condition \[-\] (0.6124 by default).
     pub fin_immersion_trim: f64,
-    /// Calibrated product `C_La,f cos(Lambda)` [1/rad] (hssv-model 2.4 normative calibration:
+    /// Calibrated product `C_La,f cos(Lambda)` \[1/rad\] (hssv-model 2.4 normative calibration:
     /// `n C_x0 (1 + sigma_cal) pi R_n^2 / (2 c s_w,trim)`, 0.07656 by default).
     pub fin_lift_slope_cos_sweep: f64,
-    /// The fin lift slope `C_La,f` itself [1/rad] (the product over `cos(Lambda)`).
+    /// The fin lift slope `C_La,f` itself \[1/rad\] (the product over `cos(Lambda)`).
     pub fin_lift_slope: f64,
 }
 
 impl Derived {
-    /// Cavitator position as a vector (body axes, from the c.g.) [m].
+    /// Cavitator position as a vector (body axes, from the c.g.) \[m\].
     pub fn r_c(&self) -> Vector3<f64> {
         Vector3::from(self.r_c)
     }
-    /// Transom centre as a vector (body axes, from the c.g.) [m].
+    /// Transom centre as a vector (body axes, from the c.g.) \[m\].
     pub fn r_t(&self) -> Vector3<f64> {
         Vector3::from(self.r_t)
     }

@@ -3,8 +3,8 @@
 //!
 //! # Plant state
 //! `[f64; NX]` with `NX = 19`: the 12 rigid-body states of [`super::rigid_body`] (0..12), the
-//! cumulative cavitator path length `s` [m] (12, `s_dot = |v_c|`, used to age the cavity sections),
-//! and the six applied deflections `delta_c_pitch, delta_c_yaw, delta_f1..4` [rad] (13..19), each a
+//! cumulative cavitator path length `s` \[m\] (12, `s_dot = |v_c|`, used to age the cavity sections),
+//! and the six applied deflections `delta_c_pitch, delta_c_yaw, delta_f1..4` \[rad\] (13..19), each a
 //! first-order lag `delta_dot = (clamp(cmd, +-delta_max) - delta)/tau_act` (interfaces.md 3). The
 //! cavity [`History`] completes the state (hssv-model 2.6): it is cloned and serialized with it.
 
@@ -24,7 +24,7 @@ pub const IDX_PATH: usize = 12;
 /// Index of the first actuator state (`delta_c_pitch_act`) in the plant state.
 pub const IDX_ACT: usize = 13;
 
-/// Lowest forward speed `u` of the validity domain [m/s]. Below it the cavity model (built for
+/// Lowest forward speed `u` of the validity domain \[m/s\]. Below it the cavity model (built for
 /// high speed) is meaningless; the plant returns an error naming `u`.
 pub const MIN_FORWARD_SPEED: f64 = 1.0;
 
@@ -86,15 +86,15 @@ impl Vehicle {
 /// 2.3-2.4), thrust along body x (N) and the cavitation number (-). Held constant over a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlantInputs {
-    /// Cavitator pitch deflection command [rad] (positive: cavitator force up).
+    /// Cavitator pitch deflection command \[rad\] (positive: cavitator force up).
     pub delta_c_pitch: f64,
-    /// Cavitator yaw deflection command [rad] (positive: cavitator force toward -y).
+    /// Cavitator yaw deflection command \[rad\] (positive: cavitator force toward -y).
     pub delta_c_yaw: f64,
-    /// Fin deflection commands `delta_f1..4` [rad] (fin 1 starboard, 2 bottom, 3 port, 4 top).
+    /// Fin deflection commands `delta_f1..4` \[rad\] (fin 1 starboard, 2 bottom, 3 port, 4 top).
     pub delta_f: [f64; 4],
-    /// Thrust along body x [N].
+    /// Thrust along body x \[N\].
     pub thrust: f64,
-    /// Cavitation number [-].
+    /// Cavitation number \[-\].
     pub sigma: f64,
 }
 
@@ -128,11 +128,11 @@ pub struct Evaluation {
     pub rigid_dot: [f64; 12],
     /// Planing at the transom.
     pub planing: PlaningState,
-    /// Relative wetted span of fins 1..4 [-].
+    /// Relative wetted span of fins 1..4 \[-\].
     pub fin_immersion: [f64; 4],
     /// Cavity section at the transom.
     pub section: CavitySection,
-    /// Cavitator speed through the water `|v_c|` [m/s].
+    /// Cavitator speed through the water `|v_c|` \[m/s\].
     pub cavitator_speed: f64,
 }
 
@@ -207,7 +207,7 @@ pub fn rigid_rhs(
     let p = &v.params;
     let d = &v.derived;
     check_state(x)?;
-    if !(section.radius > p.radius) {
+    if section.radius.is_nan() || section.radius <= p.radius {
         return Err(PlantError::new(
             "sigma",
             format!(
@@ -260,47 +260,47 @@ pub fn rigid_rhs(
 /// Every output of the plant FMU (interfaces.md 3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlantOutputs {
-    /// c.g. velocity, body axes [m/s].
+    /// c.g. velocity, body axes \[m/s\].
     pub u: f64,
-    /// c.g. velocity, body axes [m/s].
+    /// c.g. velocity, body axes \[m/s\].
     pub v: f64,
-    /// c.g. velocity, body axes [m/s].
+    /// c.g. velocity, body axes \[m/s\].
     pub w: f64,
-    /// Roll rate, body axes [rad/s].
+    /// Roll rate, body axes \[rad/s\].
     pub p: f64,
-    /// Pitch rate, body axes [rad/s].
+    /// Pitch rate, body axes \[rad/s\].
     pub q: f64,
-    /// Yaw rate, body axes [rad/s].
+    /// Yaw rate, body axes \[rad/s\].
     pub r: f64,
-    /// c.g. North position, Earth axes [m].
+    /// c.g. North position, Earth axes \[m\].
     pub x_n: f64,
-    /// c.g. East position, Earth axes [m].
+    /// c.g. East position, Earth axes \[m\].
     pub y_e: f64,
-    /// c.g. depth (Down), Earth axes [m].
+    /// c.g. depth (Down), Earth axes \[m\].
     pub z_d: f64,
-    /// Roll angle (3-2-1) [rad].
+    /// Roll angle (3-2-1) \[rad\].
     pub phi: f64,
-    /// Pitch angle (3-2-1) [rad].
+    /// Pitch angle (3-2-1) \[rad\].
     pub theta: f64,
-    /// Heading (3-2-1) [rad].
+    /// Heading (3-2-1) \[rad\].
     pub psi: f64,
-    /// Angle of attack `atan2(w, u)` at the c.g. [rad].
+    /// Angle of attack `atan2(w, u)` at the c.g. \[rad\].
     pub alpha: f64,
-    /// Sideslip `atan2(v, u)` at the c.g. [rad].
+    /// Sideslip `atan2(v, u)` at the c.g. \[rad\].
     pub beta: f64,
-    /// Speed `|v_B|` of the c.g. [m/s].
+    /// Speed `|v_B|` of the c.g. \[m/s\].
     pub speed: f64,
-    /// `dV/dt` from the state derivatives [m/s^2].
+    /// `dV/dt` from the state derivatives \[m/s^2\].
     pub speed_dot: f64,
-    /// Magnitude of the planing force at the transom [N].
+    /// Magnitude of the planing force at the transom \[N\].
     pub planing_force: f64,
-    /// Relative wetted span of fins 1..4 [-].
+    /// Relative wetted span of fins 1..4 \[-\].
     pub fin_immersion: [f64; 4],
-    /// Cavity section radius at the transom [m].
+    /// Cavity section radius at the transom \[m\].
     pub cavity_radius_transom: f64,
-    /// Offset `|d_t|` of the cavity-section centre from the body axis at the transom [m].
+    /// Offset `|d_t|` of the cavity-section centre from the body axis at the transom \[m\].
     pub transom_offset: f64,
-    /// Applied deflections in actuator order [rad].
+    /// Applied deflections in actuator order \[rad\].
     pub applied: [f64; 6],
 }
 
@@ -396,8 +396,19 @@ fn check_inputs(p: &PlantParams, u: &PlantInputs) -> Result<(), PlantError> {
             ));
         }
     }
-    // The profile validates sigma (positive, cavity reaching the transom).
-    cavity::profile(p, p.length, u.sigma)?;
+    // The profile validates sigma (positive, cavity reaching the transom) and the section formed
+    // now must clear the transom when it gets there (hssv-model 1.4 validity: R' > 0).
+    let (r_c, _) = cavity::profile(p, p.length, u.sigma)?;
+    if r_c.is_nan() || r_c <= p.radius {
+        return Err(PlantError::new(
+            "sigma",
+            format!(
+                "sigma = {} is too large: the cavity radius at the transom R_c(L) = {r_c} m does not \
+                 clear the body radius R = {} m",
+                u.sigma, p.radius
+            ),
+        ));
+    }
     Ok(())
 }
 
@@ -456,7 +467,7 @@ impl Plant {
         Plant::new(params, t0, &tr.state, &tr.inputs)
     }
 
-    /// Present time [s].
+    /// Present time \[s\].
     pub fn time(&self) -> f64 {
         self.t
     }

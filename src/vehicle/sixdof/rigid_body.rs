@@ -31,9 +31,9 @@ pub const RIGID_STATE_NAMES: [&str; 12] = [
 /// Mass properties of the rigid body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MassProperties {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub mass: f64,
-    /// Principal moments of inertia about the c.g. `[I_xx, I_yy, I_zz]`, body axes [kg m^2].
+    /// Principal moments of inertia about the c.g. `[I_xx, I_yy, I_zz]`, body axes \[kg m^2\].
     pub inertia: [f64; 3],
 }
 

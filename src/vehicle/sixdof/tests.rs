@@ -6,11 +6,11 @@ use super::cavity::{self, CavityMode, CavitySection, profile};
 use super::forces::{self, PlaningInputs, Wrench};
 use super::linearize::{LINEAR_OUTPUTS, linearize_with_step};
 use super::params::{CavitatorModel, PlantParams};
-use super::plant::{IDX_ACT, NX, Plant, PlantInputs, Vehicle, rigid_rhs, transom_query};
+use super::plant::{IDX_ACT, NX, Plant, Vehicle, rigid_rhs, transom_query};
 use super::rigid_body::{MassProperties, rigid_body_derivatives};
 use super::{linearize, linearize_grid, trim};
 use crate::integrate::rk4_step;
-use nalgebra::{Complex, DMatrix, Matrix3, Vector3};
+use nalgebra::{Complex, DMatrix, Vector3};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
@@ -56,7 +56,9 @@ fn mass_properties_match_v3() {
     // I_nose = I_cg + m x_g^2 = 31.068 (V3).
     assert!(rel(d.i_cg + d.mass * d.x_g * d.x_g, 31.068) < 1e-4);
     // Positions (hssv-model 2.2, normative).
-    assert!(rel(d.r_t[0], -0.7071) < 1e-4);
+    // r_t = -(L - x_g) = -(11/28) L = -0.70714 m (hssv-model 2.2).
+    assert!(rel(d.r_t[0], -11.0 / 28.0 * 1.8) < 1e-12);
+    assert!((d.r_t[0] * 1e4).round() == -7071.0, "spec value -0.7071 m");
 }
 
 #[test]
@@ -272,4 +274,514 @@ fn fin_only_lateral_control_is_non_minimum_phase_v10() {
         eig_close(e[0], -31.197, 0.0) && eig_close(e[1], 15.546, 0.0),
         "{e:?}"
     );
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rigid body check cases (architecture.md lesson 10: torque-free body, ballistic drop)
+
+fn integrate_rigid(
+    mp: &MassProperties,
+    x0: [f64; 12],
+    wrench: impl Fn(&[f64; 12]) -> Wrench,
+    h: f64,
+    n: usize,
+) -> [f64; 12] {
+    let mut f = |_t: f64, x: &[f64; 12]| rigid_body_derivatives(mp, x, &wrench(x)).unwrap();
+    let mut x = x0;
+    for i in 0..n {
+        x = rk4_step(&mut f, i as f64 * h, &x, h);
+    }
+    x
+}
+
+#[test]
+fn torque_free_body_conserves_energy_and_angular_momentum() {
+    let v = Vehicle::new(PlantParams::default()).unwrap();
+    let mp = v.mass_properties();
+    let i = Vector3::from(mp.inertia);
+    let invariants = |x: &[f64; 12]| {
+        let om = Vector3::new(x[3], x[4], x[5]);
+        let h_b = i.component_mul(&om);
+        let energy = 0.5 * om.dot(&h_b);
+        let h_e = cavity::dcm_body_to_earth(x[9], x[10], x[11]) * h_b;
+        (energy, h_e)
+    };
+    // Angular momentum nearly vertical, so theta stays away from the Euler singularity.
+    let x0 = [
+        3.0, 0.2, -0.1, 1.0, 0.05, 0.5, 0.0, 0.0, 0.0, 0.1, -0.05, 0.2,
+    ];
+    let x1 = integrate_rigid(&mp, x0, |_| Wrench::zero(), 1e-4, 10_000);
+    let (e0, h0) = invariants(&x0);
+    let (e1, h1) = invariants(&x1);
+    assert!(rel(e1, e0) < 1e-10, "energy {e0} -> {e1}");
+    assert!((h1 - h0).norm() / h0.norm() < 1e-10, "H {h0:?} -> {h1:?}");
+    // The body moved (not a trivial pass): the attitude changed by a lot.
+    assert!((x1[11] - x0[11]).abs() > 0.3);
+}
+
+#[test]
+fn gravity_only_ballistic_drop() {
+    let v = Vehicle::new(PlantParams::default()).unwrap();
+    let mp = v.mass_properties();
+    let g = v.params().g;
+    let x0 = [10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
+    let grav =
+        |x: &[f64; 12]| forces::gravity(mp.mass, g, &cavity::dcm_body_to_earth(x[9], x[10], x[11]));
+    let t = 0.5;
+    let x = integrate_rigid(&mp, x0, grav, 1e-3, 500);
+    // Exact: x_n = 1 + 10 t, z_d = 3 + g t^2/2, w = g t (attitude fixed, body = Earth axes).
+    assert!((x[6] - (1.0 + 10.0 * t)).abs() < 1e-12);
+    assert!((x[8] - (3.0 + 0.5 * g * t * t)).abs() < 1e-12);
+    assert!((x[2] - g * t).abs() < 1e-12);
+    assert_eq!((x[1], x[7], x[9], x[10], x[11]), (0.0, 2.0, 0.0, 0.0, 0.0));
+}
+
+#[test]
+fn euler_singularity_is_an_error_naming_theta() {
+    let v = Vehicle::new(PlantParams::default()).unwrap();
+    let mut x = [75.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    x[10] = std::f64::consts::FRAC_PI_2;
+    let e = rigid_body_derivatives(&v.mass_properties(), &x, &Wrench::zero()).unwrap_err();
+    assert_eq!(e.quantity, "theta");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Planing (hssv-model 2.5, V9)
+
+#[test]
+fn planing_opposes_immersion_and_has_no_roll_moment_v9() {
+    let p = PlantParams::default();
+    let d = p.derive().unwrap();
+    let (rc, dr) = profile(&p, p.length, 0.03).unwrap();
+    let inp = PlaningInputs {
+        rho: p.rho,
+        radius: p.radius,
+        coefficient: 1.0,
+        r_t: d.r_t(),
+        drag: false,
+    };
+    let mut magnitudes = vec![];
+    for k in 0..12 {
+        // Any radial direction: the section centre offset by 50 mm (clearance is 39 mm).
+        let ang = 0.3 + k as f64 * 0.5;
+        let dir = Vector3::new(0.0, ang.cos(), ang.sin());
+        let section = CavitySection {
+            radius: rc,
+            dradius_dxi: dr,
+            offset: 0.05 * dir,
+            tangent_aft: -Vector3::x(),
+        };
+        let (w, st) = forces::planing(&inp, 75.0, &section);
+        assert!(st.immersion > 0.0 && st.alpha_p > 0.0);
+        // The immersion points from the cavity centre to the body axis (-dir); the force pushes the
+        // tail back toward the centre (+dir), it is radial, and it has no roll moment.
+        assert!(w.force.dot(&dir) > 0.0);
+        assert!((w.force - w.force.dot(&dir) * dir).norm() < 1e-9 * w.force.norm());
+        assert_eq!(w.force.x, 0.0);
+        assert_eq!(w.moment.x, 0.0);
+        magnitudes.push(st.force);
+    }
+    // Axisymmetric: the magnitude does not depend on the direction.
+    assert!(magnitudes.iter().all(|m| rel(*m, magnitudes[0]) < 1e-12));
+    // Inside the cavity: no force (first planing mode).
+    let section = CavitySection {
+        radius: rc,
+        dradius_dxi: dr,
+        offset: Vector3::new(0.0, 0.02, -0.02),
+        tangent_aft: -Vector3::x(),
+    };
+    let (w, st) = forces::planing(&inp, 75.0, &section);
+    assert!(st.immersion < 0.0 && w.force == Vector3::zeros() && w.moment == Vector3::zeros());
+}
+
+#[test]
+fn memoryless_planing_matches_the_benchmark_table_1_5() {
+    // hssv-model 1.5 (COMPUTED): w = 2 m/s gives -919.9 N at the transom (body z), w = -2 gives
+    // +919.9 N; no planing at w = 1.64. The 6-DOF tube uses |v| and w/|v_c| where the table uses
+    // V and w/V: O((w/V)^2) = 7e-4 apart.
+    let p = PlantParams {
+        memory_effect: false,
+        ..PlantParams::default()
+    };
+    let v = Vehicle::new(p.clone()).unwrap();
+    let fz = |w: f64| {
+        let x = [75.0, 0.0, w, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let q = transom_query(&v, 0.0, &x, 0.0, 0.03);
+        let s = cavity::section(&p, CavityMode::Tube, &q).unwrap();
+        let e = rigid_rhs(&v, &x, &[0.0; 6], 0.0, 0.03, &s).unwrap();
+        (
+            e.planing.force * e.section.offset.z.signum(),
+            e.planing.immersion,
+        )
+    };
+    let (f2, _) = fz(2.0);
+    assert!(rel(f2, -919.9) < 3e-3, "F(2) = {f2}");
+    let (fm2, _) = fz(-2.0);
+    assert!(rel(fm2, 919.9) < 3e-3, "F(-2) = {fm2}");
+    let (f0, h) = fz(1.64);
+    assert!(f0 == 0.0 && h < 0.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mirror symmetries of the "+" fin layout (hssv-model 2.4 conventions)
+
+fn eval_tube(p: &PlantParams, x: &[f64; 12], defl: &[f64; 6]) -> super::plant::Evaluation {
+    let v = Vehicle::new(p.clone()).unwrap();
+    let q = transom_query(&v, 0.0, x, 0.0, 0.03);
+    let s = cavity::section(p, CavityMode::Tube, &q).unwrap();
+    rigid_rhs(&v, x, defl, 2000.0, 0.03, &s).unwrap()
+}
+
+fn close_vec(a: &[f64], b: &[f64]) -> bool {
+    let scale = a.iter().chain(b).fold(0.0f64, |m, x| m.max(x.abs()));
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12 * scale)
+}
+
+#[test]
+fn left_right_mirror_symmetry() {
+    let p = PlantParams {
+        memory_effect: false,
+        fin_drag_coefficient: 0.05,
+        planing_drag: true,
+        ..PlantParams::default()
+    };
+    // Large enough v, w that the transom planes (offset about 60 mm > 39 mm clearance).
+    let x = [75.0, 2.0, 1.5, 0.4, -0.7, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let dl = [0.05, -0.03, 0.1, 0.02, -0.07, 0.04];
+    let e = eval_tube(&p, &x, &dl);
+    assert!(e.planing.force > 0.0, "the case must exercise planing");
+    // y -> -y: (v, p, r) flip; delta_c_yaw flips; fins 1 <-> 3 with sign, fins 2, 4 flip sign.
+    let xm = [
+        x[0], -x[1], x[2], -x[3], x[4], -x[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let dm = [dl[0], -dl[1], -dl[4], -dl[3], -dl[2], -dl[5]];
+    let em = eval_tube(&p, &xm, &dm);
+    let d = e.rigid_dot;
+    let expect = [d[0], -d[1], d[2], -d[3], d[4], -d[5]];
+    assert!(
+        close_vec(&em.rigid_dot[..6], &expect),
+        "{:?} vs {expect:?}",
+        &em.rigid_dot[..6]
+    );
+    let f = e.fin_immersion;
+    assert!(close_vec(&em.fin_immersion, &[f[2], f[1], f[0], f[3]]));
+}
+
+#[test]
+fn up_down_mirror_symmetry() {
+    // Gravity breaks the up/down symmetry: switched off here.
+    let p = PlantParams {
+        memory_effect: false,
+        g: 0.0,
+        fin_drag_coefficient: 0.05,
+        planing_drag: true,
+        ..PlantParams::default()
+    };
+    let x = [75.0, 2.0, 1.5, 0.4, -0.7, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let dl = [0.05, -0.03, 0.1, 0.02, -0.07, 0.04];
+    let e = eval_tube(&p, &x, &dl);
+    assert!(e.planing.force > 0.0);
+    // z -> -z: (w, p, q) flip; delta_c_pitch flips; fins 1, 3 flip sign, fins 2 <-> 4 with sign.
+    let xm = [
+        x[0], x[1], -x[2], -x[3], -x[4], x[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let dm = [-dl[0], dl[1], -dl[2], -dl[5], -dl[4], -dl[3]];
+    let em = eval_tube(&p, &xm, &dm);
+    let d = e.rigid_dot;
+    let expect = [d[0], d[1], -d[2], -d[3], -d[4], d[5]];
+    assert!(
+        close_vec(&em.rigid_dot[..6], &expect),
+        "{:?} vs {expect:?}",
+        &em.rigid_dot[..6]
+    );
+    let f = e.fin_immersion;
+    assert!(close_vec(&em.fin_immersion, &[f[0], f[3], f[2], f[1]]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The plant: equilibrium, errors, determinism and state round-trip, integrator accuracy
+
+const H_INT: f64 = 1e-4;
+
+#[test]
+fn trimmed_plant_with_memory_stays_in_equilibrium() {
+    let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let u = *plant.inputs();
+    for k in 0..100 {
+        plant.step(k as f64 * 1e-3, 1e-3, &u, H_INT).unwrap();
+    }
+    let o = plant.outputs().unwrap();
+    assert!((plant.time() - 0.1).abs() < 1e-15);
+    assert!(
+        o.w.abs() < 1e-9 && o.q.abs() < 1e-9 && o.z_d.abs() < 1e-9,
+        "{o:?}"
+    );
+    assert!((o.u - 75.0).abs() < 1e-9 && o.speed_dot.abs() < 1e-8);
+    // Straight flight: the section at the transom is centred on the body axis.
+    assert!(o.transom_offset < 1e-9 && o.planing_force == 0.0);
+    assert!(rel(o.fin_immersion[0], 0.6124) < 1e-4 && rel(o.cavity_radius_transom, 0.09018) < 1e-4);
+    assert!(rel(o.x_n, 7.5) < 1e-12);
+}
+
+#[test]
+fn plant_errors_name_the_quantity() {
+    let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let mut u = *plant.inputs();
+    // hssv-model 1.4 validity: R' > 0 needs sigma < 0.0369; above it the transom is wetted.
+    u.sigma = 0.0375;
+    let e = plant.step(0.0, 1e-3, &u, H_INT).unwrap_err();
+    assert_eq!(e.quantity, "sigma", "{e}");
+    assert_eq!(
+        plant.time(),
+        0.0,
+        "a refused step leaves the plant where it was"
+    );
+    u.sigma = 0.045;
+    assert_eq!(
+        plant.step(0.0, 1e-3, &u, H_INT).unwrap_err().quantity,
+        "sigma"
+    );
+    u.sigma = 0.03;
+    u.thrust = f64::NAN;
+    assert_eq!(
+        plant.step(0.0, 1e-3, &u, H_INT).unwrap_err().quantity,
+        "thrust"
+    );
+    u.thrust = 0.0;
+    assert_eq!(
+        plant.step(0.0, 1e-3, &u, 0.02).unwrap_err().quantity,
+        "internal_step"
+    );
+    assert_eq!(
+        plant.step(0.5, 1e-3, &u, H_INT).unwrap_err().quantity,
+        "time"
+    );
+    // A state outside the domain at construction.
+    let mut x = [0.0; 12];
+    x[0] = 0.5;
+    let tr = trim(&PlantParams::default(), 75.0, 0.03).unwrap();
+    let e = Plant::new(PlantParams::default(), 0.0, &x, &tr.inputs).unwrap_err();
+    assert_eq!(e.quantity, "u");
+}
+
+/// A 1 s maneuver with planing and memory: trim, then an elevator pulse and later a rudder pulse
+/// that drive the tail onto the cavity wall, flown by simple cavitator pitch/yaw and fin roll dampers (evaluated at the 1 ms
+/// communication points, so every internal step size sees the same input sequence).
+fn maneuver(internal_step: f64, t_end: f64, probe: impl FnMut(&Plant)) -> Plant {
+    maneuver_with(0.1, internal_step, t_end, probe)
+}
+
+/// [`maneuver`] with a given pulse amplitude \[rad\] (0.1: planes; 0.05: stays inside the cavity).
+fn maneuver_with(
+    pulse: f64,
+    internal_step: f64,
+    t_end: f64,
+    mut probe: impl FnMut(&Plant),
+) -> Plant {
+    let params = PlantParams::default();
+    let mut plant = Plant::trimmed(params, 0.0, 75.0, 0.03).unwrap();
+    let trim_u = *plant.inputs();
+    let dt = 1e-3;
+    let n = (t_end / dt).round() as usize;
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let x = plant.state();
+        let (q, r, p) = (x[4], x[5], x[3]);
+        let (theta, psi, phi) = (x[10], x[11], x[9]);
+        let mut u = trim_u;
+        let elevator = if (0.05..0.15).contains(&t) {
+            pulse
+        } else {
+            0.0
+        };
+        let rudder = if (0.4..0.5).contains(&t) { pulse } else { 0.0 };
+        // Cavitator dampers (the fins alone cannot stabilise, V10) and a roll damper on the fins.
+        u.delta_c_pitch += -0.1 * q - 1.5 * theta;
+        u.delta_c_yaw += 0.1 * r + 1.5 * psi;
+        let roll = 0.02 * p + 0.2 * phi;
+        u.delta_f[0] += roll + elevator;
+        u.delta_f[2] += roll - elevator;
+        u.delta_f[1] += roll + rudder;
+        u.delta_f[3] += roll - rudder;
+        plant.step(t, dt, &u, internal_step).unwrap();
+        probe(&plant);
+    }
+    plant
+}
+
+#[test]
+fn maneuver_exercises_planing_and_the_memory() {
+    let mut max_planing: f64 = 0.0;
+    let mut max_offset: f64 = 0.0;
+    let plant = maneuver(H_INT, 1.0, |pl| {
+        let o = pl.outputs().unwrap();
+        max_planing = max_planing.max(o.planing_force);
+        max_offset = max_offset.max(o.transom_offset);
+    });
+    let o = plant.outputs().unwrap();
+    eprintln!("maneuver: max planing {max_planing} N, max offset {max_offset} m, final {o:?}");
+    assert!(
+        max_planing > 100.0,
+        "the maneuver must plane: {max_planing}"
+    );
+    assert!(o.u > 60.0 && o.theta.abs() < 0.5);
+}
+
+#[test]
+fn clone_and_postcard_round_trip_continue_bit_for_bit() {
+    let mid = maneuver(H_INT, 0.12, |_| {});
+    let bytes = postcard::to_allocvec(&mid).unwrap();
+    let restored: Plant = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(restored, mid);
+    let cloned = mid.clone();
+    let cont = |mut p: Plant| {
+        let mut u = *p.inputs();
+        u.delta_f[1] += 0.02;
+        for k in 0..50 {
+            p.step(0.12 + k as f64 * 1e-3, 1e-3, &u, H_INT).unwrap();
+        }
+        p
+    };
+    let (a, b, c) = (cont(mid), cont(restored), cont(cloned));
+    for (x, y) in a.state().iter().zip(b.state()) {
+        assert_eq!(x.to_bits(), y.to_bits());
+    }
+    assert_eq!(a, b, "state and history buffer identical");
+    assert_eq!(a, c);
+    // Determinism: two runs from scratch are identical.
+    assert_eq!(maneuver(H_INT, 0.05, |_| {}), maneuver(H_INT, 0.05, |_| {}));
+}
+
+#[test]
+fn applied_deflections_follow_first_order_lags_with_limits() {
+    let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let mut u = *plant.inputs();
+    let d0 = plant.state()[IDX_ACT + 3];
+    u.delta_f[1] = 1.0; // beyond delta_max = 0.35
+    plant.step(0.0, 0.01, &u, H_INT).unwrap();
+    let d = plant.state()[IDX_ACT + 3];
+    // One time constant: 1 - 1/e of the way to the limit (RK4 error of the lag ~1e-12).
+    let expect = d0 + (0.35 - d0) * (1.0 - (-1.0f64).exp());
+    assert!((d - expect).abs() < 1e-9, "{d} vs {expect}");
+    assert_eq!(plant.outputs().unwrap().applied[3], d);
+}
+
+/// Step-halving errors of a 1 s maneuver: `(|x_h - x_{h/2}|, |x_{h/2} - x_{h/4}|,
+/// |x_{h/4} - x_{h/8}|, |x_h - x_{h/8}|)` with h = `h0`, max over the rigid states (m/s, rad/s,
+/// m, rad), and the largest planing force seen.
+fn halving(pulse: f64, h0: f64) -> ([f64; 4], f64) {
+    let mut fmax: f64 = 0.0;
+    let finals: Vec<[f64; NX]> = [1.0, 2.0, 4.0, 8.0]
+        .iter()
+        .map(|k| {
+            *maneuver_with(pulse, h0 / k, 1.0, |p| {
+                fmax = fmax.max(p.outputs().unwrap().planing_force)
+            })
+            .state()
+        })
+        .collect();
+    let diff = |a: &[f64; NX], b: &[f64; NX]| {
+        a[..12]
+            .iter()
+            .zip(&b[..12])
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    };
+    (
+        [
+            diff(&finals[0], &finals[1]),
+            diff(&finals[1], &finals[2]),
+            diff(&finals[2], &finals[3]),
+            diff(&finals[0], &finals[3]),
+        ],
+        fmax,
+    )
+}
+
+#[test]
+fn step_halving_study_of_the_integrator() {
+    // Smooth maneuver (the tail stays inside the cavity): RK4 with the Hermite history must show
+    // its order 4. At the default 1e-4 s the differences are at round-off (about 3e-12 on x_n =
+    // 75 m), so the order is measured from h = 1e-3 s (one internal step per communication step).
+    let (e, fmax) = halving(0.05, 1e-3);
+    let orders = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];
+    eprintln!("step halving, no planing: differences {e:?}, observed orders {orders:.2?}");
+    assert_eq!(fmax, 0.0);
+    assert!(orders.iter().all(|&p| p > 3.5), "orders {orders:?}");
+    // With planing the switch (h = 0) and the fin clamps are slope discontinuities crossed inside
+    // steps: the error no longer falls smoothly with h (the crossing phase changes), so no order
+    // is asserted, only the size of the default step's error.
+    let (e, fmax) = halving(0.1, H_INT);
+    let orders = [(e[0] / e[1]).log2(), (e[1] / e[2]).log2()];
+    eprintln!(
+        "step halving, planing (max {fmax:.0} N): differences {e:?}, observed orders {orders:.2?}"
+    );
+    assert!(fmax > 100.0);
+    assert!(e[3] < 1e-6, "default-step error vs h/8: {}", e[3]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Linearization (interfaces.md 4)
+
+#[test]
+fn linearization_steps_agree() {
+    // Richardson-extrapolated central differences at 1e-4 (the default) against a plain central
+    // difference at 1e-5 and a Richardson one at 1e-3: agreement to 1e-7 of each matrix's largest
+    // entry states the accuracy of the default.
+    let p = PlantParams::default();
+    let l0 = linearize(&p, 75.0, 0.03).unwrap();
+    for l in [
+        linearize_with_step(&p, 75.0, 0.03, 1e-5, false).unwrap(),
+        linearize_with_step(&p, 75.0, 0.03, 1e-3, true).unwrap(),
+    ] {
+        for (m0, m1) in [
+            (l0.a_matrix(), l.a_matrix()),
+            (l0.b_matrix(), l.b_matrix()),
+            (l0.c_matrix(), l.c_matrix()),
+            (l0.d_matrix(), l.d_matrix()),
+        ] {
+            let scale = m0.amax();
+            let err = (&m0 - &m1).amax();
+            assert!(err <= 1e-7 * scale, "difference {err} vs scale {scale}");
+        }
+    }
+    // Exact structure: the applied-deflection outputs have D = identity and C = 0.
+    let d = l0.d_matrix();
+    let c = l0.c_matrix();
+    for (k, name) in super::plant::APPLIED_NAMES.iter().enumerate() {
+        let i = l0.output_index(name).unwrap();
+        for j in 0..8 {
+            let expect = if j == k { 1.0 } else { 0.0 };
+            assert!((d[(i, j)] - expect).abs() < 1e-9);
+        }
+        assert!(c.row(i).amax() < 1e-9);
+    }
+}
+
+#[test]
+fn linearization_json_has_the_interface_layout() {
+    let l = linearize_grid(&PlantParams::default(), &[(75.0, 0.03), (60.0, 0.02)]).unwrap();
+    assert_eq!(l.len(), 2);
+    let v: serde_json::Value = serde_json::from_str(&l[1].to_json()).unwrap();
+    let obj = v.as_object().unwrap();
+    let keys: Vec<&str> = obj.keys().map(|k| k.as_str()).collect();
+    for k in [
+        "V", "sigma", "trim", "states", "inputs", "outputs", "A", "B", "C", "D", "tau_act",
+    ] {
+        assert!(keys.contains(&k), "missing {k}");
+    }
+    assert_eq!(v["V"], 60.0);
+    assert_eq!(v["states"].as_array().unwrap().len(), 12);
+    assert_eq!(v["inputs"].as_array().unwrap().len(), 8);
+    assert_eq!(v["outputs"].as_array().unwrap().len(), LINEAR_OUTPUTS.len());
+    assert_eq!(v["A"].as_array().unwrap().len(), 12);
+    assert_eq!(v["B"][0].as_array().unwrap().len(), 8);
+    assert_eq!(v["C"].as_array().unwrap().len(), LINEAR_OUTPUTS.len());
+    assert_eq!(v["trim"]["state"]["u"], 60.0);
+    assert!(v["trim"]["input"]["delta_f1"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["trim"]["input"]["sigma"], 0.02);
+    assert_eq!(v["tau_act"], 0.01);
+    // The linear model reproduces the trim's first-order behaviour: B's thrust column is 1/m on
+    // u_dot.
+    let m = PlantParams::default().derive().unwrap().mass;
+    assert!(rel(l[0].b[0][6], 1.0 / m) < 1e-9);
 }

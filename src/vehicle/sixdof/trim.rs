@@ -18,15 +18,15 @@ use super::params::PlantParams;
 use super::plant::{PlantInputs, Vehicle, rigid_rhs, transom_query};
 use serde::Serialize;
 
-/// Largest accepted dynamic derivative at the trim [m/s^2 or rad/s^2].
+/// Largest accepted dynamic derivative at the trim \[m/s^2 or rad/s^2\].
 pub const TRIM_TOLERANCE: f64 = 1e-9;
 
 /// A trim point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Trim {
-    /// Speed `V` [m/s].
+    /// Speed `V` \[m/s\].
     pub speed: f64,
-    /// Cavitation number [-].
+    /// Cavitation number \[-\].
     pub sigma: f64,
     /// Rigid state (layout of [`super::rigid_body`]): `u = V`, all else zero.
     pub state: [f64; 12],
@@ -34,7 +34,7 @@ pub struct Trim {
     pub inputs: PlantInputs,
     /// Largest |dynamic derivative| left at the trim (the residual check).
     pub residual: f64,
-    /// Relative fin immersion of every fin at the trim [-] (equal by symmetry).
+    /// Relative fin immersion of every fin at the trim \[-\] (equal by symmetry).
     pub fin_immersion: f64,
 }
 
@@ -69,7 +69,7 @@ fn inputs_of(y: [f64; 2], thrust: f64, sigma: f64) -> PlantInputs {
     }
 }
 
-/// The zero-incidence level trim at speed `speed` [m/s] and cavitation number `sigma`.
+/// The zero-incidence level trim at speed `speed` \[m/s\] and cavitation number `sigma`.
 ///
 /// Errors name `V` or `sigma` when the point is outside the model's domain, and `trim` when the
 /// Newton iteration does not reach [`TRIM_TOLERANCE`]. The deflections are not checked against
@@ -113,7 +113,7 @@ pub fn trim(params: &PlantParams, speed: f64, sigma: f64) -> Result<Trim, PlantE
             }
         }
         let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-        if !(det.abs() > 0.0) || !det.is_finite() {
+        if det == 0.0 || !det.is_finite() {
             return Err(PlantError::new(
                 "trim",
                 "trim: singular pitch Jacobian (no control authority)",
@@ -126,7 +126,7 @@ pub fn trim(params: &PlantParams, speed: f64, sigma: f64) -> Result<Trim, PlantE
     let thrust = thrust_for(y)?;
     let inputs = inputs_of(y, thrust, sigma);
     let (_, max, immersion) = residual(&v, &state, &inputs)?;
-    if !(max <= TRIM_TOLERANCE) {
+    if max.is_nan() || max > TRIM_TOLERANCE {
         return Err(PlantError::new(
             "trim",
             format!("trim at V = {speed}, sigma = {sigma} did not converge: residual {max}"),
