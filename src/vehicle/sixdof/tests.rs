@@ -785,3 +785,83 @@ fn linearization_json_has_the_interface_layout() {
     let m = PlantParams::default().derive().unwrap().mass;
     assert!(rel(l[0].b[0][6], 1.0 / m) < 1e-9);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Cavity memory geometry (hssv-model 2.6)
+
+#[test]
+fn memory_on_a_straight_past_path_equals_the_tube_and_ages_sigma() {
+    // A body in steady translation (no rotation) at an arbitrary attitude: its cavitator path is a
+    // straight line along v, so the memory section must equal the straight tube along -v_c.
+    let p = PlantParams::default();
+    let v = Vehicle::new(p.clone()).unwrap();
+    let x = [
+        74.0, 3.0, -2.0, 0.0, 0.0, 0.0, 5.0, -1.0, 2.0, 0.3, -0.2, 0.7,
+    ];
+    let q = transom_query(&v, 0.0, &x, 10.0, 0.03);
+    let vel_e = q.dcm_be * q.v_c;
+    let p_c = q.x_e + q.dcm_be * q.r_c;
+    let speed = vel_e.norm();
+    // sigma at formation: 0.025 before t = -0.03 s, 0.03 after (a step, smoothed by Hermite over
+    // one 1e-4 s sample interval).
+    let sig = |t: f64| if t < -0.03 { 0.025 } else { 0.03 };
+    let t0 = -0.05;
+    let at = |t: f64| {
+        let pc = p_c + t * vel_e;
+        [
+            pc.x,
+            pc.y,
+            pc.z,
+            vel_e.x,
+            vel_e.y,
+            vel_e.z,
+            10.0 + speed * t,
+            sig(t),
+        ]
+    };
+    let ders = [vel_e.x, vel_e.y, vel_e.z, 0.0, 0.0, 0.0, speed, 0.0];
+    let mut h = crate::integrate::History::new(t0, &at(t0), &ders, &ders, 1.0);
+    for k in 1..=500 {
+        let t = t0 + k as f64 * 1e-4;
+        h.push(t, &at(t), &ders);
+    }
+    let mode = CavityMode::Memory {
+        history: &h,
+        oldest_valid: f64::NEG_INFINITY,
+    };
+    let m = cavity::section(&p, mode, &q).unwrap();
+    let t = cavity::section(&p, CavityMode::Tube, &q).unwrap();
+    assert!(
+        (m.offset - t.offset).norm() < 1e-12,
+        "{:?} vs {:?}",
+        m.offset,
+        t.offset
+    );
+    assert!((m.tangent_aft - t.tangent_aft).norm() < 1e-12);
+    assert!(m.offset.norm() > 0.05, "a real offset: {}", m.offset.norm());
+    // The section age is L/|v_c| = 0.0243 s, formed after the sigma step: sigma 0.03.
+    assert!(rel(m.radius, 0.09018) < 1e-4);
+    // Seen from t = -0.01 s (path length 0.01 |v| shorter) the transom section was formed at
+    // -0.0343 s, before the sigma step: its radius is the profile at sigma = 0.025.
+    let mut q_early = q;
+    q_early.t = -0.01;
+    q_early.path_length = 10.0 - 0.01 * speed;
+    q_early.x_e -= 0.01 * vel_e;
+    let early = cavity::section(&p, mode, &q_early).unwrap();
+    let (r025, _) = profile(&p, 1.8, 0.025).unwrap();
+    assert!(
+        rel(early.radius, r025) < 1e-12,
+        "{} vs {r025}",
+        early.radius
+    );
+    assert!((early.offset - t.offset).norm() < 1e-12);
+    // Pruned history: an age beyond it is an error naming the cavity age.
+    let pruned = CavityMode::Memory {
+        history: &h,
+        oldest_valid: -0.01,
+    };
+    assert_eq!(
+        cavity::section(&p, pruned, &q).unwrap_err().quantity,
+        "cavity_age"
+    );
+}
