@@ -258,7 +258,7 @@ pub fn rigid_rhs(
 }
 
 /// Every output of the plant FMU (interfaces.md 3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlantOutputs {
     /// c.g. velocity, body axes \[m/s\].
     pub u: f64,
@@ -648,7 +648,14 @@ impl Plant {
 
     /// Every output of interfaces.md 3 at the present state and the last inputs.
     pub fn outputs(&self) -> Result<PlantOutputs, PlantError> {
-        let (e, _) = self.evaluate(self.t, &self.x, &self.inputs)?;
+        self.outputs_for(&self.inputs)
+    }
+
+    /// Every output at the present state with other inputs (e.g. inputs just set by a master:
+    /// `V_dot` depends on the thrust and sigma without delay).
+    pub fn outputs_for(&self, inputs: &PlantInputs) -> Result<PlantOutputs, PlantError> {
+        check_inputs(&self.vehicle.params, inputs)?;
+        let (e, _) = self.evaluate(self.t, &self.x, inputs)?;
         let mut applied = [0.0; 6];
         applied.copy_from_slice(&self.x[IDX_ACT..IDX_ACT + 6]);
         Ok(PlantOutputs::from_evaluation(
