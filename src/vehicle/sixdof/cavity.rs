@@ -34,6 +34,20 @@ use nalgebra::{Matrix3, Vector3};
 /// Number of history channels (see the module documentation).
 pub const HIST_WIDTH: usize = 8;
 
+/// Logvinovich profile: `L_c = R_n (LC_NUMERATOR / sigma - LC_OFFSET)`, the distance scale to the
+/// maximum-radius section (hssv-model 1.4, RECONSTRUCTED: Semenenko RTO-EN-010 form).
+pub const LC_NUMERATOR: f64 = 1.92;
+/// See [`LC_NUMERATOR`].
+pub const LC_OFFSET: f64 = 3.0;
+/// Logvinovich profile: `a = 1 - A_FACTOR sigma / (1 + sigma)` (`= 1 - R_1^2/R_k^2` with
+/// `R_1 = 1.92 R_n`), hssv-model 1.4, RECONSTRUCTED.
+pub const A_FACTOR: f64 = 4.5;
+/// Logvinovich profile exponent `kappa` (`K2 = sqrt(1 - a |K1|^(2/kappa))`, `2/kappa = 40/17`),
+/// hssv-model 1.4, RECONSTRUCTED.
+pub const KAPPA: f64 = 0.85;
+/// Variant 2 offset of the profile abscissa in cavitator radii (`x1 = x - 2 R_n`), hssv-model 1.4.
+pub const VARIANT2_OFFSET_RN: f64 = 2.0;
+
 /// The steady cavity profile `(R_c, dR_c/dxi)` at a distance `xi` aft of the cavitator for
 /// cavitation number `sigma` (hssv-model 1.4, RECONSTRUCTED, Logvinovich/Semenenko form).
 ///
@@ -50,21 +64,23 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     let rn = p.cavitator_radius;
     let c_x = p.c_x0 * (1.0 + sigma);
     let r_k = rn * (c_x / sigma).sqrt();
-    let l_c = rn * (1.92 / sigma - 3.0);
+    let l_c = rn * (LC_NUMERATOR / sigma - LC_OFFSET);
     if l_c <= 0.0 {
         return Err(PlantError::new(
             "sigma",
             format!("cavity length scale L_c = R_n (1.92/sigma - 3) <= 0 at sigma = {sigma}"),
         ));
     }
-    let a = 1.0 - 4.5 * sigma / (1.0 + sigma);
+    let a = 1.0 - A_FACTOR * sigma / (1.0 + sigma);
     let x = match p.cavity_variant {
         CavityVariant::Variant1 => xi,
-        CavityVariant::Variant2 => xi - 2.0 * rn,
+        CavityVariant::Variant2 => xi - VARIANT2_OFFSET_RN * rn,
     };
     let k1 = 1.0 - x / l_c;
     let k1a = k1.abs();
-    let arg = 1.0 - a * k1a.powf(40.0 / 17.0);
+    // 2/kappa = 40/17, 2/kappa - 1 = 23/17, 1/kappa = 20/17.
+    let e2 = 2.0 / KAPPA;
+    let arg = 1.0 - a * k1a.powf(e2);
     if arg.is_nan() || arg <= 0.0 {
         return Err(PlantError::new(
             "sigma",
@@ -76,7 +92,7 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     }
     let k2 = arg.sqrt();
     let r_c = r_k * k2;
-    let dr = r_k * (20.0 / 17.0) * a * k1.signum() * k1a.powf(23.0 / 17.0) / (l_c * k2);
+    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a.powf(e2 - 1.0) / (l_c * k2);
     Ok((r_c, dr))
 }
 

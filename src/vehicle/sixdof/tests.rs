@@ -865,3 +865,40 @@ fn memory_on_a_straight_past_path_equals_the_tube_and_ages_sigma() {
         "cavity_age"
     );
 }
+
+/// Prints the reference numbers measured by this implementation (run with `--ignored
+/// --nocapture`); the asserting tests above check them against the spec.
+#[test]
+#[ignore]
+fn print_reference_numbers() {
+    for model in [CavitatorModel::BenchmarkLift, CavitatorModel::DiskNormal] {
+        let p = PlantParams {
+            cavitator_model: model,
+            ..PlantParams::default()
+        };
+        let t = trim(&p, 75.0, 0.03).unwrap();
+        let l = linearize(&p, 75.0, 0.03).unwrap();
+        println!(
+            "{model:?}: delta_c_pitch {:.6}, delta_f1 {:.6}, thrust {:.3}, residual {:.1e}",
+            t.inputs.delta_c_pitch, t.inputs.delta_f[0], t.inputs.thrust, t.residual
+        );
+        println!(
+            "  pitch (z, theta, w, q) eigenvalues {:?}",
+            sorted_eigs(&pitch_block(&l))
+        );
+        let (a, b, c, d) = yaw_plane(&l, &[("delta_f2", 1.0), ("delta_f4", -1.0)]);
+        println!("  rudder -> a_y zeros {:?}", siso_zeros(&a, &b, &c, d));
+        let (a, b, c, d) = yaw_plane(&l, &[("delta_c_yaw", 1.0)]);
+        println!(
+            "  cavitator yaw -> a_y zeros {:?}",
+            siso_zeros(&a, &b, &c, d)
+        );
+        let idx: Vec<usize> = (0..12).filter(|i| ![6, 7, 8].contains(i)).collect();
+        println!(
+            "  full 9-state (no positions) eigenvalues {:?}",
+            sorted_eigs(&sub(&l.a_matrix(), &idx, &idx))
+        );
+    }
+    let d = PlantParams::default().derive().unwrap();
+    println!("calibration: {d:?}");
+}
