@@ -2,6 +2,7 @@
 //! table, validates its parameters and steps its model. The shell and the physics stay unaware of
 //! each other; these files are the only place where both are named.
 pub mod longitudinal;
+pub mod plant;
 
 use crate::fmi2::FmuModel;
 use crate::plot::Panel;
