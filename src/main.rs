@@ -1,2 +1,241 @@
-//! The `hssv` command-line tool.
-fn main() {}
+//! The `hssv` command-line tool: co-simulation of FMUs, the open-loop benchmark run, and the
+//! 6-DOF plant's trim and linearization.
+
+use clap::{Parser, Subcommand};
+use hssv::cosim::cli::{CosimArgs, run as run_cosim};
+use hssv::fmus::Documented;
+use hssv::results::Table;
+use hssv::vehicle::sixdof::{self, PlantParams};
+use std::path::{Path, PathBuf};
+
+/// High-speed supercavitating vehicle: FMUs, co-simulation, trim and linearization.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Co-simulate FMI 2.0 co-simulation FMUs (ours or anyone's) with a fixed step.
+    Cosim(CosimArgs),
+    /// The benchmark's open-loop run: HssvLongitudinal.fmu from trim with a small vertical-velocity
+    /// perturbation, through the in-repo master; writes results.csv and plot.png.
+    OpenLoop(OpenLoopArgs),
+    /// Print the zero-incidence level trim of the 6-DOF plant at (V, sigma).
+    Trim(PointArgs),
+    /// Linearize the 6-DOF plant about its trim (memory frozen) and write the matrices as JSON.
+    Linearize(LinearizeArgs),
+}
+
+#[derive(clap::Args)]
+struct OpenLoopArgs {
+    /// The FMU to fly.
+    #[arg(long, default_value = "target/fmu/HssvLongitudinal.fmu")]
+    fmu: PathBuf,
+    /// Output folder for results.csv and plot.png.
+    #[arg(long, default_value = "out/longitudinal")]
+    out: PathBuf,
+    /// Start values or parameters, e.g. `--start w0=0.5` (repeatable).
+    #[arg(long = "start", value_name = "NAME=VALUE")]
+    start: Vec<String>,
+    /// Stop time in seconds [default: the FMU's DefaultExperiment].
+    #[arg(long)]
+    stop_time: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct PointArgs {
+    /// Forward speed V (m/s).
+    #[arg(long = "v", value_name = "M_PER_S", default_value_t = 75.0)]
+    speed: f64,
+    /// Cavitation number sigma (-).
+    #[arg(long, default_value_t = 0.03)]
+    sigma: f64,
+    /// Plant parameters as JSON (any subset of the fields of PlantParams; others default).
+    #[arg(long, value_name = "FILE.json")]
+    params: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(clap::Args)]
+struct LinearizeArgs {
+    #[command(flatten)]
+    point: PointArgs,
+    /// A grid instead of one point: JSON `{"V": [..], "sigma": [..]}` (tensor grid, row-major over
+    /// V then sigma) or `[[V, sigma], ...]`.
+    #[arg(long, value_name = "FILE.json")]
+    grid: Option<PathBuf>,
+    /// Write the JSON here instead of standard output.
+    #[arg(long, short, value_name = "FILE.json")]
+    output: Option<PathBuf>,
+}
+
+fn main() {
+    let result = match Cli::parse().command {
+        Command::Cosim(args) => run_cosim(args).map_err(|e| e.to_string()).and_then(|s| {
+            if s.completed() {
+                Ok(())
+            } else {
+                Err(format!("the run stopped early: {:?}", s.discarded))
+            }
+        }),
+        Command::OpenLoop(args) => open_loop(args),
+        Command::Trim(args) => trim(args),
+        Command::Linearize(args) => linearize(args),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
+    use clap::FromArgMatches;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let results = args.out.join("results.csv");
+    let mut argv = vec![
+        "cosim".to_string(),
+        args.fmu.display().to_string(),
+        "--output".into(),
+        results.display().to_string(),
+    ];
+    if let Some(t) = args.stop_time {
+        argv.extend(["--stop-time".into(), t.to_string()]);
+    }
+    for s in &args.start {
+        argv.extend(["--start".into(), s.clone()]);
+    }
+    let cmd = <CosimArgs as clap::Args>::augment_args(clap::Command::new("cosim"));
+    let matches = cmd.try_get_matches_from(&argv).map_err(|e| e.to_string())?;
+    let cosim = CosimArgs::from_arg_matches(&matches).map_err(|e| e.to_string())?;
+    let summary = run_cosim(cosim).map_err(|e| e.to_string())?;
+    let table = Table::read_csv(&results)?;
+    let plot = args.out.join("plot.png");
+    hssv::plot::plot(
+        &table,
+        "HssvLongitudinal: open loop from trim, w0 perturbed (in-repo master)",
+        &hssv::fmus::longitudinal::HssvLongitudinal::plot_panels(),
+        &plot,
+    )?;
+    let col = |n: &str| table.column(n).unwrap_or_default();
+    let (t, f) = (col("time"), col("planing_force"));
+    let contacts = f.windows(2).filter(|w| w[0] == 0.0 && w[1] != 0.0).count();
+    let first = t.iter().zip(&f).find(|(_, f)| **f != 0.0).map(|(t, _)| *t);
+    println!(
+        "open loop: {} steps to t = {:.3} s, {:.0} ns per step in the master",
+        summary.timing.steps,
+        t.last().copied().unwrap_or(0.0),
+        summary.timing.per_step_ns()
+    );
+    match first {
+        Some(t0) => println!(
+            "  first wall contact at t = {t0:.3} s, {contacts} contacts (tail-slap); max |theta| = {:.2} deg",
+            col("theta")
+                .iter()
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+                .to_degrees()
+        ),
+        None => println!("  the transom stayed inside the cavity"),
+    }
+    println!("  wrote {} and {}", results.display(), plot.display());
+    if !summary.completed() {
+        return Err(format!("the run stopped early: {:?}", summary.discarded));
+    }
+    Ok(())
+}
+
+fn load_params(path: Option<&Path>) -> Result<PlantParams, String> {
+    match path {
+        None => Ok(PlantParams::default()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+        }
+    }
+}
+
+fn trim(args: PointArgs) -> Result<(), String> {
+    let params = load_params(args.params.as_deref())?;
+    let lin = sixdof::linearize(&params, args.speed, args.sigma).map_err(|e| e.to_string())?;
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "V": lin.speed, "sigma": lin.sigma, "trim": lin.trim
+            }))
+            .map_err(|e| e.to_string())?
+        );
+    } else {
+        let tr = sixdof::trim(&params, args.speed, args.sigma).map_err(|e| e.to_string())?;
+        println!(
+            "zero-incidence level trim at V = {} m/s, sigma = {}",
+            args.speed, args.sigma
+        );
+        let i = &tr.inputs;
+        println!("  delta_c_pitch = {:+.6} rad", i.delta_c_pitch);
+        println!(
+            "  delta_f1 = -delta_f3 = {:+.6} rad (elevator)",
+            i.delta_f[0]
+        );
+        println!("  thrust = {:.3} N (axial drag)", i.thrust);
+        println!("  fin immersion = {:.4}", tr.fin_immersion);
+        println!("  residual = {:.1e}", tr.residual);
+    }
+    Ok(())
+}
+
+fn grid_points(path: &Path) -> Result<Vec<(f64, f64)>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let nums = |v: &serde_json::Value| -> Option<Vec<f64>> {
+        v.as_array()?.iter().map(|x| x.as_f64()).collect()
+    };
+    if let (Some(vs), Some(ss)) = (
+        value.get("V").and_then(nums),
+        value.get("sigma").and_then(nums),
+    ) {
+        return Ok(vs
+            .iter()
+            .flat_map(|&v| ss.iter().map(move |&s| (v, s)))
+            .collect());
+    }
+    value
+        .as_array()
+        .and_then(|a| {
+            a.iter()
+                .map(|p| nums(p).filter(|p| p.len() == 2).map(|p| (p[0], p[1])))
+                .collect::<Option<Vec<_>>>()
+        })
+        .ok_or_else(|| {
+            format!(
+                "{}: expected {{\"V\": [..], \"sigma\": [..]}} or [[V, sigma], ...]",
+                path.display()
+            )
+        })
+}
+
+fn linearize(args: LinearizeArgs) -> Result<(), String> {
+    let params = load_params(args.point.params.as_deref())?;
+    let json = match &args.grid {
+        Some(g) => {
+            let points = grid_points(g)?;
+            let lins = sixdof::linearize_grid(&params, &points).map_err(|e| e.to_string())?;
+            serde_json::to_string(&lins).map_err(|e| e.to_string())?
+        }
+        None => sixdof::linearize(&params, args.point.speed, args.point.sigma)
+            .map_err(|e| e.to_string())?
+            .to_json(),
+    };
+    match &args.output {
+        Some(p) => std::fs::write(p, json + "\n").map_err(|e| format!("{}: {e}", p.display())),
+        None => {
+            println!("{json}");
+            Ok(())
+        }
+    }
+}

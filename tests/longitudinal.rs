@@ -30,7 +30,10 @@ fn the_variable_table_obeys_the_rules_fmpy_does_not_check() {
     assert!(problems.is_empty(), "{problems:#?}");
     let (outputs, initial_unknowns) = xml::model_structure(&HssvLongitudinal::variables());
     assert_eq!(outputs.len(), 8, "interfaces.md 3 names eight outputs");
-    assert!(initial_unknowns.windows(2).all(|w| w[0] < w[1]), "ascending, no duplicates");
+    assert!(
+        initial_unknowns.windows(2).all(|w| w[0] < w[1]),
+        "ascending, no duplicates"
+    );
 }
 
 #[test]
@@ -53,8 +56,16 @@ fn the_reference_shows_the_open_loop_divergence_into_tail_slap() {
         Table::read_csv(&root().join("tests/reference/HssvLongitudinal_out.csv")).unwrap();
     let t = reference.column("time").unwrap();
     let f = reference.column("planing_force").unwrap();
-    let first = t.iter().zip(&f).find(|(_, f)| **f != 0.0).map(|(t, _)| *t).unwrap();
-    assert!((first - 0.23).abs() < 0.02, "first wall contact at {first} s");
+    let first = t
+        .iter()
+        .zip(&f)
+        .find(|(_, f)| **f != 0.0)
+        .map(|(t, _)| *t)
+        .unwrap();
+    assert!(
+        (first - 0.23).abs() < 0.02,
+        "first wall contact at {first} s"
+    );
     // Alternating contacts: sign changes of the planing force between contacts.
     let mut contacts: Vec<f64> = Vec::new();
     let mut in_contact = false;
@@ -65,5 +76,8 @@ fn the_reference_shows_the_open_loop_divergence_into_tail_slap() {
         in_contact = x != 0.0;
     }
     assert!(contacts.len() >= 4, "{} contacts", contacts.len());
-    assert!(contacts.windows(2).all(|w| w[0] != w[1]), "walls alternate: {contacts:?}");
+    assert!(
+        contacts.windows(2).all(|w| w[0] != w[1]),
+        "walls alternate: {contacts:?}"
+    );
 }

@@ -35,11 +35,18 @@ struct Context {
     update: bool,
 }
 
-const PRODUCTS: &[Product] = &[Product {
-    package: "hssv-longitudinal-fmu",
-    library: "libhssv_longitudinal_fmu.so",
-    build: package::<hssv::fmus::longitudinal::HssvLongitudinal>,
-}];
+const PRODUCTS: &[Product] = &[
+    Product {
+        package: "hssv-longitudinal-fmu",
+        library: "libhssv_longitudinal_fmu.so",
+        build: package::<hssv::fmus::longitudinal::HssvLongitudinal>,
+    },
+    Product {
+        package: "hssv-plant-fmu",
+        library: "libhssv_plant_fmu.so",
+        build: package::<hssv::fmus::plant::HssvPlant>,
+    },
+];
 
 fn main() {
     if let Err(e) = run() {
