@@ -548,6 +548,43 @@ impl FmuModel for HssvLongitudinal {
     }
 }
 
+impl super::Documented for HssvLongitudinal {
+    fn equations_html() -> String {
+        include_str!("docs/longitudinal.html").to_string()
+    }
+
+    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
+        use crate::plot::Panel;
+        vec![
+            Panel {
+                title: "depth of the nose z [m]",
+                columns: &["z"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "pitch angle theta and angle of attack alpha [deg]",
+                columns: &["theta", "alpha"],
+                scale: 180.0 / std::f64::consts::PI,
+            },
+            Panel {
+                title: "pitch rate q [deg/s]",
+                columns: &["q"],
+                scale: 180.0 / std::f64::consts::PI,
+            },
+            Panel {
+                title: "planing force at the transom [N, body z]",
+                columns: &["planing_force"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "immersion of the transom [m]",
+                columns: &["immersion"],
+                scale: 1.0,
+            },
+        ]
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Reference numbers cite hssv-model (section / V-number); tolerances are stated per check.
@@ -996,42 +1033,5 @@ mod tests {
             x[0].abs() < 1e-3 && x[1].abs() < 1e-3 && x[2].abs() < 1e-2 && x[3].abs() < 1e-2,
             "state at 0.5 s {x:?}"
         );
-    }
-}
-
-impl super::Documented for HssvLongitudinal {
-    fn equations_html() -> String {
-        include_str!("docs/longitudinal.html").to_string()
-    }
-
-    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
-        use crate::plot::Panel;
-        vec![
-            Panel {
-                title: "depth of the nose z [m]",
-                columns: &["z"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "pitch angle theta and angle of attack alpha [deg]",
-                columns: &["theta", "alpha"],
-                scale: 180.0 / std::f64::consts::PI,
-            },
-            Panel {
-                title: "pitch rate q [deg/s]",
-                columns: &["q"],
-                scale: 180.0 / std::f64::consts::PI,
-            },
-            Panel {
-                title: "planing force at the transom [N, body z]",
-                columns: &["planing_force"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "immersion of the transom [m]",
-                columns: &["immersion"],
-                scale: 1.0,
-            },
-        ]
     }
 }
