@@ -16,6 +16,7 @@ pub mod cosim;
 pub mod fmi2;
 pub mod fmus;
 pub mod integrate;
+pub mod lpv;
 pub mod plot;
 pub mod results;
 pub mod vehicle;

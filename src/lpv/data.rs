@@ -1,0 +1,279 @@
+//! The controller data file (`resources/controller.json`, written by `hssv synth`; interfaces.md 5,
+//! normative): a versioned JSON file with the gridded continuous-time LPV controller in original
+//! signals, the mixer, the limits and a content hash.
+//!
+//! `content_sha256` is the SHA-256 of the file's exact bytes with its own 64 hex digits replaced by
+//! zeros, so the check involves no re-serialization: [`ControllerData::to_json`] writes the file with
+//! the hash filled in, [`ControllerData::from_json`] verifies it before parsing anything else.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// The schema version this code reads and writes.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Physical channels, in the normative order (rad).
+pub const PHYSICAL_CHANNELS: [&str; 6] = [
+    "delta_c_pitch",
+    "delta_c_yaw",
+    "delta_f1",
+    "delta_f2",
+    "delta_f3",
+    "delta_f4",
+];
+
+/// Virtual controls, in the normative order (lpv-synthesis 4.1): elevator, cavitator pitch, rudder,
+/// cavitator yaw, aileron (rad).
+pub const VIRTUAL_CONTROLS: [&str; 5] = ["delta_e", "delta_c_p", "delta_r", "delta_c_y", "delta_a"];
+
+/// Controller inputs, in the normative order (rad/s).
+pub const CONTROLLER_INPUTS: [&str; 6] = ["p_ref", "q_ref", "r_ref", "p", "q", "r"];
+
+/// A dense matrix as row-major nested arrays.
+pub type Matrix = Vec<Vec<f64>>;
+
+/// The scheduling definition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scheduling {
+    /// Parameter names (`V`, `sigma`).
+    pub names: Vec<String>,
+    /// Their units (`m/s`, `1`).
+    pub units: Vec<String>,
+    /// Breakpoints per parameter, strictly increasing, possibly non-uniform (including the region
+    /// overlap points).
+    pub breakpoints: Vec<Vec<f64>>,
+    /// The interpolation rule between breakpoints (`multilinear`; outside the grid the scheduling
+    /// values are clamped to it).
+    pub interpolation: String,
+}
+
+/// The controller at one grid point (continuous time, original signals:
+/// ẋ_K = (AK0 + Σ_j ρ̇_j AK_ρ̇,j) x_K + BK y, u_virtual = CK x_K + DK y, y = controller inputs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridPoint {
+    /// The scheduling values of this point.
+    pub rho: Vec<f64>,
+    /// The trim deflections of the six physical channels (rad).
+    pub u_trim: Vec<f64>,
+    /// AK0 (nK × nK, 1/s).
+    #[serde(rename = "AK0")]
+    pub ak0: Matrix,
+    /// One matrix per rate parameter multiplying ρ̇_j; empty for a constant X Lyapunov matrix.
+    #[serde(rename = "AK_rho_dot")]
+    pub ak_rho_dot: Vec<Matrix>,
+    /// BK (nK × 6).
+    #[serde(rename = "BK")]
+    pub bk: Matrix,
+    /// CK (5 × nK).
+    #[serde(rename = "CK")]
+    pub ck: Matrix,
+    /// DK (5 × 6).
+    #[serde(rename = "DK")]
+    pub dk: Matrix,
+}
+
+/// The whole data file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerData {
+    /// [`SCHEMA_VERSION`].
+    pub schema_version: u32,
+    /// The scheduling parameters and grid.
+    pub scheduling: Scheduling,
+    /// Rate bounds |ρ̇_j| per parameter (units of the parameter per second).
+    pub rate_bounds: Vec<f64>,
+    /// Controller inputs, [`CONTROLLER_INPUTS`].
+    pub inputs: Vec<String>,
+    /// Virtual controls, [`VIRTUAL_CONTROLS`].
+    pub virtual_controls: Vec<String>,
+    /// Physical channels, [`PHYSICAL_CHANNELS`].
+    pub physical_channels: Vec<String>,
+    /// The grid points, row-major over the breakpoints (the last parameter varies fastest).
+    pub points: Vec<GridPoint>,
+    /// Mixer 6 × 5: physical deflections = mixer · virtual controls.
+    pub mixer: Matrix,
+    /// ± limits per physical channel (rad).
+    pub limits: Vec<f64>,
+    /// The guaranteed induced-L2 bound of the design.
+    pub gamma: f64,
+    /// SHA-256 of the plant parameter set, the model version and the grid.
+    pub plant_digest: String,
+    /// SHA-256 of the file with these 64 hex digits replaced by zeros.
+    pub content_sha256: String,
+}
+
+const HASH_KEY: &str = "\"content_sha256\":";
+const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Byte range of the hash's 64 hex digits in `text`.
+fn hash_range(text: &str) -> Result<std::ops::Range<usize>, String> {
+    let mut found = text.match_indices(HASH_KEY);
+    let (i, _) = found
+        .next()
+        .ok_or("no \"content_sha256\" field (compact key form \"content_sha256\":\"...\")")?;
+    if found.next().is_some() {
+        return Err("\"content_sha256\" appears more than once".into());
+    }
+    let rest = &text[i + HASH_KEY.len()..];
+    let skip = rest.len() - rest.trim_start().len();
+    let start = i + HASH_KEY.len() + skip + 1;
+    if !rest.trim_start().starts_with('"')
+        || text.len() < start + 65
+        || &text[start + 64..start + 65] != "\""
+    {
+        return Err("\"content_sha256\" is not a string of 64 hex digits".into());
+    }
+    Ok(start..start + 64)
+}
+
+impl ControllerData {
+    /// Number of controller states.
+    pub fn n_states(&self) -> usize {
+        self.points.first().map_or(0, |p| p.ak0.len())
+    }
+
+    /// Checks the dimensions and orders the runtime relies on, naming what is wrong.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.schema_version != SCHEMA_VERSION {
+            return Err(format!(
+                "schema_version {} (this build reads {SCHEMA_VERSION})",
+                self.schema_version
+            ));
+        }
+        let s = &self.scheduling;
+        let np = s.names.len();
+        if s.units.len() != np || s.breakpoints.len() != np || self.rate_bounds.len() != np {
+            return Err(
+                "scheduling names, units, breakpoints and rate_bounds differ in length".into(),
+            );
+        }
+        for (name, bp) in s.names.iter().zip(&s.breakpoints) {
+            if bp.is_empty()
+                || bp.windows(2).any(|w| w[0] >= w[1])
+                || bp.iter().any(|x| !x.is_finite())
+            {
+                return Err(format!(
+                    "breakpoints of {name} must be finite and strictly increasing"
+                ));
+            }
+        }
+        let n_points: usize = s.breakpoints.iter().map(Vec::len).product();
+        if self.points.len() != n_points {
+            return Err(format!(
+                "{} grid points, the breakpoints define {n_points}",
+                self.points.len()
+            ));
+        }
+        let strs = |v: &[String], want: &[&str], what: &str| {
+            if v.iter().map(String::as_str).eq(want.iter().copied()) {
+                Ok(())
+            } else {
+                Err(format!("{what} must be {want:?}, found {v:?}"))
+            }
+        };
+        strs(&self.inputs, &CONTROLLER_INPUTS, "inputs")?;
+        strs(
+            &self.virtual_controls,
+            &VIRTUAL_CONTROLS,
+            "virtual_controls",
+        )?;
+        strs(
+            &self.physical_channels,
+            &PHYSICAL_CHANNELS,
+            "physical_channels",
+        )?;
+        let shape = |m: &Matrix, r: usize, c: usize, what: &str, k: usize| {
+            if m.len() == r
+                && m.iter()
+                    .all(|row| row.len() == c && row.iter().all(|x| x.is_finite()))
+            {
+                Ok(())
+            } else {
+                Err(format!("point {k}: {what} must be a finite {r}x{c} matrix"))
+            }
+        };
+        shape(&self.mixer, 6, 5, "mixer", 0)?;
+        if self.limits.len() != 6 || self.limits.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
+            return Err("limits must be 6 positive finite values (rad)".into());
+        }
+        let nk = self.n_states();
+        let mut idx = vec![0usize; np];
+        for (k, p) in self.points.iter().enumerate() {
+            // Row-major: the last parameter varies fastest.
+            let want: Vec<f64> = idx
+                .iter()
+                .zip(&s.breakpoints)
+                .map(|(&i, bp)| bp[i])
+                .collect();
+            if p.rho != want {
+                return Err(format!(
+                    "point {k} has rho {:?}, row-major order needs {want:?}",
+                    p.rho
+                ));
+            }
+            for j in (0..np).rev() {
+                idx[j] += 1;
+                if idx[j] < s.breakpoints[j].len() {
+                    break;
+                }
+                idx[j] = 0;
+            }
+            if p.u_trim.len() != 6 || p.u_trim.iter().any(|x| !x.is_finite()) {
+                return Err(format!("point {k}: u_trim must hold 6 finite values"));
+            }
+            shape(&p.ak0, nk, nk, "AK0", k)?;
+            shape(&p.bk, nk, 6, "BK", k)?;
+            shape(&p.ck, 5, nk, "CK", k)?;
+            shape(&p.dk, 5, 6, "DK", k)?;
+            if !(p.ak_rho_dot.is_empty() || p.ak_rho_dot.len() == np) {
+                return Err(format!(
+                    "point {k}: AK_rho_dot must be empty or one matrix per parameter"
+                ));
+            }
+            for m in &p.ak_rho_dot {
+                shape(m, nk, nk, "AK_rho_dot", k)?;
+            }
+        }
+        if !(self.gamma.is_finite() && self.gamma > 0.0) {
+            return Err(format!("gamma {} must be positive", self.gamma));
+        }
+        Ok(())
+    }
+
+    /// The file's bytes: compact JSON with `content_sha256` filled in.
+    pub fn to_json(&self) -> Result<String, String> {
+        let mut copy = self.clone();
+        copy.content_sha256 = ZEROS.to_string();
+        let mut text = serde_json::to_string(&copy).map_err(|e| e.to_string())?;
+        let range = hash_range(&text)?;
+        let digest = sha256_hex(text.as_bytes());
+        text.replace_range(range, &digest);
+        text.push('\n');
+        Ok(text)
+    }
+
+    /// Reads a data file: the content hash is checked on the exact bytes first, then the schema
+    /// version and dimensions. Errors say what is wrong (the caller adds which file).
+    pub fn from_json(text: &str) -> Result<ControllerData, String> {
+        let range = hash_range(text)?;
+        let claimed = text[range.clone()].to_string();
+        let mut zeroed = text.to_string();
+        zeroed.replace_range(range, ZEROS);
+        let actual = sha256_hex(zeroed.as_bytes());
+        if claimed != actual {
+            return Err(format!(
+                "content_sha256 mismatch: the file says {claimed}, its bytes hash to {actual} (truncated or edited?)"
+            ));
+        }
+        let data: ControllerData =
+            serde_json::from_str(text).map_err(|e| format!("not a controller data file: {e}"))?;
+        data.validate()?;
+        Ok(data)
+    }
+}

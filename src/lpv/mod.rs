@@ -1,0 +1,6 @@
+//! LPV controller data shared by the offline synthesis (the `synth` crate, which writes it) and the
+//! controller runtime shipped in `HssvLpvController.fmu` (which only reads it). No solver here.
+
+pub mod data;
+
+pub use data::{ControllerData, GridPoint, Scheduling};
