@@ -625,46 +625,61 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// fmi2GetReal.
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+    /// The shared loop of the getters: looks every value reference up and reads it with `read`.
+    fn get_values<T>(
+        &mut self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        out: &mut [T],
+        read: fn(&Access<M>, &M) -> Option<T>,
+    ) -> Status {
         for (k, &vr) in vrs.iter().enumerate() {
-            let i = match self.lookup("fmi2GetReal", BaseType::Real, vr) {
+            let i = match self.lookup(function, ty, vr) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
-            if let Access::Real { get, .. } = self.table.vars[i].access {
-                out[k] = get(&self.core.model);
+            if let Some(x) = read(&self.table.vars[i].access, &self.core.model) {
+                out[k] = x;
             }
         }
         Status::Ok
+    }
+
+    /// fmi2GetReal.
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        self.get_values("fmi2GetReal", BaseType::Real, vrs, out, |a, m| match a {
+            Access::Real { get, .. } => Some(get(m)),
+            _ => None,
+        })
     }
 
     /// fmi2GetInteger.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        for (k, &vr) in vrs.iter().enumerate() {
-            let i = match self.lookup("fmi2GetInteger", BaseType::Integer, vr) {
-                Ok(i) => i,
-                Err(s) => return s,
-            };
-            if let Access::Integer { get, .. } = self.table.vars[i].access {
-                out[k] = get(&self.core.model);
-            }
-        }
-        Status::Ok
+        self.get_values(
+            "fmi2GetInteger",
+            BaseType::Integer,
+            vrs,
+            out,
+            |a, m| match a {
+                Access::Integer { get, .. } => Some(get(m)),
+                _ => None,
+            },
+        )
     }
 
     /// fmi2GetBoolean.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        for (k, &vr) in vrs.iter().enumerate() {
-            let i = match self.lookup("fmi2GetBoolean", BaseType::Boolean, vr) {
-                Ok(i) => i,
-                Err(s) => return s,
-            };
-            if let Access::Boolean { get, .. } = self.table.vars[i].access {
-                out[k] = get(&self.core.model);
-            }
-        }
-        Status::Ok
+        self.get_values(
+            "fmi2GetBoolean",
+            BaseType::Boolean,
+            vrs,
+            out,
+            |a, m| match a {
+                Access::Boolean { get, .. } => Some(get(m)),
+                _ => None,
+            },
+        )
     }
 
     /// Checks one write: the variable exists, may be set in this state, and the value is finite and
@@ -702,63 +717,80 @@ impl<M: FmuModel> Instance<M> {
         Ok(i)
     }
 
-    /// Finishes a successful write: outputs with direct feedthrough are refreshed.
-    fn after_write(&mut self) -> Status {
+    /// The shared body of the setters: every value is checked (as `as_f64` of it) before any is
+    /// written, so a refused call changes nothing; then `write` stores them and outputs with direct
+    /// feedthrough are refreshed.
+    fn set_values<T: Copy>(
+        &mut self,
+        function: &str,
+        ty: BaseType,
+        vrs: &[u32],
+        values: &[T],
+        as_f64: fn(T) -> f64,
+        write: fn(&Access<M>, &mut M, T),
+    ) -> Status {
+        let mut idx = Vec::with_capacity(vrs.len());
+        for (&vr, &x) in vrs.iter().zip(values) {
+            match self.check_write(function, ty, vr, as_f64(x)) {
+                Ok(i) => idx.push(i),
+                Err(s) => return s,
+            }
+        }
+        for (&i, &x) in idx.iter().zip(values) {
+            write(&self.table.vars[i].access, &mut self.core.model, x);
+        }
         if self.core.state == State::StepComplete {
             self.core.model.inputs_changed();
         }
         Status::Ok
     }
 
-    /// fmi2SetReal. All values are checked before any is written: a refused call changes nothing.
+    /// fmi2SetReal.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        let mut idx = Vec::with_capacity(vrs.len());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            match self.check_write("fmi2SetReal", BaseType::Real, vr, x) {
-                Ok(i) => idx.push(i),
-                Err(s) => return s,
-            }
-        }
-        for (&i, &x) in idx.iter().zip(values) {
-            if let Access::Real { set: Some(set), .. } = self.table.vars[i].access {
-                set(&mut self.core.model, x);
-            }
-        }
-        self.after_write()
+        self.set_values(
+            "fmi2SetReal",
+            BaseType::Real,
+            vrs,
+            values,
+            |x| x,
+            |a, m, x| {
+                if let Access::Real { set: Some(set), .. } = a {
+                    set(m, x);
+                }
+            },
+        )
     }
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        let mut idx = Vec::with_capacity(vrs.len());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            match self.check_write("fmi2SetInteger", BaseType::Integer, vr, f64::from(x)) {
-                Ok(i) => idx.push(i),
-                Err(s) => return s,
-            }
-        }
-        for (&i, &x) in idx.iter().zip(values) {
-            if let Access::Integer { set: Some(set), .. } = self.table.vars[i].access {
-                set(&mut self.core.model, x);
-            }
-        }
-        self.after_write()
+        self.set_values(
+            "fmi2SetInteger",
+            BaseType::Integer,
+            vrs,
+            values,
+            f64::from,
+            |a, m, x| {
+                if let Access::Integer { set: Some(set), .. } = a {
+                    set(m, x);
+                }
+            },
+        )
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        let mut idx = Vec::with_capacity(vrs.len());
-        for &vr in vrs {
-            match self.check_write("fmi2SetBoolean", BaseType::Boolean, vr, 0.0) {
-                Ok(i) => idx.push(i),
-                Err(s) => return s,
-            }
-        }
-        for (&i, &x) in idx.iter().zip(values) {
-            if let Access::Boolean { set: Some(set), .. } = self.table.vars[i].access {
-                set(&mut self.core.model, x);
-            }
-        }
-        self.after_write()
+        self.set_values(
+            "fmi2SetBoolean",
+            BaseType::Boolean,
+            vrs,
+            values,
+            |_| 0.0,
+            |a, m, x| {
+                if let Access::Boolean { set: Some(set), .. } = a {
+                    set(m, x);
+                }
+            },
+        )
     }
 
     /// fmi2GetString / fmi2SetString: the models have no String variables, so any value reference is
