@@ -19,4 +19,5 @@ pub mod integrate;
 pub mod lpv;
 pub mod plot;
 pub mod results;
+pub mod scenario;
 pub mod vehicle;

@@ -33,7 +33,8 @@ impl Table {
         Some(self.rows.iter().map(|r| r[i]).collect())
     }
 
-    /// Writes the table as CSV; values with 17 significant digits, so they read back exactly.
+    /// Writes the table as CSV: a header of quoted names, then one row per sample, numbers in their
+    /// shortest form that reads back exactly.
     pub fn write_csv(&self, path: &Path) -> Result<(), String> {
         if let Some(dir) = path.parent()
             && !dir.as_os_str().is_empty()
@@ -58,7 +59,6 @@ impl Table {
     }
 
     fn write_to(&self, s: &mut String) {
-        use std::fmt::Write as _;
         let header: Vec<String> = self.names.iter().map(|n| format!("\"{n}\"")).collect();
         s.push_str(&header.join(","));
         s.push('\n');
@@ -67,7 +67,7 @@ impl Table {
                 if i > 0 {
                     s.push(',');
                 }
-                let _ = write!(s, "{v:.16e}");
+                write_number(s, *v);
             }
             s.push('\n');
         }
@@ -154,6 +154,17 @@ impl Table {
     }
 }
 
+/// Shortest round-trip form; exponent notation for very small or large magnitudes.
+fn write_number(out: &mut String, v: f64) {
+    use std::fmt::Write as _;
+    let a = v.abs();
+    if a == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
+        let _ = write!(out, "{v}");
+    } else {
+        let _ = write!(out, "{v:e}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,7 +174,13 @@ mod tests {
         let mut t = Table::new(vec!["time".into(), "x".into()]);
         t.rows.push(vec![0.0, 0.1]);
         t.rows.push(vec![1e-3, std::f64::consts::PI * 1e-7]);
+        t.rows.push(vec![-1e-300, 6.02e23]);
         let back = Table::parse_csv(&t.to_csv_string()).unwrap();
+        for v in [0.0, 0.1, 1e-7, 2.5e20, -3.0, 1.0 / 3.0] {
+            let mut s = String::new();
+            write_number(&mut s, v);
+            assert_eq!(s.parse::<f64>().unwrap(), v, "{s}");
+        }
         assert_eq!(back, t);
         assert!(t.to_csv_string().starts_with("\"time\",\"x\"\n"));
         let (col, ratio, _) = t.agreement(&back, 1e-9).unwrap();

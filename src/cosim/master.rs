@@ -16,7 +16,6 @@
 //! recorded after initialization and after every step; the columns are named like fmpy's
 //! (`time` first; `instance.name` when there are several instances, just `name` for one).
 
-use std::fmt::Write as _;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -168,37 +167,19 @@ impl Recording {
         )
     }
 
-    /// Writes the recording as CSV in fmpy's layout: a header of quoted names, `"time"` first,
-    /// then one row per communication point, numbers in shortest round-trip form.
-    pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
-        let mut text = String::with_capacity(self.values.len() * 12 + 64);
-        let header: Vec<String> = self
-            .columns
-            .iter()
-            .map(|c| format!("\"{}\"", c.replace('"', "\"\"")))
-            .collect();
-        text.push_str(&header.join(","));
-        text.push('\n');
-        for row in self.values.chunks_exact(self.columns.len().max(1)) {
-            for (i, v) in row.iter().enumerate() {
-                if i > 0 {
-                    text.push(',');
-                }
-                write_number(&mut text, *v);
-            }
-            text.push('\n');
+    /// The recording as a result table (the project's one CSV form).
+    pub fn to_table(&self) -> crate::results::Table {
+        crate::results::Table {
+            names: self.columns.clone(),
+            rows: (0..self.rows()).map(|i| self.row(i).to_vec()).collect(),
         }
-        std::fs::write(path, text).map_err(|e| CosimError::io(path, e))
     }
-}
 
-fn write_number(out: &mut String, v: f64) {
-    let a = v.abs();
-    if a == 0.0 || (1e-5..1e16).contains(&a) || !v.is_finite() {
-        let _ = write!(out, "{v}");
-    } else {
-        let _ = write!(out, "{v:e}");
+    /// Writes the recording as CSV in fmpy's layout (see [`crate::results::Table::write_csv`]).
+    pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
+        self.to_table()
+            .write_csv(path.as_ref())
+            .map_err(CosimError::Config)
     }
 }
 
@@ -1074,15 +1055,5 @@ mod tests {
                 .unwrap_err()
                 .contains("instance.variable")
         );
-    }
-
-    #[test]
-    fn numbers_are_written_round_trip() {
-        let mut s = String::new();
-        for v in [0.0, 0.1, 1e-7, 2.5e20, -3.0, 1.0 / 3.0] {
-            s.clear();
-            write_number(&mut s, v);
-            assert_eq!(s.parse::<f64>().unwrap(), v, "{s}");
-        }
     }
 }
