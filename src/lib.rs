@@ -9,9 +9,12 @@
 //!   It knows nothing of physics.
 //! - [`fmus`]: the thin adapters that bind a physics model to the shell (variable table, parameter
 //!   validation, stepping).
+//! - [`scenario`] and [`closed_loop`]: closed-loop scenario files, flying them through the master,
+//!   tracking metrics.
 //! - [`cosim`]: an ordinary FMI 2.0 importer and fixed-step co-simulation master (libloading).
 //! - [`results`]: result tables and their CSV form; [`plot`]: PNG plots of them.
 
+pub mod closed_loop;
 pub mod cosim;
 pub mod fmi2;
 pub mod fmus;

@@ -23,6 +23,9 @@ enum Command {
     /// The benchmark's open-loop run: HssvLongitudinal.fmu from trim with a small vertical-velocity
     /// perturbation, through the in-repo master; writes results.csv and plot.png.
     OpenLoop(OpenLoopArgs),
+    /// Fly a closed-loop scenario (plant + LPV controller FMUs through the in-repo master); writes
+    /// results.csv, plot.png and metrics.json.
+    Fly(FlyArgs),
     /// Print the zero-incidence level trim of the 6-DOF plant at (V, sigma).
     Trim(PointArgs),
     /// Linearize the 6-DOF plant about its trim (memory frozen) and write the matrices as JSON.
@@ -43,6 +46,24 @@ struct OpenLoopArgs {
     /// Stop time in seconds [default: the FMU's DefaultExperiment].
     #[arg(long)]
     stop_time: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct FlyArgs {
+    /// The scenario TOML file (see examples/scenarios/).
+    scenario: PathBuf,
+    /// The plant FMU.
+    #[arg(long, default_value = "target/fmu/HssvPlant.fmu")]
+    plant: PathBuf,
+    /// The controller FMU.
+    #[arg(long, default_value = "target/fmu/HssvLpvController.fmu")]
+    controller: PathBuf,
+    /// Output folder [default: out/<scenario name>].
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Which FMU log messages to print.
+    #[arg(long, value_enum, default_value_t = hssv::cosim::LogLevel::Warning)]
+    log_level: hssv::cosim::LogLevel,
 }
 
 #[derive(clap::Args)]
@@ -84,6 +105,7 @@ fn main() {
             }
         }),
         Command::OpenLoop(args) => open_loop(args),
+        Command::Fly(args) => fly(args),
         Command::Trim(args) => trim(args),
         Command::Linearize(args) => linearize(args),
     };
@@ -146,6 +168,70 @@ fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
         return Err(format!("the run stopped early: {:?}", summary.discarded));
     }
     Ok(())
+}
+
+fn fly(args: FlyArgs) -> Result<(), String> {
+    use hssv::closed_loop;
+    let scenario = hssv::scenario::Scenario::load(&args.scenario)?;
+    let stem = args
+        .scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let out = args.out.unwrap_or_else(|| PathBuf::from("out").join(&stem));
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let flight = closed_loop::fly(&scenario, &args.plant, &args.controller, args.log_level)?;
+    let results = out.join("results.csv");
+    flight.table.write_csv(&results)?;
+    let plot = out.join("plot.png");
+    let title = if scenario.description.is_empty() {
+        stem.clone()
+    } else {
+        scenario.description.clone()
+    };
+    closed_loop::plot(&flight.table, &title, &plot)?;
+    let m = closed_loop::metrics(&flight.table)?;
+    std::fs::write(
+        out.join("metrics.json"),
+        serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?,
+    )
+    .map_err(|e| e.to_string())?;
+    println!(
+        "{stem}: {} steps, {:.1} us per step (plant + controller + master)",
+        flight.table.rows.len() - 1,
+        flight.ns_per_step / 1e3
+    );
+    for s in &m.steps {
+        println!(
+            "  {} step {:+.3} rad/s at {:.2}-{:.2} s: rise {} , overshoot {:.1} %, steady-state error {:.1} %, cross-coupling {:.1} %",
+            s.reference,
+            s.amplitude,
+            s.t_start,
+            s.t_end,
+            s.rise_time
+                .map_or("not reached".to_string(), |r| format!("{:.3} s", r)),
+            100.0 * s.overshoot,
+            100.0 * s.steady_state_error,
+            100.0 * s.cross_coupling
+        );
+    }
+    let peak = m
+        .peak_actuator
+        .iter()
+        .map(|(c, p)| format!("{c} {:.3}", p))
+        .collect::<Vec<_>>()
+        .join(", ");
+    println!("  peak actuator use [rad]: {peak}");
+    println!("  time in planing: {:.3} s", m.time_in_planing);
+    println!(
+        "  wrote {}, {} and metrics.json",
+        results.display(),
+        plot.display()
+    );
+    match flight.discarded {
+        Some(d) => Err(format!("the flight stopped early: {d}")),
+        None => Ok(()),
+    }
 }
 
 fn load_params(path: Option<&Path>) -> Result<PlantParams, String> {

@@ -1,0 +1,255 @@
+//! The closed loop: `HssvPlant.fmu` and `HssvLpvController.fmu` connected by name in the in-repo
+//! master and flown through a [`Scenario`]; tracking metrics of the result.
+//!
+//! Stepping order (fmi2-cs 1.7): in the default Gauss-Seidel order the plant steps first, then the
+//! controller receives the plant's new outputs (p, q, r, V at t + h) and steps; the deflections it
+//! computes at t + h reach the plant at its next step. So the measured rates reach the controller
+//! without delay and the commands reach the plant one communication step (1 ms) late, as a sampled
+//! controller with a one-sample computation delay. In Jacobi order both links are one step late.
+
+use crate::cosim::master::{Experiment, Master, Order};
+use crate::cosim::{Fmu, InstanceOptions, LogLevel};
+use crate::results::Table;
+use crate::scenario::Scenario;
+use std::path::Path;
+
+/// What a flight produced.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    /// Every output of both instances (`plant.x`, `controller.y`), plus the references as applied
+    /// (`p_ref`, `q_ref`, `r_ref`), time first.
+    pub table: Table,
+    /// Wall time per communication step of the whole loop (ns).
+    pub ns_per_step: f64,
+    /// Set when a step was discarded (the flight ended there).
+    pub discarded: Option<String>,
+}
+
+/// The reference signals, in the order of the controller's inputs.
+pub const REFERENCES: [&str; 3] = ["p_ref", "q_ref", "r_ref"];
+
+/// Flies `scenario` with the given plant and controller FMUs (`.fmu` or unpacked folders).
+pub fn fly(
+    scenario: &Scenario,
+    plant: &Path,
+    controller: &Path,
+    log_level: LogLevel,
+) -> Result<Flight, String> {
+    let opts = InstanceOptions {
+        log_level,
+        ..Default::default()
+    };
+    let e = |x: crate::cosim::CosimError| x.to_string();
+    let plant_fmu = Fmu::load(plant).map_err(e)?;
+    let ctrl_fmu = Fmu::load(controller).map_err(e)?;
+    let instances = vec![
+        plant_fmu.instantiate("plant", &opts).map_err(e)?,
+        ctrl_fmu.instantiate("controller", &opts).map_err(e)?,
+    ];
+    let mut master = Master::new(instances).map_err(e)?;
+    master.connect_by_name().map_err(e)?;
+    for (target, value) in scenario.start_values() {
+        master.set_start(&target, &value).map_err(e)?;
+    }
+    let inputs = scenario.input_table()?;
+    if let Some(table) = inputs.clone() {
+        master.set_inputs(table).map_err(e)?;
+    }
+    let run = master
+        .run(&Experiment {
+            start_time: 0.0,
+            stop_time: scenario.run.stop_time,
+            step: scenario.run.step,
+            order: Order::from(scenario.run.order),
+            tolerance: None,
+        })
+        .map_err(e)?;
+    let mut table = run.recording.to_table();
+    // The references as the controller saw them during each step (held from the step's start).
+    let times: Vec<f64> = table.rows.iter().map(|r| r[0]).collect();
+    for name in REFERENCES {
+        let column = inputs
+            .as_ref()
+            .and_then(|t| t.names().iter().position(|n| n == name));
+        table.names.push(name.to_string());
+        for (row, &t) in table.rows.iter_mut().zip(&times) {
+            let v = match (&inputs, column) {
+                (Some(tab), Some(c)) => tab.interpolate(c, t),
+                _ => 0.0,
+            };
+            row.push(v);
+        }
+    }
+    Ok(Flight {
+        table,
+        ns_per_step: run.timing.per_step_ns(),
+        discarded: run.discarded.map(|d| format!("{d:?}")),
+    })
+}
+
+/// Tracking metrics of one reference step.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StepMetrics {
+    /// The reference (`p_ref`, `q_ref`, `r_ref`).
+    pub reference: String,
+    /// Start and end of the step (s).
+    pub t_start: f64,
+    /// End of the step (s).
+    pub t_end: f64,
+    /// Step amplitude (rad/s).
+    pub amplitude: f64,
+    /// 10 % to 90 % rise time (s); `None` when 90 % is never reached.
+    pub rise_time: Option<f64>,
+    /// Overshoot beyond the amplitude, relative to it (-).
+    pub overshoot: f64,
+    /// Mean error over the last 20 % of the step, relative to the amplitude (-).
+    pub steady_state_error: f64,
+    /// Largest |other body rate| during the step, relative to the amplitude (-).
+    pub cross_coupling: f64,
+}
+
+/// Metrics of a whole flight.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FlightMetrics {
+    /// One entry per non-zero reference step.
+    pub steps: Vec<StepMetrics>,
+    /// Largest |commanded deflection − its initial value| per physical channel (rad).
+    pub peak_actuator: Vec<(String, f64)>,
+    /// Time with the transom planing on the cavity wall (s).
+    pub time_in_planing: f64,
+}
+
+const RATES: [&str; 3] = ["plant.p", "plant.q", "plant.r"];
+const CHANNELS: [&str; 6] = [
+    "delta_c_pitch",
+    "delta_c_yaw",
+    "delta_f1",
+    "delta_f2",
+    "delta_f3",
+    "delta_f4",
+];
+
+/// Computes the tracking metrics of a flight's table.
+pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
+    let col = |n: &str| {
+        table
+            .column(n)
+            .ok_or_else(|| format!("the results have no column {n}"))
+    };
+    let t = col("time")?;
+    let rates: Vec<Vec<f64>> = RATES.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
+    let mut steps = Vec::new();
+    for (axis, name) in REFERENCES.iter().enumerate() {
+        let r = col(name)?;
+        // Segments of constant, non-zero reference.
+        let mut i = 0;
+        while i < r.len() {
+            let mut j = i;
+            while j + 1 < r.len() && r[j + 1] == r[i] {
+                j += 1;
+            }
+            let amp = r[i];
+            if amp != 0.0 && j > i + 2 {
+                let y = &rates[axis][i..=j];
+                let ts = &t[i..=j];
+                let rel: Vec<f64> = y.iter().map(|v| v / amp).collect();
+                let t10 = ts
+                    .iter()
+                    .zip(&rel)
+                    .find(|(_, v)| **v >= 0.1)
+                    .map(|(t, _)| *t);
+                let t90 = ts
+                    .iter()
+                    .zip(&rel)
+                    .find(|(_, v)| **v >= 0.9)
+                    .map(|(t, _)| *t);
+                let tail = ((j - i + 1) / 5).max(1);
+                let sse =
+                    rel[rel.len() - tail..].iter().map(|v| 1.0 - v).sum::<f64>() / tail as f64;
+                let coupling = (0..3)
+                    .filter(|&k| k != axis)
+                    .flat_map(|k| rates[k][i..=j].iter())
+                    .fold(0.0f64, |m, v| m.max(v.abs()))
+                    / amp.abs();
+                steps.push(StepMetrics {
+                    reference: name.to_string(),
+                    t_start: t[i],
+                    t_end: t[j],
+                    amplitude: amp,
+                    rise_time: t10.zip(t90).map(|(a, b)| b - a),
+                    overshoot: (rel.iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v)) - 1.0)
+                        .max(0.0),
+                    steady_state_error: sse,
+                    cross_coupling: coupling,
+                });
+            }
+            i = j + 1;
+        }
+    }
+    let mut peak_actuator = Vec::new();
+    for ch in CHANNELS {
+        let v = col(&format!("controller.{ch}"))?;
+        let peak = v.iter().fold(0.0f64, |m, x| m.max((x - v[0]).abs()));
+        peak_actuator.push((ch.to_string(), peak));
+    }
+    let f = col("plant.planing_force")?;
+    let time_in_planing = t
+        .windows(2)
+        .zip(f.iter().skip(1))
+        .filter(|(_, f)| **f != 0.0)
+        .map(|(w, _)| w[1] - w[0])
+        .sum();
+    Ok(FlightMetrics {
+        steps,
+        peak_actuator,
+        time_in_planing,
+    })
+}
+
+/// Plots a flight: rates against references, the actuator commands, speed and planing.
+pub fn plot(table: &Table, title: &str, path: &Path) -> Result<(), String> {
+    use crate::plot::Panel;
+    let deg = 180.0 / std::f64::consts::PI;
+    crate::plot::plot(
+        table,
+        title,
+        &[
+            Panel {
+                title: "roll rate p and reference [deg/s]",
+                columns: &["p_ref", "plant.p"],
+                scale: deg,
+            },
+            Panel {
+                title: "pitch rate q and reference [deg/s]",
+                columns: &["q_ref", "plant.q"],
+                scale: deg,
+            },
+            Panel {
+                title: "yaw rate r and reference [deg/s]",
+                columns: &["r_ref", "plant.r"],
+                scale: deg,
+            },
+            Panel {
+                title: "cavitator commands [deg]",
+                columns: &["controller.delta_c_pitch", "controller.delta_c_yaw"],
+                scale: deg,
+            },
+            Panel {
+                title: "fin commands [deg]",
+                columns: &[
+                    "controller.delta_f1",
+                    "controller.delta_f2",
+                    "controller.delta_f3",
+                    "controller.delta_f4",
+                ],
+                scale: deg,
+            },
+            Panel {
+                title: "planing force [N]",
+                columns: &["plant.planing_force"],
+                scale: 1.0,
+            },
+        ],
+        path,
+    )
+}
