@@ -28,6 +28,12 @@ pub const IDX_ACT: usize = 13;
 /// high speed) is meaningless; the plant returns an error naming `u`.
 pub const MIN_FORWARD_SPEED: f64 = 1.0;
 
+/// Largest angle of attack `|α| = |atan2(w, u)|` and sideslip `|β| = |atan2(v, u)|` of the validity
+/// domain \[rad\] (a project decision, not from the papers): the cavitator and fin force models of
+/// hssv-model 2.3-2.4 are small-angle (linear in the incidence), and the same 0.3 rad bounds the
+/// longitudinal benchmark FMU. Beyond it a step ends in an error naming `alpha` or `beta`.
+pub const MAX_INCIDENCE: f64 = 0.3;
+
 /// Names of the plant inputs (interfaces.md 3), in the order of [`PlantInputs::to_array`].
 pub const INPUT_NAMES: [&str; 8] = [
     "delta_c_pitch",
@@ -163,6 +169,37 @@ fn motion_of(x: &[f64; 12]) -> BodyMotion {
         v_b: Vector3::new(x[0], x[1], x[2]),
         omega: Vector3::new(x[3], x[4], x[5]),
     }
+}
+
+/// Checks an accepted state against the limits of the force models: the incidence limits
+/// [`MAX_INCIDENCE`], and the transom's axis inside the cavity section (`|d_t| < R_c(L)`; beyond
+/// it the whole transom is out of the cavity and the thin-layer planing law of hssv-model 2.5 is
+/// extrapolated far outside its range). Intermediate Runge-Kutta stages are not checked.
+pub fn check_validity(x: &[f64; NX], e: &Evaluation) -> Result<(), PlantError> {
+    let (u, v, w) = (x[0], x[1], x[2]);
+    for (name, angle) in [("alpha", w.atan2(u)), ("beta", v.atan2(u))] {
+        if angle.abs() > MAX_INCIDENCE {
+            return Err(PlantError::new(
+                name,
+                format!(
+                    "{name} = {angle:.4} rad left the validity domain |{name}| <= {MAX_INCIDENCE} rad of the \
+                     small-angle force models"
+                ),
+            ));
+        }
+    }
+    let d = e.section.offset.norm();
+    if d >= e.section.radius {
+        return Err(PlantError::new(
+            "transom_offset",
+            format!(
+                "transom_offset = {d:.4} m reached the cavity radius R_c(L) = {:.4} m: the transom left the \
+                 cavity, outside the validity of the planing model",
+                e.section.radius
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Checks the rigid state against the validity domain (finite values, forward speed).
@@ -618,7 +655,8 @@ impl Plant {
                 ));
             }
             let t_new = ti + hi;
-            let (_, dx) = self.evaluate(t_new, &x_new, inputs)?;
+            let (e, dx) = self.evaluate(t_new, &x_new, inputs)?;
+            check_validity(&x_new, &e)?;
             self.push_history(t_new, &x_new, &dx, inputs.sigma);
             self.x = x_new;
             self.t = t_new;

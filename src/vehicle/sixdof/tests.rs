@@ -524,6 +524,33 @@ fn trimmed_plant_with_memory_stays_in_equilibrium() {
 }
 
 #[test]
+fn leaving_the_validity_domain_is_an_error_at_the_last_good_step() {
+    // An open-loop cavitator deflection of 0.1 rad pitches the unstable vehicle until the transom
+    // leaves the cavity (or the incidence passes MAX_INCIDENCE): the step fails naming the quantity,
+    // and the plant stays at its last accepted internal step with finite outputs.
+    let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let mut u = *plant.inputs();
+    u.delta_c_pitch += 0.1;
+    let mut t = 0.0;
+    let err = loop {
+        match plant.step(t, 1e-3, &u, H_INT) {
+            Ok(()) => t += 1e-3,
+            Err(e) => break e,
+        }
+        assert!(t < 1.0, "the vehicle never left the validity domain");
+    };
+    assert!(
+        ["transom_offset", "alpha", "beta"].contains(&err.quantity.as_str()),
+        "{err}"
+    );
+    assert!(plant.time() >= t && plant.time() < t + 1e-3);
+    let o = plant.outputs().unwrap();
+    assert!(
+        o.transom_offset < o.cavity_radius_transom && o.alpha.abs() <= super::plant::MAX_INCIDENCE
+    );
+}
+
+#[test]
 fn plant_errors_name_the_quantity() {
     let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
     let mut u = *plant.inputs();
