@@ -11,9 +11,15 @@ cd "$(dirname "$0")/.."
 step() { printf '\n==> %s\n' "$*"; }
 
 step "system packages"
-if [ ! -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] && command -v apt-get >/dev/null; then
+# fonts-dejavu-core: plot labels; libopenblas-dev + libgfortran-12-dev: the SDP solver of the offline
+# synthesis crate (never linked by a shipped FMU, interfaces.md 1).
+missing=()
+for pkg in fonts-dejavu-core libopenblas-dev libgfortran-12-dev; do
+  dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
+done
+if [ ${#missing[@]} -gt 0 ]; then
   sudo_cmd=""; [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
-  $sudo_cmd apt-get update -qq && $sudo_cmd apt-get install -y -qq fonts-dejavu-core
+  $sudo_cmd apt-get update -qq && $sudo_cmd apt-get install -y -qq "${missing[@]}"
 fi
 
 step "python venv with pinned fmpy"
