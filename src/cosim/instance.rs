@@ -6,15 +6,15 @@
 //! not re-implement the FMU's state machine: an illegal call sequence is the FMU's to report.
 
 use std::cell::Cell;
-use std::ffi::{CStr, CString, c_char, c_int, c_void};
+use std::ffi::{CStr, CString, c_char, c_int};
 
 use super::error::{CosimError, Result, Status};
 use super::ffi::{
-    self, CallbackFunctions, Component, FMI2_COSIMULATION, FMI2_FALSE, FMI2_TRUE, FmuStatePtr,
-    RawStatus, ValueReference, status_kind,
+    Component, FMI2_COSIMULATION, FMI2_FALSE, FMI2_TRUE, FmuStatePtr, RawStatus, ValueReference,
+    status_kind,
 };
 use super::loader::Fmu;
-use super::log::{LogEnv, LogLevel, LogSink};
+use super::log::{LogLevel, LogSink, RawCallbacks};
 
 /// Options for `fmi2Instantiate`.
 #[derive(Debug, Clone, Copy, Default)]
@@ -36,10 +36,9 @@ pub struct Instance {
     name: String,
     /// Set once the FMU returned Fatal: from then on nothing may be called, not even FreeInstance.
     fatal: Cell<bool>,
-    /// Kept alive for the instance's lifetime: some FMUs keep the pointer despite FMI 2.0.
-    _callbacks: Box<CallbackFunctions>,
-    /// The logger's environment; dropped after `fmi2FreeInstance` (see `Drop`).
-    env: Box<LogEnv>,
+    /// The callback struct (kept alive for the instance's lifetime: some FMUs keep the pointer
+    /// despite FMI 2.0) and the logger's environment; dropped after `fmi2FreeInstance` (see `Drop`).
+    callbacks: RawCallbacks,
 }
 
 impl std::fmt::Debug for Instance {
@@ -124,15 +123,7 @@ fn check_len(function: &str, vrs: usize, values: usize) -> Result<()> {
 impl Instance {
     pub(crate) fn new(fmu: Fmu, name: &str, options: &InstanceOptions) -> Result<Instance> {
         let c_name = c_string("instance name", name)?;
-        let env = LogEnv::new(options.log_level);
-        let env_ptr = &*env as *const LogEnv as *mut c_void;
-        let callbacks = Box::new(CallbackFunctions {
-            logger: Some(ffi::hssv_cosim_logger),
-            allocate_memory: Some(ffi::hssv_cosim_calloc),
-            free_memory: Some(ffi::hssv_cosim_free),
-            step_finished: None,
-            component_environment: env_ptr,
-        });
+        let callbacks = RawCallbacks::new(options.log_level);
         let logging_on = options.logging_on || options.log_level == LogLevel::Debug;
         let f = &fmu.inner;
         // SAFETY: all strings are NUL-terminated and outlive the call (`f` keeps GUID and URI);
@@ -144,7 +135,7 @@ impl Instance {
                 FMI2_COSIMULATION,
                 f.guid.as_ptr(),
                 f.resource_location.as_ptr(),
-                &*callbacks,
+                callbacks.as_ptr(),
                 if options.visible {
                     FMI2_TRUE
                 } else {
@@ -156,7 +147,7 @@ impl Instance {
         if component.is_null() {
             return Err(CosimError::Instantiate {
                 instance: name.to_string(),
-                messages: env.sink.messages(),
+                messages: callbacks.sink().messages(),
             });
         }
         Ok(Instance {
@@ -164,8 +155,7 @@ impl Instance {
             component,
             name: name.to_string(),
             fatal: Cell::new(false),
-            _callbacks: callbacks,
-            env,
+            callbacks,
         })
     }
 
@@ -179,9 +169,15 @@ impl Instance {
         &self.fmu
     }
 
+    /// The raw `fmi2Component`, for calls through [`Fmu::functions`] that the safe methods cannot
+    /// express (NULL arrays, broken call sequences). It stays owned by `self`: never free it.
+    pub fn component(&self) -> Component {
+        self.component
+    }
+
     /// The messages this instance logged (the last 1000).
     pub fn log(&self) -> &LogSink {
-        &self.env.sink
+        &self.callbacks.sink()
     }
 
     /// Maps a status; `mark` is the log position before the call.
@@ -196,7 +192,7 @@ impl Instance {
                     instance: self.name.clone(),
                     function,
                     status,
-                    messages: self.env.sink.since(mark),
+                    messages: self.callbacks.sink().since(mark),
                 })
             }
         }
@@ -212,7 +208,7 @@ impl Instance {
                 messages: vec![],
             });
         }
-        Ok(self.env.sink.mark())
+        Ok(self.callbacks.sink().mark())
     }
 
     /// `fmi2SetDebugLogging`; an empty `categories` means all categories.

@@ -128,6 +128,13 @@ impl Fmu {
         &self.inner.root
     }
 
+    /// The raw table of the 34 functions, for callers that must step outside the safe wrapper
+    /// (e.g. tests passing NULL pointers). The pointers are valid while this `Fmu` or a clone of
+    /// it lives; calling them is `unsafe` with the FMI 2.0 contracts.
+    pub fn functions(&self) -> &Functions {
+        &self.inner.functions
+    }
+
     /// The shared library that was loaded.
     pub fn library_path(&self) -> &Path {
         &self.inner.library_path

@@ -13,7 +13,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use super::error::Status;
-use super::ffi::RawStatus;
+use super::ffi::{self, CallbackFunctions, RawStatus};
 
 /// How many of the most recent messages an instance keeps.
 const KEPT_MESSAGES: usize = 1000;
@@ -143,6 +143,52 @@ impl LogEnv {
             forward: log_sink,
             sink: LogSink::new(level),
         })
+    }
+}
+
+/// An `fmi2CallbackFunctions` struct wired to the master's logger shim, with the sink that collects
+/// what the FMU logs: what [`Instance`](super::Instance) passes to `fmi2Instantiate`, available on
+/// its own for callers that drive an FMU through the raw [`ffi::Functions`] table (tests of
+/// NULL arguments or broken call sequences the safe wrapper cannot express).
+///
+/// Both parts are boxed so their addresses stay fixed; keep the value alive until after
+/// `fmi2FreeInstance` of every instance created with it.
+pub struct RawCallbacks {
+    env: Box<LogEnv>,
+    callbacks: Box<CallbackFunctions>,
+}
+
+impl std::fmt::Debug for RawCallbacks {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RawCallbacks")
+            .field("sink", &self.env.sink)
+            .finish()
+    }
+}
+
+impl RawCallbacks {
+    /// Callbacks whose logger stores every message (and prints those `level` asks for).
+    pub fn new(level: LogLevel) -> RawCallbacks {
+        let env = LogEnv::new(level);
+        let env_ptr = &*env as *const LogEnv as *mut c_void;
+        let callbacks = Box::new(CallbackFunctions {
+            logger: Some(ffi::hssv_cosim_logger),
+            allocate_memory: Some(ffi::hssv_cosim_calloc),
+            free_memory: Some(ffi::hssv_cosim_free),
+            step_finished: None,
+            component_environment: env_ptr,
+        });
+        RawCallbacks { env, callbacks }
+    }
+
+    /// The struct to pass as `functions` to `fmi2Instantiate`; valid while `self` lives.
+    pub fn as_ptr(&self) -> *const CallbackFunctions {
+        &*self.callbacks
+    }
+
+    /// The messages logged through these callbacks.
+    pub fn sink(&self) -> &LogSink {
+        &self.env.sink
     }
 }
 

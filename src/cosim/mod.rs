@@ -26,7 +26,7 @@ pub mod model_description;
 pub use error::{CosimError, Result, Status};
 pub use instance::{FmuState, Instance, InstanceOptions};
 pub use loader::Fmu;
-pub use log::{LogLevel, LogMessage};
+pub use log::{LogLevel, LogMessage, LogSink, RawCallbacks};
 pub use model_description::{
     Causality, ModelDescription, ScalarVariable, Value, VarType, Variability,
 };
