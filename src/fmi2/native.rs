@@ -32,6 +32,9 @@ pub struct NativeResult {
     pub discarded: Option<String>,
 }
 
+/// Input values at a communication time: `(value reference, value)` of Real inputs.
+pub type InputFn<'a> = &'a dyn Fn(f64) -> Vec<(u32, f64)>;
+
 /// Runs `M` from `start_time` to `stop_time` with communication step `step` (the DefaultExperiment
 /// where `None`), after applying `start` values in the instantiated state, inputs held at their
 /// start values.
@@ -39,6 +42,18 @@ pub fn simulate<M: FmuModel>(
     start: &[(&str, Start)],
     stop_time: Option<f64>,
     step: Option<f64>,
+) -> Result<NativeResult, String> {
+    simulate_with_inputs::<M>(start, stop_time, step, None)
+}
+
+/// [`simulate`] with Real inputs from `inputs`, applied like the in-repo master and fmpy apply an
+/// input table: at the start time in initialization mode, then before each `doStep` at the
+/// step's start time, held over the step (zero-order hold at the communication points).
+pub fn simulate_with_inputs<M: FmuModel>(
+    start: &[(&str, Start)],
+    stop_time: Option<f64>,
+    step: Option<f64>,
+    inputs: Option<InputFn<'_>>,
 ) -> Result<NativeResult, String> {
     let info = M::info();
     let (t0, t1, h) = (
@@ -76,8 +91,16 @@ pub fn simulate<M: FmuModel>(
             return Err(fail(&format!("setting {name}"), &log));
         }
     }
+    let apply = |inst: &mut Instance<M>, t: f64| -> Status {
+        let Some(f) = inputs else {
+            return Status::Ok;
+        };
+        let (vrs, values): (Vec<u32>, Vec<f64>) = f(t).into_iter().unzip();
+        inst.set_real(&vrs, &values)
+    };
     if inst.setup_experiment(t0, Some(t1)) != Status::Ok
         || inst.enter_initialization_mode() != Status::Ok
+        || apply(&mut inst, t0) != Status::Ok
         || inst.exit_initialization_mode() != Status::Ok
     {
         return Err(fail("initialization", &log));
@@ -107,6 +130,9 @@ pub fn simulate<M: FmuModel>(
         // Communication points start + k h, as fmpy computes them, so rows line up with its results.
         let t = t0 + k as f64 * h;
         let t_next = t0 + (k + 1) as f64 * h;
+        if apply(&mut inst, t) != Status::Ok {
+            return Err(fail(&format!("setting the inputs at t = {t}"), &log));
+        }
         match inst.do_step(inst.time(), t_next - inst.time()) {
             Status::Ok => record(&mut inst, t_next, &mut table),
             Status::Discard => {
