@@ -9,6 +9,13 @@ Each shipped FMU must
 - save, serialize, deserialize and restore its FMU state mid-run and continue bit for bit;
 - refuse a wrong GUID at instantiation.
 
+HssvPlant also flies the maneuver of tests/agreement.rs (tests/reference/HssvPlant_maneuver_in.csv)
+through fmpy's `simulate_fmu(input=...)` and the master's `--input`. fmpy 0.3.32 (simulateCS) applies
+the inputs before each doStep at the step's start time (Input.apply(time, after_event=True)), held
+over the step, so an input row at t shows in the outputs at t + h: "one step late" relative to the
+row's own time. The master applies an input table the same way; the test checks both put the
+cavitator step of t = 0.05 s into the step [0.05, 0.051] and agree to 1e-9 of each signal's range.
+
 Run from the repository root after `cargo run --release -p fmu-build`:
     .venv/bin/python -m pytest tests/python
 """
@@ -27,7 +34,8 @@ from fmpy.validation import validate_fmu
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 FMU_DIR = ROOT / "target" / "fmu"
 HSSV = ROOT / "target" / "release" / "hssv"
-FMUS = ["HssvLongitudinal"]
+FMUS = ["HssvLongitudinal", "HssvPlant"]
+MANEUVER = ROOT / "tests" / "reference" / "HssvPlant_maneuver_in.csv"
 REL = 1e-9
 
 
@@ -45,12 +53,15 @@ def reference(name):
 def assert_agree(result, ref, what):
     """The agreement rule of interfaces.md 7, on every column the reference has."""
     assert len(result) == len(ref), f"{what}: {len(result)} rows against {len(ref)}"
+    worst = 0.0
     for col in ref.dtype.names:
         a = np.asarray(ref[col], dtype=float)
         b = np.asarray(result[col], dtype=float)
         allowance = REL * max(np.ptp(a), np.max(np.abs(a))) + 1e-12
         diff = np.max(np.abs(a - b))
+        worst = max(worst, diff)
         assert diff <= allowance, f"{what}: {col} differs by {diff:.3e} (allowed {allowance:.3e})"
+    print(f"{what}: max |d| = {worst:e}")
 
 
 @pytest.mark.parametrize("name", FMUS)
@@ -87,7 +98,7 @@ def test_fmu_state_round_trip_continues_bit_for_bit(name, tmp_path):
     md = read_model_description(str(fmu_path(name)))
     unzipdir = extract(str(fmu_path(name)), unzipdir=str(tmp_path / "unzipped"))
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
-    h = md.defaultExperiment.stepSize
+    h = float(md.defaultExperiment.stepSize)  # fmpy 0.3.32 keeps the attribute as a string
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="roundtrip")
     fmu.instantiate()
@@ -133,3 +144,33 @@ def test_a_wrong_guid_is_refused(name, tmp_path):
         fmu.instantiate()
     fmu.freeLibrary()
     shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def master_run(name, tmp_path, *args):
+    if not HSSV.exists():
+        pytest.fail(f"{HSSV} is missing: run `cargo build --release` first")
+    out = tmp_path / "master.csv"
+    subprocess.run([str(HSSV), "cosim", str(fmu_path(name)), "--output", str(out), *args], check=True)
+    return read_csv(out)
+
+
+def test_the_plant_maneuver_agrees_between_fmpy_and_the_master(tmp_path):
+    name = "HssvPlant"
+    signals = read_csv(MANEUVER)
+    md = read_model_description(str(fmu_path(name)))
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", input=signals, output=outputs)
+    master = master_run(name, tmp_path, "--input", str(MANEUVER))
+    assert_agree(result, master, "fmpy vs master (HssvPlant maneuver)")
+    # The maneuver planes (the case the equilibrium DefaultExperiment never reaches).
+    assert np.count_nonzero(result["planing_force"] > 0.0) > 100
+    # Both apply the input row of t = 0.05 s (the cavitator step) to the step that starts there:
+    # the actuator (a lag, no feedthrough) is still at trim at 0.05 s and has moved at 0.051 s.
+    for what, run in (("fmpy", result), ("master", master)):
+        k = int(np.flatnonzero(np.isclose(run["time"], 0.05))[0])
+        act = run["delta_c_pitch_act"]
+        assert act[k] == act[0], f"{what}: the step showed before it was applied"
+        assert act[k + 1] > act[k] + 1e-4, f"{what}: the step at 0.05 s was not applied to [0.05, 0.051]"
+    worst = max(float(np.max(np.abs(np.asarray(result[c], float) - np.asarray(master[c], float))))
+                for c in master.dtype.names)
+    print(f"HssvPlant maneuver: fmpy vs master max |d| = {worst:e}")
