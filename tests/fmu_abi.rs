@@ -232,12 +232,15 @@ fn raw_instantiate(
     (c, log, cb)
 }
 
+/// (what, instance name, fmuType, GUID, what the log must say).
+type InstantiateCase<'a> = (&'a str, Option<&'a str>, c_int, Option<&'a str>, &'a str);
+
 #[test]
 fn instantiate_refuses_bad_arguments_with_a_logged_reason() {
     for id in IDS {
         let fmu = load(id);
         let guid = fmu.model_description().guid.clone();
-        let cases: [(&str, Option<&str>, c_int, Option<&str>, &str); 5] = [
+        let cases: [InstantiateCase; 5] = [
             (
                 "wrong GUID",
                 Some("i"),

@@ -177,7 +177,7 @@ impl Instance {
 
     /// The messages this instance logged (the last 1000).
     pub fn log(&self) -> &LogSink {
-        &self.callbacks.sink()
+        self.callbacks.sink()
     }
 
     /// Maps a status; `mark` is the log position before the call.
