@@ -961,8 +961,11 @@ impl Master {
     }
 }
 
-/// Times `fmi2DoStep` on every [`SampledClock::EVERY`]-th step only, so that the clock reads
-/// (about 20 ns each) do not inflate the overhead they are meant to separate out.
+/// Times `fmi2DoStep` on every [`SampledClock::EVERY`]-th step only while steps are cheap, so that
+/// the clock reads (about 20 ns each) do not inflate the overhead they are meant to separate out;
+/// once the sampled steps average more than [`SampledClock::EVERY_STEP_ABOVE`], every step is timed
+/// (for steps of tens of microseconds that vary from step to step, extrapolating from a sample gave
+/// an overhead estimate that was mostly noise).
 #[derive(Debug, Default)]
 struct SampledClock {
     sampled: Duration,
@@ -972,9 +975,12 @@ struct SampledClock {
 
 impl SampledClock {
     const EVERY: usize = 8;
+    const EVERY_STEP_ABOVE: Duration = Duration::from_micros(2);
 
     fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
-        if !step.is_multiple_of(Self::EVERY) {
+        let expensive = self.sampled_steps >= 1
+            && self.sampled > Self::EVERY_STEP_ABOVE * self.sampled_steps as u32;
+        if !expensive && !step.is_multiple_of(Self::EVERY) {
             return f();
         }
         if self.last_step != Some(step) {
