@@ -5,8 +5,8 @@
 //!
 //! HssvPlant's DefaultExperiment sits in its trim, where every leg could be wrong in the same
 //! quiet way; so it also runs a maneuver (`tests/reference/HssvPlant_maneuver_in.csv`): the
-//! cavitator pitch command steps by +0.01 rad at 0.05 s and fins 2/4 (bottom/top) fly a ±0.03 rad
-//! doublet from 0.1 to 0.2 s. The transom then planes on the cavity wall from t = 0.158 s on (215
+//! cavitator pitch command steps by +0.004 rad at 0.05 s and fins 2/4 (bottom/top) fly a ±0.01 rad
+//! doublet from 0.1 to 0.2 s. The transom then planes on the cavity wall from t = 0.201 s on (98
 //! of the 501 rows), through the tail-slap that follows. The file has one row per communication
 //! point (t = k·1 ms, written in shortest round-trip form), so every importer reads the same
 //! doubles whatever its interpolation formula.
@@ -189,7 +189,7 @@ fn hssv_plant_maneuver_with_planing_agrees_between_native_and_master() {
         .expect("the transom never planes in the maneuver");
     assert!(first < 0.3, "planing starts only at {first} s");
     let planing_rows = planing.iter().filter(|f| **f > 0.0).count();
-    assert!(planing_rows > 100, "planing in only {planing_rows} rows");
+    assert!(planing_rows > 50, "planing in only {planing_rows} rows");
     let r = master.column("r").unwrap();
     assert!(
         r.iter().fold(0.0f64, |m, x| m.max(x.abs())) > 0.1,

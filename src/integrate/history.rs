@@ -88,6 +88,32 @@ impl History {
         }
     }
 
+    /// The index `j` (in `1..len`) of the first sample later than `t`, for `t` strictly inside the
+    /// stored span. Samples are nearly uniform in time (internal steps, with one clipped step per
+    /// communication step), so the index is first guessed from the span and then walked to; only
+    /// when that takes more than a few steps does a binary search take over. This keeps a delay
+    /// lookup O(1) where a plain binary search over a 24 ms history at 1e-5 s cost most of a step.
+    fn upper_index(&self, t: f64) -> usize {
+        const MAX_WALK: usize = 8;
+        let n = self.t.len();
+        let (first, last) = (self.t[0], self.t[n - 1]);
+        let guess = ((t - first) / (last - first) * (n - 1) as f64) as usize;
+        let mut j = guess.clamp(1, n - 1);
+        for _ in 0..MAX_WALK {
+            if self.t[j - 1] > t {
+                j -= 1;
+            } else if self.t[j] <= t {
+                j += 1;
+            } else {
+                return j;
+            }
+            if j == 0 || j >= n {
+                break;
+            }
+        }
+        self.t.partition_point(|&ti| ti <= t)
+    }
+
     /// The interpolated value at time `t`, written to `out` (length `width`).
     pub fn eval(&self, t: f64, out: &mut [f64]) {
         let w = self.width;
@@ -106,8 +132,7 @@ impl History {
             }
             return;
         }
-        // Index of the first sample later than t (1..n-1).
-        let j = self.t.partition_point(|&ti| ti <= t);
+        let j = self.upper_index(t);
         let i = j - 1;
         let (t0, t1) = (self.t[i], self.t[j]);
         let h = t1 - t0;
@@ -149,6 +174,26 @@ mod tests {
         // Before the first sample: the pre-history slope (constant history here).
         h.eval(-1.0, &mut out);
         assert_eq!(out[0], f(0.0));
+    }
+
+    #[test]
+    fn the_index_guess_agrees_with_a_binary_search_on_irregular_samples() {
+        let mut h = History::new(0.0, &[0.0], &[1.0], &[1.0], 10.0);
+        let mut t = 0.0;
+        for i in 1..=500 {
+            // Mostly uniform, with clipped steps and a few long gaps.
+            t += if i % 10 == 0 { 3e-6 } else if i % 97 == 0 { 5e-3 } else { 1e-5 };
+            h.push(t, &[t], &[1.0]);
+        }
+        let last = h.newest_time();
+        for k in 1..2000 {
+            let q = last * k as f64 / 2000.0;
+            if q <= 0.0 || q >= last {
+                continue;
+            }
+            let want = h.t.partition_point(|&ti| ti <= q);
+            assert_eq!(h.upper_index(q), want, "t = {q}");
+        }
     }
 
     #[test]

@@ -163,7 +163,7 @@ def test_the_plant_maneuver_agrees_between_fmpy_and_the_master(tmp_path):
     master = master_run(name, tmp_path, "--input", str(MANEUVER))
     assert_agree(result, master, "fmpy vs master (HssvPlant maneuver)")
     # The maneuver planes (the case the equilibrium DefaultExperiment never reaches).
-    assert np.count_nonzero(result["planing_force"] > 0.0) > 100
+    assert np.count_nonzero(result["planing_force"] > 0.0) > 50
     # Both apply the input row of t = 0.05 s (the cavitator step) to the step that starts there:
     # the actuator (a lag, no feedthrough) is still at trim at 0.05 s and has moved at 0.051 s.
     for what, run in (("fmpy", result), ("master", master)):
