@@ -123,9 +123,12 @@ fn hash_range(text: &str) -> Result<std::ops::Range<usize>, String> {
     let rest = &text[i + HASH_KEY.len()..];
     let skip = rest.len() - rest.trim_start().len();
     let start = i + HASH_KEY.len() + skip + 1;
+    // Byte checks only: slicing a str at a non-character boundary would panic on odd input.
+    let bytes = text.as_bytes();
     if !rest.trim_start().starts_with('"')
-        || text.len() < start + 65
-        || &text[start + 64..start + 65] != "\""
+        || bytes.len() < start + 65
+        || bytes[start + 64] != b'"'
+        || !bytes[start..start + 64].iter().all(u8::is_ascii_hexdigit)
     {
         return Err("\"content_sha256\" is not a string of 64 hex digits".into());
     }

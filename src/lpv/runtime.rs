@@ -1,0 +1,683 @@
+//! The LPV controller runtime shipped in `HssvLpvController.fmu` (interfaces.md 3 and 5,
+//! lpv-synthesis 1.4, 3.3, 4.1). Pure Rust, no FMI: the adapter in `crate::fmus::controller` only
+//! maps variables onto [`Inputs`] and [`Command`].
+//!
+//! What it evaluates, with ρ the scheduling parameters (data-file order), ρ̇ their rates and
+//! y = (p_ref, q_ref, r_ref, p, q, r):
+//!
+//! ```text
+//! ẋ_K = (AK0(ρ) + Σ_j ρ̇_j AK_j(ρ)) x_K + BK(ρ) y          (continuous time, original signals)
+//! v   = CK(ρ) x_K + DK(ρ) y                                (5 virtual controls)
+//! u   = u_trim(ρ) + mixer · v                              (6 physical deflections, absolute)
+//! δ_c = clamp(u, −limits, +limits)                         (the commands the FMU outputs)
+//! ```
+//!
+//! - **Interpolation.** Every gridded quantity is interpolated multilinearly in ρ on the (possibly
+//!   non-uniform) breakpoints; ρ is clamped to the gridded box first, so nothing is extrapolated
+//!   (the first clamp of each parameter is reported once through the step's callback). The mixer is
+//!   constant, so mixer·CK and mixer·DK are formed once per grid point at load time and interpolated
+//!   (interpolation commutes with the constant product). u_trim scales as 1/V² (interfaces.md 3):
+//!   when a parameter is named `V`, V²·u_trim is interpolated and divided by V² of the clamped V.
+//!   ρ̇ enters only when the data file has `AK_rho_dot`; it is clamped to the rate bounds
+//!   (lpv-synthesis 1.4: never extrapolate beyond the rate box).
+//! - **Discretization.** The state is advanced by the exact zero-order-hold solution over the
+//!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
+//!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`). The controller is stiff
+//!   (‖AK‖ ≈ 3-6·10⁴ 1/s, lpv-synthesis 4.1), so explicit integration would be unusable; the exact
+//!   ZOH is stable for every h. Φ and Γ are cached and recomputed only when h, the clamped ρ or the
+//!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
+//!   counts them).
+//! - **Anti-windup (conditioned ZOH state).** After each step the unsaturated command
+//!   u⁺ = u_trim + mixer·(CK x⁺ + DK y) is formed; if channels S are beyond their limits, the new
+//!   state is corrected by the least-norm Δx with (mixer·CK)_S Δx = −(u⁺ − clamp(u⁺))_S, so the
+//!   unsaturated command of every saturated channel sits exactly on its limit. The controller state
+//!   is thereby always consistent with the command actually applied (no state excursion beyond
+//!   what the saturated command needs), and it cannot wind up in any direction the saturated
+//!   channels see. Solved as the damped normal equations (C_S C_Sᵀ + εI) z = e, Δx = −C_Sᵀ z with
+//!   ε = 1e-10·max diag(C_S C_Sᵀ), which also handles dependent rows (two fins of one virtual
+//!   control saturated together).
+//! - **Derivatives.** [`LpvController::jacobian`]: ∂δ_c/∂y = mixer·DK(ρ), with zero rows on saturated
+//!   channels; ∂δ_c/∂ρ_j = the exact derivative of the multilinear interpolant (of u_trim, mixer·CK
+//!   and mixer·DK), one-sided at grid lines (the cell above an interior grid line is used, the last
+//!   cell at the upper edge), zero for a clamped parameter and on saturated channels.
+
+use super::data::ControllerData;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Most scheduling parameters the runtime handles (fixed-size arrays keep the step allocation-light).
+pub const MAX_PARAMS: usize = 4;
+/// Controller inputs y (p_ref, q_ref, r_ref, p, q, r).
+pub const NY: usize = 6;
+/// Physical channels.
+pub const NU: usize = 6;
+/// Virtual controls.
+pub const NV: usize = 5;
+
+/// Largest ‖[A B]·h‖₁ the discretization accepts: beyond it the matrix exponential would need an
+/// absurd number of squarings (and a step that long means a master error).
+const MAX_SCALED_NORM: f64 = 1e9;
+
+/// Where a scheduling point sits in the grid: the cell, the fractions inside it, and which
+/// parameters were clamped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cell {
+    np: usize,
+    lo: [usize; MAX_PARAMS],
+    t: [f64; MAX_PARAMS],
+    inv_dx: [f64; MAX_PARAMS],
+    /// Whether parameter j was outside the grid and clamped.
+    pub clamped: [bool; MAX_PARAMS],
+    /// The clamped scheduling values.
+    pub rho: [f64; MAX_PARAMS],
+}
+
+/// The immutable part of a loaded controller: the data file and its interpolation tables.
+#[derive(Debug)]
+pub struct Tables {
+    data: ControllerData,
+    np: usize,
+    nk: usize,
+    strides: [usize; MAX_PARAMS],
+    /// Index of the parameter named `V` (then V²·u_trim is tabulated).
+    v_index: Option<usize>,
+    has_rate: bool,
+    /// Per grid point: AK0, AK_rho_dot (if any), BK, row-major.
+    dyn_stride: usize,
+    dyn_tab: Vec<f64>,
+    /// Per grid point: mixer·CK (6 × nk), mixer·DK (6 × 6), (V²·)u_trim (6).
+    out_stride: usize,
+    out_tab: Vec<f64>,
+    limits: [f64; NU],
+}
+
+impl Tables {
+    /// Validates the data (dimensions, orders, finiteness) and builds the tables.
+    pub fn new(data: ControllerData) -> Result<Tables, String> {
+        data.validate()?;
+        let s = &data.scheduling;
+        let np = s.names.len();
+        if !(1..=MAX_PARAMS).contains(&np) {
+            return Err(format!(
+                "{np} scheduling parameters; this runtime handles 1 to {MAX_PARAMS}"
+            ));
+        }
+        if let Some(j) = s.names.iter().position(|n| n.is_empty()) {
+            return Err(format!("scheduling parameter {j} has an empty name"));
+        }
+        let v_index = s.names.iter().position(|n| n == "V");
+        if let Some(j) = v_index
+            && s.breakpoints[j][0] <= 0.0
+        {
+            return Err(format!(
+                "breakpoints of V must be positive (u_trim is interpolated as V^2 u_trim), found {}",
+                s.breakpoints[j][0]
+            ));
+        }
+        if data
+            .rate_bounds
+            .iter()
+            .any(|r| !(r.is_finite() && *r >= 0.0))
+        {
+            return Err(format!(
+                "rate_bounds must be finite and >= 0, found {:?}",
+                data.rate_bounds
+            ));
+        }
+        let nk = data.n_states();
+        let mut strides = [0; MAX_PARAMS];
+        let mut acc = 1;
+        for j in (0..np).rev() {
+            strides[j] = acc;
+            acc *= s.breakpoints[j].len();
+        }
+        let has_rate = data.points.iter().any(|p| !p.ak_rho_dot.is_empty());
+        if has_rate && data.points.iter().any(|p| p.ak_rho_dot.is_empty()) {
+            return Err("AK_rho_dot is given at some grid points but not at others".into());
+        }
+        let n_rate = if has_rate { np } else { 0 };
+        let dyn_stride = nk * nk * (1 + n_rate) + nk * NY;
+        let out_stride = NU * nk + NU * NY + NU;
+        let mut dyn_tab = Vec::with_capacity(dyn_stride * data.points.len());
+        let mut out_tab = Vec::with_capacity(out_stride * data.points.len());
+        let mix = &data.mixer;
+        for p in &data.points {
+            dyn_tab.extend(p.ak0.iter().flatten());
+            for m in &p.ak_rho_dot {
+                dyn_tab.extend(m.iter().flatten());
+            }
+            dyn_tab.extend(p.bk.iter().flatten());
+            for row in mix {
+                for k in 0..nk {
+                    out_tab.push((0..NV).map(|v| row[v] * p.ck[v][k]).sum());
+                }
+            }
+            for row in mix {
+                for k in 0..NY {
+                    out_tab.push((0..NV).map(|v| row[v] * p.dk[v][k]).sum());
+                }
+            }
+            let scale = v_index.map_or(1.0, |j| p.rho[j] * p.rho[j]);
+            out_tab.extend(p.u_trim.iter().map(|u| scale * u));
+        }
+        let mut limits = [0.0; NU];
+        limits.copy_from_slice(&data.limits);
+        Ok(Tables {
+            np,
+            nk,
+            strides,
+            v_index,
+            has_rate,
+            dyn_stride,
+            dyn_tab,
+            out_stride,
+            out_tab,
+            limits,
+            data,
+        })
+    }
+
+    /// The data file this was built from.
+    pub fn data(&self) -> &ControllerData {
+        &self.data
+    }
+
+    /// Number of scheduling parameters.
+    pub fn n_params(&self) -> usize {
+        self.np
+    }
+
+    /// Number of controller states.
+    pub fn n_states(&self) -> usize {
+        self.nk
+    }
+
+    /// Whether the data file has the ρ̇ term (`AK_rho_dot` non-empty).
+    pub fn has_rate_term(&self) -> bool {
+        self.has_rate
+    }
+
+    /// Locates ρ (data order, first `n_params` entries) in the grid, clamping it to the box.
+    pub fn locate(&self, rho: &[f64; MAX_PARAMS]) -> Cell {
+        let mut c = Cell {
+            np: self.np,
+            lo: [0; MAX_PARAMS],
+            t: [0.0; MAX_PARAMS],
+            inv_dx: [0.0; MAX_PARAMS],
+            clamped: [false; MAX_PARAMS],
+            rho: [0.0; MAX_PARAMS],
+        };
+        for (j, bp) in self.data.scheduling.breakpoints.iter().enumerate() {
+            let (first, last) = (bp[0], bp[bp.len() - 1]);
+            let r = rho[j].clamp(first, last);
+            c.clamped[j] = rho[j] < first || rho[j] > last;
+            c.rho[j] = r;
+            if bp.len() == 1 {
+                continue;
+            }
+            // The cell [b_lo, b_lo+1) holding r; the last cell at the upper edge.
+            let lo = bp
+                .partition_point(|&b| b <= r)
+                .saturating_sub(1)
+                .min(bp.len() - 2);
+            let dx = bp[lo + 1] - bp[lo];
+            c.lo[j] = lo;
+            c.t[j] = (r - bp[lo]) / dx;
+            c.inv_dx[j] = 1.0 / dx;
+        }
+        c
+    }
+
+    /// Calls `f(flat point index, corner bits)` for every corner of a cell (bit j set: the upper
+    /// breakpoint of parameter j).
+    fn corners(&self, c: &Cell, mut f: impl FnMut(usize, u32)) {
+        'corner: for bits in 0u32..(1 << self.np) {
+            let mut idx = 0;
+            for j in 0..self.np {
+                let up = (bits >> j) & 1 == 1;
+                if up && c.inv_dx[j] == 0.0 {
+                    continue 'corner; // a parameter with a single breakpoint has one corner
+                }
+                idx += (c.lo[j] + usize::from(up)) * self.strides[j];
+            }
+            f(idx, bits);
+        }
+    }
+
+    /// `out = Σ_corners w · table[corner]`, with the multilinear weights (or their derivative with
+    /// respect to parameter `d`).
+    fn blend(&self, c: &Cell, table: &[f64], stride: usize, d: Option<usize>, out: &mut [f64]) {
+        out.fill(0.0);
+        self.corners(c, |idx, bits| {
+            let mut w = 1.0;
+            for j in 0..self.np {
+                let up = (bits >> j) & 1 == 1;
+                w *= match (Some(j) == d, up) {
+                    (false, true) => c.t[j],
+                    (false, false) => 1.0 - c.t[j],
+                    (true, true) => c.inv_dx[j],
+                    (true, false) => -c.inv_dx[j],
+                };
+            }
+            if w != 0.0 {
+                let row = &table[idx * stride..(idx + 1) * stride];
+                for (o, v) in out.iter_mut().zip(row) {
+                    *o += w * v;
+                }
+            }
+        });
+    }
+
+    /// Interpolated output part at a cell: (mixer·CK, mixer·DK, (V²·)u_trim) flat.
+    fn output_part(&self, c: &Cell, d: Option<usize>) -> Vec<f64> {
+        let mut out = vec![0.0; self.out_stride];
+        self.blend(c, &self.out_tab, self.out_stride, d, &mut out);
+        out
+    }
+
+    /// The interpolated continuous-time matrices (AK(ρ, ρ̇), BK, mixer·CK, mixer·DK) and trim
+    /// u_trim(ρ) at a point, as nalgebra matrices (for tests and diagnostics).
+    pub fn matrices(
+        &self,
+        rho: &[f64; MAX_PARAMS],
+        rho_dot: &[f64; MAX_PARAMS],
+    ) -> (
+        DMatrix<f64>,
+        DMatrix<f64>,
+        DMatrix<f64>,
+        DMatrix<f64>,
+        [f64; NU],
+    ) {
+        let c = self.locate(rho);
+        let (a, b) = self.dynamics(&c, &self.clamp_rate(rho_dot));
+        let o = self.output_part(&c, None);
+        let nk = self.nk;
+        let cm = DMatrix::from_row_slice(NU, nk, &o[..NU * nk]);
+        let dm = DMatrix::from_row_slice(NU, NY, &o[NU * nk..NU * nk + NU * NY]);
+        (a, b, cm, dm, self.trim(&c, &o))
+    }
+
+    /// ρ̇ clamped to the rate box (zeros when the data file has no ρ̇ term).
+    fn clamp_rate(&self, rho_dot: &[f64; MAX_PARAMS]) -> [f64; MAX_PARAMS] {
+        let mut r = [0.0; MAX_PARAMS];
+        if self.has_rate {
+            for j in 0..self.np {
+                let b = self.data.rate_bounds[j];
+                r[j] = rho_dot[j].clamp(-b, b);
+            }
+        }
+        r
+    }
+
+    fn dynamics(&self, c: &Cell, rho_dot: &[f64; MAX_PARAMS]) -> (DMatrix<f64>, DMatrix<f64>) {
+        let nk = self.nk;
+        let mut v = vec![0.0; self.dyn_stride];
+        self.blend(c, &self.dyn_tab, self.dyn_stride, None, &mut v);
+        let mut a = DMatrix::from_row_slice(nk, nk, &v[..nk * nk]);
+        if self.has_rate {
+            for j in 0..self.np {
+                let off = nk * nk * (1 + j);
+                a += DMatrix::from_row_slice(nk, nk, &v[off..off + nk * nk]) * rho_dot[j];
+            }
+        }
+        let n_rate = if self.has_rate { self.np } else { 0 };
+        let off = nk * nk * (1 + n_rate);
+        let b = DMatrix::from_row_slice(nk, NY, &v[off..off + nk * NY]);
+        (a, b)
+    }
+
+    /// u_trim from the blended output part (divides V²·u_trim by V² of the clamped V).
+    fn trim(&self, c: &Cell, o: &[f64]) -> [f64; NU] {
+        let mut u = [0.0; NU];
+        u.copy_from_slice(&o[self.out_stride - NU..]);
+        if let Some(j) = self.v_index {
+            let v2 = c.rho[j] * c.rho[j];
+            for x in &mut u {
+                *x /= v2;
+            }
+        }
+        u
+    }
+
+    /// The exact ZOH discretization of (A, B) over h: (Φ, Γ).
+    pub fn discretize(
+        a: &DMatrix<f64>,
+        b: &DMatrix<f64>,
+        h: f64,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+        let (nk, ny) = (a.nrows(), b.ncols());
+        let n = nk + ny;
+        let mut m = DMatrix::zeros(n, n);
+        m.view_mut((0, 0), (nk, nk)).copy_from(&(a * h));
+        m.view_mut((0, nk), (nk, ny)).copy_from(&(b * h));
+        let norm = (0..n)
+            .map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        if !(norm.is_finite() && norm <= MAX_SCALED_NORM) {
+            return Err(format!(
+                "the controller matrices times the step h = {h} s have norm {norm:e}; the zero-order-hold \
+                 discretization accepts at most {MAX_SCALED_NORM:e}"
+            ));
+        }
+        let e = m.exp();
+        Ok((
+            e.view((0, 0), (nk, nk)).into_owned(),
+            e.view((0, nk), (nk, ny)).into_owned(),
+        ))
+    }
+}
+
+/// What the controller reads at a communication point.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    /// (p_ref, q_ref, r_ref, p, q, r) in rad/s.
+    pub y: [f64; NY],
+    /// Scheduling values in data-file order (the first `n_params` entries are used).
+    pub rho: [f64; MAX_PARAMS],
+    /// Their rates (used only with the data file's `AK_rho_dot`).
+    pub rho_dot: [f64; MAX_PARAMS],
+}
+
+/// The controller's command at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// The commands: absolute deflections, limited (rad).
+    pub u: [f64; NU],
+    /// The commands before the limits (rad).
+    pub unsaturated: [f64; NU],
+    /// Which channels are beyond their limits.
+    pub saturated: [bool; NU],
+    /// The interpolated trim u_trim(ρ) (rad).
+    pub trim: [f64; NU],
+}
+
+/// ∂δ_c/∂(y, ρ) at a point (rows: physical channels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jacobian {
+    /// ∂δ_c,i/∂y_k = (mixer·DK)_ik, zero rows on saturated channels.
+    pub dy: [[f64; NY]; NU],
+    /// ∂δ_c,i/∂ρ_j stored as `drho[j][i]`: the interpolant's derivative, zero when ρ_j is clamped
+    /// or channel i saturated.
+    pub drho: [[f64; NU]; MAX_PARAMS],
+}
+
+#[derive(Debug, Clone)]
+struct Zoh {
+    h: f64,
+    rho: [f64; MAX_PARAMS],
+    rho_dot: [f64; MAX_PARAMS],
+    phi: DMatrix<f64>,
+    gamma: DMatrix<f64>,
+}
+
+/// The gridded LPV controller with its state.
+///
+/// `Clone` and serde make it part of an FMU state: the tables are shared (`Arc`) and serialized as
+/// the data file's content; the cached discretization is skipped and recomputed.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LpvController {
+    #[serde(with = "tables_serde")]
+    tables: Arc<Tables>,
+    /// Controller state x_K.
+    x: Vec<f64>,
+    /// Which parameters' clamping has been reported.
+    clamp_reported: [bool; MAX_PARAMS],
+    /// Which rates' clamping has been reported.
+    rate_reported: [bool; MAX_PARAMS],
+    #[serde(skip)]
+    zoh: Option<Zoh>,
+    #[serde(skip)]
+    discretizations: u64,
+}
+
+mod tables_serde {
+    use super::{ControllerData, Tables};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer, de::Error};
+    use std::sync::Arc;
+
+    pub fn serialize<S: Serializer>(t: &Arc<Tables>, s: S) -> Result<S::Ok, S::Error> {
+        t.data.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Tables>, D::Error> {
+        let data = ControllerData::deserialize(d)?;
+        Tables::new(data).map(Arc::new).map_err(D::Error::custom)
+    }
+}
+
+fn check_finite(what: &str, v: &[f64]) -> Result<(), String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(format!("{what}[{i}] = {} is not finite", v[i])),
+        None => Ok(()),
+    }
+}
+
+impl LpvController {
+    /// A controller over validated data, state zero.
+    pub fn new(data: ControllerData) -> Result<LpvController, String> {
+        Ok(Self::from_tables(Arc::new(Tables::new(data)?)))
+    }
+
+    /// A controller over shared tables, state zero.
+    pub fn from_tables(tables: Arc<Tables>) -> LpvController {
+        LpvController {
+            x: vec![0.0; tables.nk],
+            tables,
+            clamp_reported: [false; MAX_PARAMS],
+            rate_reported: [false; MAX_PARAMS],
+            zoh: None,
+            discretizations: 0,
+        }
+    }
+
+    /// The tables.
+    pub fn tables(&self) -> &Tables {
+        &self.tables
+    }
+
+    /// The controller state x_K.
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Sets the controller state (length n_states).
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
+        if x.len() != self.x.len() {
+            return Err(format!(
+                "controller state of length {}, expected {}",
+                x.len(),
+                self.x.len()
+            ));
+        }
+        check_finite("controller state", x)?;
+        self.x.copy_from_slice(x);
+        Ok(())
+    }
+
+    /// Zero state, clamp reports cleared (the discretization cache stays valid).
+    pub fn reset(&mut self) {
+        self.x.fill(0.0);
+        self.clamp_reported = [false; MAX_PARAMS];
+        self.rate_reported = [false; MAX_PARAMS];
+    }
+
+    /// How many ZOH discretizations (matrix exponentials) have been computed.
+    pub fn discretizations(&self) -> u64 {
+        self.discretizations
+    }
+
+    /// The command at the current state for inputs `inp` (outputs with direct feedthrough).
+    pub fn command(&self, inp: &Inputs) -> Command {
+        let t = &self.tables;
+        let c = t.locate(&inp.rho);
+        let o = t.output_part(&c, None);
+        Self::command_at(t, &c, &o, &self.x, &inp.y)
+    }
+
+    fn command_at(t: &Tables, c: &Cell, o: &[f64], x: &[f64], y: &[f64; NY]) -> Command {
+        let nk = t.nk;
+        let trim = t.trim(c, o);
+        let mut cmd = Command {
+            u: [0.0; NU],
+            unsaturated: [0.0; NU],
+            saturated: [false; NU],
+            trim,
+        };
+        for i in 0..NU {
+            let cm = &o[i * nk..(i + 1) * nk];
+            let dm = &o[NU * nk + i * NY..NU * nk + (i + 1) * NY];
+            let v: f64 = cm.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+                + dm.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            let u = trim[i] + v;
+            let lim = t.limits[i];
+            cmd.unsaturated[i] = u;
+            cmd.u[i] = u.clamp(-lim, lim);
+            cmd.saturated[i] = u.abs() > lim;
+        }
+        cmd
+    }
+
+    /// ∂δ_c/∂(y, ρ) at the current state (see the module docs).
+    pub fn jacobian(&self, inp: &Inputs) -> Jacobian {
+        let t = &self.tables;
+        let nk = t.nk;
+        let c = t.locate(&inp.rho);
+        let o = t.output_part(&c, None);
+        let cmd = Self::command_at(t, &c, &o, &self.x, &inp.y);
+        let mut jac = Jacobian {
+            dy: [[0.0; NY]; NU],
+            drho: [[0.0; NU]; MAX_PARAMS],
+        };
+        for i in (0..NU).filter(|&i| !cmd.saturated[i]) {
+            jac.dy[i].copy_from_slice(&o[NU * nk + i * NY..NU * nk + (i + 1) * NY]);
+        }
+        for j in 0..t.np {
+            if c.clamped[j] || c.inv_dx[j] == 0.0 {
+                continue;
+            }
+            let d = t.output_part(&c, Some(j));
+            // d(P/V²)/dρ_j = P'/V² − [j is V] 2 P/V³, P the tabulated (V²·)u_trim.
+            let mut dtrim = t.trim(&c, &d);
+            if t.v_index == Some(j) {
+                let v = c.rho[j];
+                for (dt, p) in dtrim.iter_mut().zip(&o[t.out_stride - NU..]) {
+                    *dt -= 2.0 * p / (v * v * v);
+                }
+            }
+            for i in (0..NU).filter(|&i| !cmd.saturated[i]) {
+                let dcm = &d[i * nk..(i + 1) * nk];
+                let ddm = &d[NU * nk + i * NY..NU * nk + (i + 1) * NY];
+                jac.drho[j][i] = dtrim[i]
+                    + dcm.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>()
+                    + ddm.iter().zip(&inp.y).map(|(a, b)| a * b).sum::<f64>();
+            }
+        }
+        jac
+    }
+
+    /// Advances the state over `h` with `inp` held (exact ZOH), then applies the anti-windup
+    /// correction. `on_event` receives the first clamp of each scheduling parameter and rate (once
+    /// each). On `Err` the state is unchanged.
+    pub fn step(
+        &mut self,
+        inp: &Inputs,
+        h: f64,
+        on_event: &mut dyn FnMut(&str),
+    ) -> Result<(), String> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(format!("step h = {h} s must be finite and > 0"));
+        }
+        let np = self.tables.np;
+        check_finite("inputs y", &inp.y)?;
+        check_finite("scheduling rho", &inp.rho[..np])?;
+        check_finite("scheduling rate rho_dot", &inp.rho_dot[..np])?;
+        let t = Arc::clone(&self.tables);
+        let c = t.locate(&inp.rho);
+        let rho_dot = t.clamp_rate(&inp.rho_dot);
+        let names = &t.data.scheduling.names;
+        let units = &t.data.scheduling.units;
+        for j in 0..np {
+            if c.clamped[j] && !self.clamp_reported[j] {
+                self.clamp_reported[j] = true;
+                let bp = &t.data.scheduling.breakpoints[j];
+                on_event(&format!(
+                    "scheduling parameter {} = {} {} is outside the gridded envelope [{}, {}]; the controller \
+                     is evaluated at {} (clamped, reported once)",
+                    names[j],
+                    inp.rho[j],
+                    units[j],
+                    bp[0],
+                    bp[bp.len() - 1],
+                    c.rho[j]
+                ));
+            }
+            if t.has_rate && rho_dot[j] != inp.rho_dot[j] && !self.rate_reported[j] {
+                self.rate_reported[j] = true;
+                on_event(&format!(
+                    "rate of {} = {} {}/s exceeds the synthesis rate bound {}; clamped (reported once)",
+                    names[j], inp.rho_dot[j], units[j], t.data.rate_bounds[j]
+                ));
+            }
+        }
+        let fresh = match &self.zoh {
+            Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == rho_dot),
+            None => true,
+        };
+        if fresh {
+            let (a, b) = t.dynamics(&c, &rho_dot);
+            let (phi, gamma) = Tables::discretize(&a, &b, h)?;
+            self.discretizations += 1;
+            self.zoh = Some(Zoh {
+                h,
+                rho: c.rho,
+                rho_dot,
+                phi,
+                gamma,
+            });
+        }
+        let Some(z) = &self.zoh else {
+            return Err("internal: no discretization".into());
+        };
+        let nk = t.nk;
+        let mut x = vec![0.0; nk];
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi = (0..nk).map(|k| z.phi[(i, k)] * self.x[k]).sum::<f64>()
+                + (0..NY).map(|k| z.gamma[(i, k)] * inp.y[k]).sum::<f64>();
+        }
+        let o = t.output_part(&c, None);
+        Self::condition(&t, &c, &o, &mut x, &inp.y);
+        check_finite("controller state after the step", &x)?;
+        self.x = x;
+        Ok(())
+    }
+
+    /// The anti-windup correction (module docs): moves x by the least-norm Δx that puts the
+    /// unsaturated command of every saturated channel on its limit.
+    fn condition(t: &Tables, c: &Cell, o: &[f64], x: &mut [f64], y: &[f64; NY]) {
+        let nk = t.nk;
+        let cmd = Self::command_at(t, c, o, x, y);
+        let sat: Vec<usize> = (0..NU).filter(|&i| cmd.saturated[i]).collect();
+        if sat.is_empty() || nk == 0 {
+            return;
+        }
+        let cs = DMatrix::from_fn(sat.len(), nk, |r, k| o[sat[r] * nk + k]);
+        let excess =
+            nalgebra::DVector::from_fn(sat.len(), |r, _| cmd.unsaturated[sat[r]] - cmd.u[sat[r]]);
+        let mut g = &cs * cs.transpose();
+        let dmax = g.diagonal().max();
+        if !(dmax > 0.0 && dmax.is_finite()) {
+            return; // the state does not reach the saturated channels: nothing to condition
+        }
+        for r in 0..sat.len() {
+            g[(r, r)] += 1e-10 * dmax;
+        }
+        if let Some(ch) = g.cholesky() {
+            let z = ch.solve(&excess);
+            let dx = cs.transpose() * z;
+            for (xi, d) in x.iter_mut().zip(dx.iter()) {
+                *xi -= d;
+            }
+        }
+    }
+}
