@@ -1,0 +1,531 @@
+//! `HssvLpvController`: the gridded LPV angle-rate controller (lpv-synthesis 1.4, 3.3, 4.1) as an
+//! FMI 2.0 co-simulation model, variables exactly as interfaces.md 3 names them.
+//!
+//! The controller itself is [`crate::lpv::runtime`] (interpolation, exact ZOH, mixer, limits,
+//! anti-windup, derivatives); this file maps the FMI variables onto it and loads
+//! `resources/controller.json` (interfaces.md 5) in [`FmuModel::new`]. The variable table, and with
+//! it `modelDescription.xml` and the GUID, does not depend on the data file: a user may drop in
+//! another synthesized controller.
+//!
+//! Value references (Real): `time` 0; inputs `p_ref` 1, `q_ref` 2, `r_ref` 3, `p` 4, `q` 5, `r` 6,
+//! `V` 7, `sigma` 8, `V_dot` 9, `sigma_dot` 10; outputs `delta_c_pitch` 20, `delta_c_yaw` 21,
+//! `delta_f1` … `delta_f4` 22..25.
+//!
+//! Timing (fmi2-cs 1.7): doStep(t, h) advances the controller state over [t, t + h] with the inputs
+//! set before the call held (zero-order hold); afterwards the outputs are
+//! `clamp(u_trim(ρ) + mixer·(CK x_K(t+h) + DK y))` with y and ρ the inputs currently set, and they
+//! follow every later fmi2SetReal of an input (direct feedthrough, declared in ModelStructure).
+
+use crate::fmi2::instance::Instance;
+use crate::fmi2::{
+    Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable, xml,
+};
+use crate::lpv::data::{ControllerData, PHYSICAL_CHANNELS};
+use crate::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, NU, NY};
+use crate::results::Table;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The data file's name inside `resources/`.
+pub const DATA_FILE: &str = "controller.json";
+/// Start value of the speed input V (m/s): the benchmark's 75 m/s (interfaces.md 3).
+pub const DEFAULT_V: f64 = 75.0;
+/// Start value of the cavitation-number input (interfaces.md 3).
+pub const DEFAULT_SIGMA: f64 = 0.03;
+/// DefaultExperiment stop time (s).
+pub const DEFAULT_STOP_TIME: f64 = 1.0;
+/// DefaultExperiment communication step (s): 1 ms, the closed-loop step of lpv-synthesis 4.2.
+pub const DEFAULT_STEP: f64 = 1e-3;
+
+/// Value reference of the first output; outputs follow in [`PHYSICAL_CHANNELS`] order.
+const VR_OUT0: u32 = 20;
+/// The scheduling inputs the FMU offers, in value-reference order 7, 8 (rates 9, 10).
+const SCHEDULING_INPUTS: [&str; 2] = ["V", "sigma"];
+/// The inputs every output depends on at the same instant (the references and rates through
+/// mixer·DK, V and sigma through the interpolation). V_dot and sigma_dot act only on the state.
+const FEEDTHROUGH: &[&str] = &["p_ref", "q_ref", "r_ref", "p", "q", "r", "V", "sigma"];
+
+/// The controller FMU model: the controller with its state, the inputs and the outputs.
+///
+/// `Clone` and serde make the whole struct an FMU state (the controller tables are serialized as
+/// the data file's content, the cached discretization is recomputed).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct HssvLpvController {
+    ctrl: LpvController,
+    /// The data file, for messages.
+    source: String,
+    /// For each scheduling parameter of the data file: 0 = V, 1 = sigma.
+    map: [usize; MAX_PARAMS],
+    /// (p_ref, q_ref, r_ref, p, q, r) rad/s.
+    y: [f64; NY],
+    /// (V, sigma).
+    sched: [f64; 2],
+    /// (V_dot, sigma_dot).
+    sched_dot: [f64; 2],
+    /// The commands at the current point (rad).
+    out: [f64; NU],
+    time: f64,
+}
+
+/// Reads, checks and loads `resources/controller.json`. Every error names the file and what is
+/// wrong (unreadable, not UTF-8, hash mismatch, schema version, dimensions, unknown scheduling
+/// parameter).
+pub fn load(resources: &Path) -> Result<(LpvController, [usize; MAX_PARAMS], String), String> {
+    let path = resources.join(DATA_FILE);
+    let source = path.display().to_string();
+    let bytes = std::fs::read(&path)
+        .map_err(|e| format!("controller data file {source}: cannot read it: {e}"))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!("controller data file {source}: not UTF-8 text ({e}); truncated or corrupt?")
+    })?;
+    let data = ControllerData::from_json(&text)
+        .map_err(|e| format!("controller data file {source}: {e}"))?;
+    let mut map = [0; MAX_PARAMS];
+    for (j, name) in data.scheduling.names.iter().enumerate() {
+        map[j.min(MAX_PARAMS - 1)] =
+            SCHEDULING_INPUTS.iter().position(|n| n == name).ok_or_else(|| {
+                format!(
+                    "controller data file {source}: scheduling parameter {name:?} is not one of the FMU's \
+                     inputs {SCHEDULING_INPUTS:?}"
+                )
+            })?;
+    }
+    let names = &data.scheduling.names;
+    if let Some(n) = names
+        .iter()
+        .enumerate()
+        .find_map(|(j, n)| names[..j].contains(n).then_some(n))
+    {
+        return Err(format!(
+            "controller data file {source}: scheduling parameter {n:?} appears twice"
+        ));
+    }
+    let ctrl =
+        LpvController::new(data).map_err(|e| format!("controller data file {source}: {e}"))?;
+    Ok((ctrl, map, source))
+}
+
+impl HssvLpvController {
+    /// A controller over the data file in `resources`, every variable at its start value, state 0.
+    pub fn from_resources(resources: &Path) -> Result<Self, String> {
+        let (ctrl, map, source) = load(resources)?;
+        let mut m = HssvLpvController {
+            ctrl,
+            source,
+            map,
+            y: [0.0; NY],
+            sched: [DEFAULT_V, DEFAULT_SIGMA],
+            sched_dot: [0.0; 2],
+            out: [0.0; NU],
+            time: 0.0,
+        };
+        m.refresh();
+        Ok(m)
+    }
+
+    /// The runtime inputs from the FMU inputs.
+    pub fn inputs(&self) -> Inputs {
+        let mut inp = Inputs {
+            y: self.y,
+            rho: [0.0; MAX_PARAMS],
+            rho_dot: [0.0; MAX_PARAMS],
+        };
+        for j in 0..self.ctrl.tables().n_params() {
+            inp.rho[j] = self.sched[self.map[j]];
+            inp.rho_dot[j] = self.sched_dot[self.map[j]];
+        }
+        inp
+    }
+
+    /// The controller runtime (state, tables).
+    pub fn controller(&self) -> &LpvController {
+        &self.ctrl
+    }
+
+    /// The path of the loaded data file.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The commands at the current point, [`PHYSICAL_CHANNELS`] order (rad).
+    pub fn outputs(&self) -> [f64; NU] {
+        self.out
+    }
+
+    fn refresh(&mut self) {
+        self.out = self.ctrl.command(&self.inputs()).u;
+    }
+}
+
+fn input(
+    name: &'static str,
+    vr: u32,
+    get: fn(&HssvLpvController) -> f64,
+    set: fn(&mut HssvLpvController, f64),
+    start: f64,
+    unit: &'static str,
+    d: &'static str,
+) -> Variable<HssvLpvController> {
+    Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
+        .real_setter(set, start)
+        .unit(unit)
+        .describe(d)
+}
+
+fn output(
+    name: &'static str,
+    vr: u32,
+    get: fn(&HssvLpvController) -> f64,
+    d: &'static str,
+) -> Variable<HssvLpvController> {
+    Variable::real(name, vr, Causality::Output, Variability::Continuous, get)
+        .unit("rad")
+        .describe(d)
+        .depends_on(FEEDTHROUGH)
+}
+
+impl FmuModel for HssvLpvController {
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_name: "HssvLpvController",
+            model_identifier: "HssvLpvController",
+            description: "Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design \
+                          scheduled on V and sigma), read from resources/controller.json and discretized \
+                          exactly (zero-order hold) at the communication step. Outputs absolute deflection \
+                          commands = u_trim + mixer * controller output, limited, with anti-windup.",
+            version: env!("CARGO_PKG_VERSION"),
+            start_time: 0.0,
+            stop_time: DEFAULT_STOP_TIME,
+            step_size: DEFAULT_STEP,
+            provides_directional_derivative: true,
+            needs_resources: true,
+        }
+    }
+
+    fn variables() -> Vec<Variable<Self>> {
+        use Causality::Independent;
+        use Variability::Continuous;
+        type M = HssvLpvController;
+        vec![
+            Variable::<M>::real("time", 0, Independent, Continuous, |m| m.time)
+                .unit("s")
+                .describe("Simulation time"),
+            input(
+                "p_ref",
+                1,
+                |m| m.y[0],
+                |m, v| m.y[0] = v,
+                0.0,
+                "rad/s",
+                "Roll-rate reference, body x axis (c.g.), right wing down positive",
+            ),
+            input(
+                "q_ref",
+                2,
+                |m| m.y[1],
+                |m, v| m.y[1] = v,
+                0.0,
+                "rad/s",
+                "Pitch-rate reference, body y axis (c.g.), nose up positive",
+            ),
+            input(
+                "r_ref",
+                3,
+                |m| m.y[2],
+                |m, v| m.y[2] = v,
+                0.0,
+                "rad/s",
+                "Yaw-rate reference, body z axis (c.g.), nose right positive",
+            ),
+            input(
+                "p",
+                4,
+                |m| m.y[3],
+                |m, v| m.y[3] = v,
+                0.0,
+                "rad/s",
+                "Measured roll rate, body x axis (rigid body, c.g.); connect to the plant's p",
+            ),
+            input(
+                "q",
+                5,
+                |m| m.y[4],
+                |m, v| m.y[4] = v,
+                0.0,
+                "rad/s",
+                "Measured pitch rate, body y axis (rigid body, c.g.); connect to the plant's q",
+            ),
+            input(
+                "r",
+                6,
+                |m| m.y[5],
+                |m, v| m.y[5] = v,
+                0.0,
+                "rad/s",
+                "Measured yaw rate, body z axis (rigid body, c.g.); connect to the plant's r",
+            ),
+            input(
+                "V",
+                7,
+                |m| m.sched[0],
+                |m, v| m.sched[0] = v,
+                DEFAULT_V,
+                "m/s",
+                "Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the \
+                 gridded envelope of the data file",
+            ),
+            input(
+                "sigma",
+                8,
+                |m| m.sched[1],
+                |m, v| m.sched[1] = v,
+                DEFAULT_SIGMA,
+                "1",
+                "Scheduling: cavitation number (the plant's sigma input); clamped to the gridded envelope",
+            ),
+            input(
+                "V_dot",
+                9,
+                |m| m.sched_dot[0],
+                |m, v| m.sched_dot[0] = v,
+                0.0,
+                "m/s2",
+                "Rate of V (plant output V_dot); used only when the data file has AK_rho_dot, then clamped \
+                 to the synthesis rate bound",
+            ),
+            input(
+                "sigma_dot",
+                10,
+                |m| m.sched_dot[1],
+                |m, v| m.sched_dot[1] = v,
+                0.0,
+                "1/s",
+                "Rate of sigma; used only when the data file has AK_rho_dot, then clamped to the synthesis \
+                 rate bound",
+            ),
+            output(
+                "delta_c_pitch",
+                VR_OUT0,
+                |m| m.out[0],
+                "Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions \
+                 of hssv-model 2.3; limited to the data file's limit",
+            ),
+            output(
+                "delta_c_yaw",
+                VR_OUT0 + 1,
+                |m| m.out[1],
+                "Commanded cavitator yaw deflection (absolute), body frame, conventions of hssv-model 2.3; \
+                 limited to the data file's limit",
+            ),
+            output(
+                "delta_f1",
+                VR_OUT0 + 2,
+                |m| m.out[2],
+                "Commanded deflection of fin 1 (absolute), conventions of hssv-model 2.4; limited",
+            ),
+            output(
+                "delta_f2",
+                VR_OUT0 + 3,
+                |m| m.out[3],
+                "Commanded deflection of fin 2 (absolute), conventions of hssv-model 2.4; limited",
+            ),
+            output(
+                "delta_f3",
+                VR_OUT0 + 4,
+                |m| m.out[4],
+                "Commanded deflection of fin 3 (absolute), conventions of hssv-model 2.4; limited",
+            ),
+            output(
+                "delta_f4",
+                VR_OUT0 + 5,
+                |m| m.out[5],
+                "Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited",
+            ),
+        ]
+    }
+
+    fn new(resources: Option<&Path>) -> Result<Self, String> {
+        match resources {
+            Some(dir) => Self::from_resources(dir),
+            None => Err(format!(
+                "HssvLpvController needs its resources/ directory (with {DATA_FILE}), but none was given"
+            )),
+        }
+    }
+
+    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String> {
+        if !start_time.is_finite() {
+            return Err(format!("start time {start_time} is not finite"));
+        }
+        self.ctrl.reset();
+        self.time = start_time;
+        let cmd = self.ctrl.command(&self.inputs());
+        for (i, name) in PHYSICAL_CHANNELS.iter().enumerate() {
+            if cmd.saturated[i] {
+                log.log(
+                    LogCategory::Warning,
+                    &format!(
+                        "at the start point the command {name} = {} rad is beyond its limit (trim {} rad)",
+                        cmd.unsaturated[i], cmd.trim[i]
+                    ),
+                );
+            }
+        }
+        self.out = cmd.u;
+        Ok(())
+    }
+
+    fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError> {
+        let inp = self.inputs();
+        self.ctrl
+            .step(&inp, h, &mut |m| log.log(LogCategory::Warning, m))
+            .map_err(|e| StepError::Error(format!("step from t = {t} s over {h} s: {e}")))?;
+        self.time = t + h;
+        self.refresh();
+        Ok(())
+    }
+
+    fn inputs_changed(&mut self) {
+        self.refresh();
+    }
+
+    fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), String> {
+        if unknowns.len() != dv_unknown.len() || knowns.len() != dv_known.len() {
+            return Err("the seed and result vectors must match the value-reference lists".into());
+        }
+        let jac = self.ctrl.jacobian(&self.inputs());
+        let n_params = self.ctrl.tables().n_params();
+        for (out, &u) in dv_unknown.iter_mut().zip(unknowns) {
+            let i = u
+                .checked_sub(VR_OUT0)
+                .map(|i| i as usize)
+                .filter(|&i| i < NU)
+                .ok_or_else(|| format!("value reference {u} is not an output"))?;
+            let mut acc = 0.0;
+            for (&k, &dv) in knowns.iter().zip(dv_known) {
+                let d = match k {
+                    1..=6 => jac.dy[i][k as usize - 1],
+                    7 | 8 => (0..n_params)
+                        .find(|&j| self.map[j] == (k - 7) as usize)
+                        .map_or(0.0, |j| jac.drho[j][i]),
+                    9 | 10 => 0.0,
+                    _ => return Err(format!("value reference {k} is not an input")),
+                };
+                acc += d * dv;
+            }
+            *out = acc;
+        }
+        Ok(())
+    }
+}
+
+/// `file://` URI of a directory, percent-encoding everything but unreserved characters and `/`.
+pub fn file_uri(dir: &Path) -> String {
+    let mut s = String::from("file://");
+    for b in dir.to_string_lossy().bytes() {
+        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
+            s.push(char::from(b));
+        } else {
+            s.push_str(&format!("%{b:02X}"));
+        }
+    }
+    s
+}
+
+/// Runs the FMU natively through the shell's [`Instance`] with `resources` as its resource
+/// directory: start values `start` (by name) applied before initialization, inputs held, from the
+/// DefaultExperiment's start to `stop_time` with step `step` (defaults where `None`). Returns
+/// `time` and the six outputs at the start and after every step: the reference result.
+pub fn simulate(
+    resources: &Path,
+    start: &[(&str, f64)],
+    stop_time: Option<f64>,
+    step: Option<f64>,
+) -> Result<Table, String> {
+    let info = HssvLpvController::info();
+    let (t0, t1, h) = (
+        info.start_time,
+        stop_time.unwrap_or(info.stop_time),
+        step.unwrap_or(info.step_size),
+    );
+    let messages = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
+    let sink = messages.clone();
+    let guid = xml::guid::<HssvLpvController>();
+    let mut inst = Instance::<HssvLpvController>::instantiate(
+        "controller",
+        true,
+        Some(&guid),
+        &guid,
+        Some(&file_uri(resources)),
+        false,
+        Box::new(move |_s, _c, m| sink.borrow_mut().push(m.to_string())),
+    )?;
+    let fail = |what: &str| format!("{what} failed: {}", messages.borrow().join("; "));
+    use crate::fmi2::types::Status;
+    for (name, value) in start {
+        let vr = inst
+            .table()
+            .by_name(name)
+            .map(|v| v.vr)
+            .ok_or_else(|| format!("HssvLpvController has no variable {name}"))?;
+        if inst.set_real(&[vr], &[*value]) != Status::Ok {
+            return Err(fail(&format!("setting {name}")));
+        }
+    }
+    if inst.setup_experiment(t0, Some(t1)) != Status::Ok
+        || inst.enter_initialization_mode() != Status::Ok
+        || inst.exit_initialization_mode() != Status::Ok
+    {
+        return Err(fail("initialization"));
+    }
+    let vrs: Vec<u32> = (0..NU as u32).map(|i| VR_OUT0 + i).collect();
+    let mut names = vec!["time".to_string()];
+    names.extend(PHYSICAL_CHANNELS.iter().map(|s| s.to_string()));
+    let mut table = Table::new(names);
+    let mut values = [0.0; NU];
+    let mut record = |inst: &mut Instance<HssvLpvController>, t: f64, table: &mut Table| {
+        inst.get_real(&vrs, &mut values);
+        let mut row = vec![t];
+        row.extend_from_slice(&values);
+        table.rows.push(row);
+    };
+    record(&mut inst, t0, &mut table);
+    let n = ((t1 - t0) / h).round() as u64;
+    for k in 0..n {
+        let t_next = t0 + (k + 1) as f64 * h;
+        if inst.do_step(inst.time(), t_next - inst.time()) != Status::Ok {
+            return Err(fail(&format!("doStep at t = {}", inst.time())));
+        }
+        record(&mut inst, t_next, &mut table);
+    }
+    Ok(table)
+}
+
+impl super::Documented for HssvLpvController {
+    fn equations_html() -> String {
+        include_str!("docs/controller.html").to_string()
+    }
+
+    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
+        use crate::plot::Panel;
+        let deg = 180.0 / std::f64::consts::PI;
+        vec![
+            Panel {
+                title: "cavitator commands [deg]",
+                columns: &["delta_c_pitch", "delta_c_yaw"],
+                scale: deg,
+            },
+            Panel {
+                title: "fin commands [deg]",
+                columns: &["delta_f1", "delta_f2", "delta_f3", "delta_f4"],
+                scale: deg,
+            },
+        ]
+    }
+}
