@@ -254,10 +254,11 @@ impl ControllerData {
         let mut copy = self.clone();
         copy.content_sha256 = ZEROS.to_string();
         let mut text = serde_json::to_string(&copy).map_err(|e| e.to_string())?;
+        // The newline is part of the file, so it is hashed too (from_json hashes every byte).
+        text.push('\n');
         let range = hash_range(&text)?;
         let digest = sha256_hex(text.as_bytes());
         text.replace_range(range, &digest);
-        text.push('\n');
         Ok(text)
     }
 
