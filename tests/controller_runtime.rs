@@ -444,3 +444,15 @@ fn bad_steps_and_inputs_are_refused_without_change() {
     assert_eq!(c.state(), &[0.0, 0.0]);
     let _ = (V_BP, S_BP);
 }
+
+#[test]
+fn data_file_round_trips_through_its_hash() {
+    // Regression: to_json used to hash the text before appending the final newline, so no file it
+    // wrote passed from_json.
+    let d = data(2, false);
+    let text = d.to_json().unwrap();
+    assert!(text.ends_with('\n'));
+    let back = ControllerData::from_json(&text).unwrap();
+    assert_eq!(back.points, d.points);
+    assert_eq!(ControllerData::from_json(&text).map(|_| ()), Ok(()));
+}

@@ -130,13 +130,18 @@ impl Resources {
     /// Writes `text` as `resources/controller.json` under a fresh temporary directory whose name
     /// contains a space (URIs must percent-encode it).
     pub fn with_text(text: &str) -> Resources {
+        Resources::with_bytes(text.as_bytes())
+    }
+
+    /// Writes raw bytes as `resources/controller.json`.
+    pub fn with_bytes(bytes: &[u8]) -> Resources {
         let dir = tempfile::Builder::new()
             .prefix("hssv ctrl")
             .tempdir()
             .expect("temp dir");
         let path = dir.path().join("resources");
         std::fs::create_dir_all(&path).expect("mkdir");
-        std::fs::write(path.join("controller.json"), text).expect("write");
+        std::fs::write(path.join("controller.json"), bytes).expect("write");
         Resources { _dir: dir, path }
     }
 
