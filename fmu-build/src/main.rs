@@ -10,6 +10,12 @@
 //!
 //! `--update-references` regenerates the checked-in files first (`modelDescription/<id>.xml` and
 //! `tests/reference/<id>_out.csv`) from a native run; tests fail when those drift from the code.
+//!
+//! `HssvLpvController.fmu` also ships `resources/controller.json`, copied from `data/controller.json`
+//! (written by `hssv synth`) after its hash, schema version and dimensions are checked. While that
+//! file does not exist the controller FMU is skipped with a message (never shipped with stand-in
+//! data). Its reference result is computed at packaging time by a native run over the shipped data
+//! file, because it belongs to that file, which a synthesis run may replace.
 
 use hssv::fmi2::{native, xml};
 use hssv::fmus::Documented;
@@ -24,8 +30,8 @@ struct Product {
     package: &'static str,
     /// File name cargo gives the cdylib.
     library: &'static str,
-    /// Packages the FMU (generic over the model type).
-    build: fn(&Context, &Path) -> Result<PathBuf, String>,
+    /// Packages the FMU (generic over the model type); `None` when it was skipped.
+    build: fn(&Context, &Path) -> Result<Option<PathBuf>, String>,
 }
 
 /// Paths shared by every product.
@@ -46,7 +52,15 @@ const PRODUCTS: &[Product] = &[
         library: "libhssv_plant_fmu.so",
         build: package::<hssv::fmus::plant::HssvPlant>,
     },
+    Product {
+        package: "hssv-controller-fmu",
+        library: "libhssv_controller_fmu.so",
+        build: package_controller,
+    },
 ];
+
+/// The committed controller data file, relative to the workspace root (interfaces.md 5).
+const CONTROLLER_DATA: &str = "data/controller.json";
 
 fn main() {
     if let Err(e) = run() {
@@ -92,8 +106,9 @@ fn run() -> Result<(), String> {
     std::fs::create_dir_all(&ctx.out_dir).map_err(|e| e.to_string())?;
     for p in PRODUCTS {
         let so = target.join("release").join(p.library);
-        let fmu = (p.build)(&ctx, &so)?;
-        eprintln!("fmu-build: wrote {}", fmu.display());
+        if let Some(fmu) = (p.build)(&ctx, &so)? {
+            eprintln!("fmu-build: wrote {}", fmu.display());
+        }
     }
     Ok(())
 }
@@ -102,10 +117,10 @@ fn read(path: &Path) -> Result<Vec<u8>, String> {
     std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Packages the FMU of model `M` from its shared library `so`.
-fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
-    let info = M::info();
-    let id = info.model_identifier;
+/// Checks the variable table and returns the model description, regenerating the checked-in copy
+/// with `--update-references` and warning when it drifted.
+fn description<M: Documented>(ctx: &Context) -> Result<String, String> {
+    let id = M::info().model_identifier;
     let problems = xml::check_table(&M::variables());
     if !problems.is_empty() {
         return Err(format!(
@@ -115,24 +130,11 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
     }
     let description = xml::model_description::<M>();
     let xml_path = ctx.root.join("modelDescription").join(format!("{id}.xml"));
-    let ref_path = ctx
-        .root
-        .join("tests/reference")
-        .join(format!("{id}_out.csv"));
     if ctx.update {
         std::fs::create_dir_all(xml_path.parent().unwrap_or(&ctx.root))
             .map_err(|e| e.to_string())?;
         std::fs::write(&xml_path, &description).map_err(|e| e.to_string())?;
-        let run = native::simulate::<M>(&[], None, None)?;
-        if let Some(d) = &run.discarded {
-            return Err(format!("{id}: the DefaultExperiment was discarded: {d}"));
-        }
-        run.table.write_csv(&ref_path)?;
-        eprintln!(
-            "fmu-build: updated {} and {}",
-            xml_path.display(),
-            ref_path.display()
-        );
+        eprintln!("fmu-build: updated {}", xml_path.display());
     }
     let checked_in = std::fs::read_to_string(&xml_path).unwrap_or_default();
     if checked_in != description {
@@ -142,11 +144,72 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
             xml_path.display()
         );
     }
+    Ok(description)
+}
+
+/// Packages the FMU of model `M` from its shared library `so`, with its checked-in reference result.
+fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+    let id = M::info().model_identifier;
+    let description = description::<M>(ctx)?;
+    let ref_path = ctx
+        .root
+        .join("tests/reference")
+        .join(format!("{id}_out.csv"));
+    if ctx.update {
+        let run = native::simulate::<M>(&[], None, None)?;
+        if let Some(d) = &run.discarded {
+            return Err(format!("{id}: the DefaultExperiment was discarded: {d}"));
+        }
+        run.table.write_csv(&ref_path)?;
+        eprintln!("fmu-build: updated {}", ref_path.display());
+    }
     let reference = Table::read_csv(&ref_path)
         .map_err(|e| format!("{e} (generate it with --update-references)"))?;
+    write_fmu::<M>(ctx, so, &description, &reference, &[]).map(Some)
+}
+
+/// Packages `HssvLpvController.fmu` with `resources/controller.json` from [`CONTROLLER_DATA`], or
+/// skips it (with a message, not an error) while the synthesis has not written that file yet.
+fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+    use hssv::fmus::controller::{self, HssvLpvController};
+    let id = "HssvLpvController";
+    let data_path = ctx.root.join(CONTROLLER_DATA);
+    if !data_path.exists() {
+        eprintln!(
+            "fmu-build: skipping {id}.fmu: {} does not exist yet (it is written by `hssv synth`); \
+             no controller FMU is shipped without its synthesized data",
+            data_path.display()
+        );
+        return Ok(None);
+    }
+    let description = description::<HssvLpvController>(ctx)?;
+    let bytes = read(&data_path)?;
+    // Stage the resources directory exactly as the FMU will carry it, and check the data file by
+    // loading it the way the FMU does (hash, schema version, dimensions).
+    let staged = ctx.out_dir.join(format!("{id}.resources"));
+    std::fs::create_dir_all(&staged).map_err(|e| format!("{}: {e}", staged.display()))?;
+    let staged_file = staged.join(controller::DATA_FILE);
+    std::fs::write(&staged_file, &bytes).map_err(|e| format!("{}: {e}", staged_file.display()))?;
+    controller::load(&staged).map_err(|e| format!("{id}: {CONTROLLER_DATA} refused: {e}"))?;
+    let reference = controller::simulate(&staged, &[], None, None)
+        .map_err(|e| format!("{id}: the DefaultExperiment over {CONTROLLER_DATA} failed: {e}"))?;
+    let resources = [(format!("resources/{}", controller::DATA_FILE), bytes)];
+    write_fmu::<HssvLpvController>(ctx, so, &description, &reference, &resources).map(Some)
+}
+
+/// Writes `target/fmu/<id>.fmu`: description, binary, documentation, reference result and the
+/// `extra` files (archive path, bytes).
+fn write_fmu<M: Documented>(
+    ctx: &Context,
+    so: &Path,
+    description: &str,
+    reference: &Table,
+    extra: &[(String, Vec<u8>)],
+) -> Result<PathBuf, String> {
+    let id = M::info().model_identifier;
     let plot_path = ctx.out_dir.join(format!("{id}_result.png"));
     hssv::plot::plot(
-        &reference,
+        reference,
         &format!("{id}: DefaultExperiment"),
         &M::plot_panels(),
         &plot_path,
@@ -176,6 +239,9 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<PathBuf, String> {
         "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml",
         REF_MANIFEST.as_bytes(),
     )?;
+    for (name, bytes) in extra {
+        add(name, bytes)?;
+    }
     zip.finish()
         .map_err(|e| format!("{}: {e}", fmu_path.display()))?;
     Ok(fmu_path)
