@@ -5,7 +5,7 @@
 mod support;
 
 use hssv::lpv::data::ControllerData;
-use hssv::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, Tables};
+use hssv::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, Matrices, Tables};
 use nalgebra::DMatrix;
 use support::{S_BP, V_BP, data, mixer, point};
 
@@ -31,17 +31,7 @@ fn close(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> bool {
 }
 
 /// Interpolated quantities at (v, s): AK, BK, mixer·CK, mixer·DK, trim.
-fn at(
-    t: &Tables,
-    v: f64,
-    s: f64,
-) -> (
-    DMatrix<f64>,
-    DMatrix<f64>,
-    DMatrix<f64>,
-    DMatrix<f64>,
-    [f64; 6],
-) {
+fn at(t: &Tables, v: f64, s: f64) -> Matrices {
     t.matrices(&rho(v, s), &[0.0; MAX_PARAMS])
 }
 

@@ -278,17 +278,7 @@ impl Tables {
 
     /// The interpolated continuous-time matrices (AK(ρ, ρ̇), BK, mixer·CK, mixer·DK) and trim
     /// u_trim(ρ) at a point, as nalgebra matrices (for tests and diagnostics).
-    pub fn matrices(
-        &self,
-        rho: &[f64; MAX_PARAMS],
-        rho_dot: &[f64; MAX_PARAMS],
-    ) -> (
-        DMatrix<f64>,
-        DMatrix<f64>,
-        DMatrix<f64>,
-        DMatrix<f64>,
-        [f64; NU],
-    ) {
+    pub fn matrices(&self, rho: &[f64; MAX_PARAMS], rho_dot: &[f64; MAX_PARAMS]) -> Matrices {
         let c = self.locate(rho);
         let (a, b) = self.dynamics(&c, &self.clamp_rate(rho_dot));
         let o = self.output_part(&c, None);
@@ -302,9 +292,8 @@ impl Tables {
     fn clamp_rate(&self, rho_dot: &[f64; MAX_PARAMS]) -> [f64; MAX_PARAMS] {
         let mut r = [0.0; MAX_PARAMS];
         if self.has_rate {
-            for j in 0..self.np {
-                let b = self.data.rate_bounds[j];
-                r[j] = rho_dot[j].clamp(-b, b);
+            for ((r, &rd), &b) in r.iter_mut().zip(rho_dot).zip(&self.data.rate_bounds) {
+                *r = rd.clamp(-b, b);
             }
         }
         r
@@ -316,9 +305,9 @@ impl Tables {
         self.blend(c, &self.dyn_tab, self.dyn_stride, None, &mut v);
         let mut a = DMatrix::from_row_slice(nk, nk, &v[..nk * nk]);
         if self.has_rate {
-            for j in 0..self.np {
+            for (j, &rd) in rho_dot.iter().enumerate().take(self.np) {
                 let off = nk * nk * (1 + j);
-                a += DMatrix::from_row_slice(nk, nk, &v[off..off + nk * nk]) * rho_dot[j];
+                a += DMatrix::from_row_slice(nk, nk, &v[off..off + nk * nk]) * rd;
             }
         }
         let n_rate = if self.has_rate { self.np } else { 0 };
@@ -367,6 +356,15 @@ impl Tables {
         ))
     }
 }
+
+/// The interpolated controller at a point: (AK(ρ, ρ̇), BK, mixer·CK, mixer·DK, u_trim).
+pub type Matrices = (
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    DMatrix<f64>,
+    [f64; NU],
+);
 
 /// What the controller reads at a communication point.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
