@@ -219,6 +219,8 @@ fn every_resource_uri_form_is_accepted() {
 fn native_run_commands_the_trim_and_follows_inputs() {
     let d = data(3, false);
     let res = Resources::new(&d);
+    // Compare with the data as the FMU parses it (serde_json may round a value by 1 ulp).
+    let d = hssv::lpv::data::ControllerData::from_json(&d.to_json().unwrap()).unwrap();
     let ctrl = LpvController::new(d.clone()).unwrap();
     let trim = |v: f64, s: f64| {
         ctrl.tables()
