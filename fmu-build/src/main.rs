@@ -24,6 +24,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod ssp;
+
 /// One shipped FMU: its cdylib package and the packaging steps for its model type.
 struct Product {
     /// Cargo package of the cdylib.
@@ -104,12 +106,15 @@ fn run() -> Result<(), String> {
         update,
     };
     std::fs::create_dir_all(&ctx.out_dir).map_err(|e| e.to_string())?;
+    let mut written = Vec::new();
     for p in PRODUCTS {
         let so = target.join("release").join(p.library);
         if let Some(fmu) = (p.build)(&ctx, &so)? {
             eprintln!("fmu-build: wrote {}", fmu.display());
+            written.push(fmu);
         }
     }
+    closed_loop_ssp(&ctx, &written)?;
     Ok(())
 }
 
@@ -195,6 +200,38 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, Strin
         .map_err(|e| format!("{id}: the DefaultExperiment over {CONTROLLER_DATA} failed: {e}"))?;
     let resources = [(format!("resources/{}", controller::DATA_FILE), bytes)];
     write_fmu::<HssvLpvController>(ctx, so, &description, &reference, &resources).map(Some)
+}
+
+/// Writes `target/fmu/HssvClosedLoop.ssp` when both the plant and the controller FMU were written.
+fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
+    use hssv::fmus::{controller::HssvLpvController, plant::HssvPlant};
+    let find = |id: &str| {
+        written
+            .iter()
+            .find(|p| p.file_stem().is_some_and(|s| s == id))
+    };
+    let (Some(plant), Some(controller)) = (find("HssvPlant"), find("HssvLpvController")) else {
+        eprintln!(
+            "fmu-build: skipping HssvClosedLoop.ssp: it needs both HssvPlant.fmu and HssvLpvController.fmu"
+        );
+        return Ok(());
+    };
+    // The default parameter set: the reference maneuver's operating point (interfaces.md 6); sigma
+    // and thrust are start values here, never connectors (interfaces.md 7).
+    let trim =
+        hssv::vehicle::sixdof::trim(&Default::default(), 75.0, 0.03).map_err(|e| e.to_string())?;
+    let parameters = [
+        ("plant.V0", 75.0),
+        ("plant.sigma", 0.03),
+        ("plant.thrust", trim.inputs.thrust),
+        ("controller.V", 75.0),
+        ("controller.sigma", 0.03),
+    ];
+    let ssd = ssp::system_structure::<HssvPlant, HssvLpvController>(&parameters, 2.5);
+    let path = ctx.out_dir.join("HssvClosedLoop.ssp");
+    ssp::write(&path, &ssd, &[plant.as_path(), controller.as_path()])?;
+    eprintln!("fmu-build: wrote {}", path.display());
+    Ok(())
 }
 
 /// Writes `target/fmu/<id>.fmu`: description, binary, documentation, reference result and the

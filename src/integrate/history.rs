@@ -182,7 +182,13 @@ mod tests {
         let mut t = 0.0;
         for i in 1..=500 {
             // Mostly uniform, with clipped steps and a few long gaps.
-            t += if i % 10 == 0 { 3e-6 } else if i % 97 == 0 { 5e-3 } else { 1e-5 };
+            t += if i % 10 == 0 {
+                3e-6
+            } else if i % 97 == 0 {
+                5e-3
+            } else {
+                1e-5
+            };
             h.push(t, &[t], &[1.0]);
         }
         let last = h.newest_time();
