@@ -827,8 +827,9 @@ impl Master {
     /// Sequence per instance (in order): `fmi2SetupExperiment`, start values of non-inputs,
     /// `fmi2EnterInitializationMode`, start values of inputs, external inputs at the start time;
     /// then connected inputs (Gauss-Seidel: from the sources' initial outputs, in order;
-    /// Jacobi: 0), `fmi2ExitInitializationMode`, the first row. Each step: external inputs at
-    /// the step's start, connected inputs, `fmi2DoStep`, outputs. At the end `fmi2Terminate`.
+    /// Jacobi: left at their start values), `fmi2ExitInitializationMode`, the first row. Each step:
+    /// external inputs at the step's start, connected inputs (Jacobi: 0.0 at the first step, then
+    /// the previous step's outputs), `fmi2DoStep`, outputs. At the end `fmi2Terminate`.
     /// A Discard stops the run with [`RunResult::discarded`] set; other failures are errors.
     ///
     /// The instances end terminated: call [`Master::reset`] before running again.
@@ -848,7 +849,9 @@ impl Master {
         }
         for u in 0..self.units.len() {
             match e.order {
-                Order::Jacobi => self.zero_links(u)?,
+                // Connected inputs keep their start values through initialization and are written
+                // as 0.0 at the first step, as fmpy's SSP master does (interfaces.md 7).
+                Order::Jacobi => {}
                 Order::GaussSeidel => {
                     let l = &self.links[u];
                     let sources: Vec<usize> = l
@@ -883,6 +886,8 @@ impl Master {
                 self.set_external(u, t)?;
                 if e.order == Order::GaussSeidel || k > 0 {
                     self.set_links(u)?;
+                } else {
+                    self.zero_links(u)?;
                 }
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
