@@ -1,39 +1,14 @@
-//! HssvLongitudinal: the checked-in files match the code, and the native run reproduces the
-//! checked-in reference result (the first leg of the native / master / fmpy agreement; the other two
-//! are in `tests/cosim_fmus.rs` and `tests/python/test_fmpy.py`).
+//! HssvLongitudinal: the native run reproduces the checked-in reference result, which shows the
+//! open-loop divergence into tail-slap (the other legs of the native / master / fmpy agreement are in
+//! `tests/agreement.rs` and `tests/python/test_fmpy.py`).
 
-use hssv::fmi2::{FmuModel, native, xml};
+use hssv::fmi2::native;
 use hssv::fmus::longitudinal::HssvLongitudinal;
 use hssv::results::Table;
 use std::path::Path;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-#[test]
-fn the_checked_in_model_description_is_what_the_code_generates() {
-    let checked_in = std::fs::read_to_string(root().join("modelDescription/HssvLongitudinal.xml"))
-        .expect("modelDescription/HssvLongitudinal.xml is checked in");
-    assert!(
-        checked_in == xml::model_description::<HssvLongitudinal>(),
-        "modelDescription/HssvLongitudinal.xml drifted from the variable table: regenerate it with \
-         `cargo run --release -p fmu-build -- --update-references` and review the diff"
-    );
-}
-
-#[test]
-fn the_variable_table_obeys_the_rules_fmpy_does_not_check() {
-    // fmi2-cs 2.4: unique value references per base type, one independent variable without start,
-    // legal combinations, starts where required.
-    let problems = xml::check_table(&HssvLongitudinal::variables());
-    assert!(problems.is_empty(), "{problems:#?}");
-    let (outputs, initial_unknowns) = xml::model_structure(&HssvLongitudinal::variables());
-    assert_eq!(outputs.len(), 8, "interfaces.md 3 names eight outputs");
-    assert!(
-        initial_unknowns.windows(2).all(|w| w[0] < w[1]),
-        "ascending, no duplicates"
-    );
 }
 
 #[test]

@@ -178,6 +178,9 @@ fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, S
 fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
     use hssv::fmus::controller::{self, HssvLpvController};
     let id = "HssvLpvController";
+    // The description does not depend on the data file (a user may drop in another controller),
+    // so it is generated and checked even when there is no data to ship.
+    let description = description::<HssvLpvController>(ctx)?;
     let data_path = ctx.root.join(CONTROLLER_DATA);
     if !data_path.exists() {
         eprintln!(
@@ -187,7 +190,6 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, Strin
         );
         return Ok(None);
     }
-    let description = description::<HssvLpvController>(ctx)?;
     let bytes = read(&data_path)?;
     // Stage the resources directory exactly as the FMU will carry it, and check the data file by
     // loading it the way the FMU does (hash, schema version, dimensions).
