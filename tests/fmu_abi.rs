@@ -942,7 +942,7 @@ fn fmu_states_reproduce_the_continuation_bit_for_bit_and_bad_bytes_are_refused()
         };
         // HssvPlant: well into the maneuver, with the transom planing, so the state carries the
         // cavity history that decides the planing.
-        let t_saved = run(0.0, 250);
+        let t_saved = run(0.0, 210);
         if plant {
             let mut pf = [0.0];
             inst.get_real(&[vr(&fmu, "planing_force")], &mut pf)
