@@ -111,7 +111,10 @@ fn native_run<M: FmuModel>(inputs: Option<&InputTable>) -> Table {
                     .map(|(c, &vr)| (vr, table.interpolate(c, t)))
                     .collect()
             };
-            native::simulate_with_inputs::<M>(&[], None, None, Some(&f))
+            native::run::<M>(&native::Run {
+                inputs: Some(&f),
+                ..native::Run::default()
+            })
         }
     }
     .expect("native run");

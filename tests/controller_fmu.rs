@@ -33,7 +33,7 @@ fn instantiate(uri: Option<&str>) -> (Result<Instance<HssvLpvController>, String
 }
 
 fn initialized(res: &Resources) -> Instance<HssvLpvController> {
-    let (inst, log) = instantiate(Some(&controller::file_uri(&res.path)));
+    let (inst, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
     let mut inst = inst.unwrap_or_else(|e| panic!("{e}; log {:?}", log.borrow()));
     assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
     assert_eq!(inst.enter_initialization_mode(), Status::Ok);
@@ -177,7 +177,7 @@ fn data_file_refusals_name_the_file_and_the_problem() {
         if text.is_none() {
             std::fs::remove_file(res.file()).unwrap();
         }
-        let (r, log) = instantiate(Some(&controller::file_uri(&res.path)));
+        let (r, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
         let e = r.err().unwrap_or_else(|| panic!("{what}: accepted"));
         let file = res.file().display().to_string();
         assert!(e.contains(&file), "{what}: {e} does not name {file}");
@@ -201,7 +201,7 @@ fn data_file_refusals_name_the_file_and_the_problem() {
 fn every_resource_uri_form_is_accepted() {
     let res = Resources::new(&data(2, false));
     let p = res.path.display().to_string();
-    let enc = controller::file_uri(&res.path);
+    let enc = hssv::cosim::loader::file_uri(&res.path);
     assert!(enc.contains("%20"), "the temp dir name has a space: {enc}");
     for uri in [
         enc.clone(),
@@ -292,7 +292,7 @@ fn native_run_commands_the_trim_and_follows_inputs() {
 #[test]
 fn clamping_is_logged_once() {
     let res = Resources::new(&data(2, false));
-    let (inst, log) = instantiate(Some(&controller::file_uri(&res.path)));
+    let (inst, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
     let mut inst = inst.unwrap();
     set(&mut inst, "V", 150.0);
     assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);

@@ -254,36 +254,47 @@ fn write_fmu<M: Documented>(
         &plot_path,
     )?;
 
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        (
+            "modelDescription.xml".into(),
+            description.as_bytes().to_vec(),
+        ),
+        (format!("binaries/linux64/{id}.so"), read(so)?),
+        (
+            "documentation/index.html".into(),
+            documentation::<M>().into_bytes(),
+        ),
+        ("documentation/result.png".into(), read(&plot_path)?),
+        (
+            format!("extra/org.fmi-standard.fmi-ls-ref/{id}_out.csv"),
+            reference.to_csv_string().into_bytes(),
+        ),
+        (
+            "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml".into(),
+            REF_MANIFEST.as_bytes().to_vec(),
+        ),
+    ];
+    entries.extend(extra.iter().cloned());
     let fmu_path = ctx.out_dir.join(format!("{id}.fmu"));
-    let file =
-        std::fs::File::create(&fmu_path).map_err(|e| format!("{}: {e}", fmu_path.display()))?;
+    write_zip(&fmu_path, &entries)?;
+    Ok(fmu_path)
+}
+
+/// Writes a zip archive (FMU or SSP) of `(archive path, bytes)` entries, deflated, forward slashes.
+pub(crate) fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
-    let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
-        zip.start_file(name, options)
+    for (name, bytes) in entries {
+        zip.start_file(name.as_str(), options)
             .map_err(|e| format!("{name}: {e}"))?;
-        zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))
-    };
-    add("modelDescription.xml", description.as_bytes())?;
-    add(&format!("binaries/linux64/{id}.so"), &read(so)?)?;
-    add("documentation/index.html", documentation::<M>().as_bytes())?;
-    add("documentation/result.png", &read(&plot_path)?)?;
-    add(
-        &format!("extra/org.fmi-standard.fmi-ls-ref/{id}_out.csv"),
-        reference.to_csv_string().as_bytes(),
-    )?;
-    add(
-        "extra/org.fmi-standard.fmi-ls-ref/fmi-ls-manifest.xml",
-        REF_MANIFEST.as_bytes(),
-    )?;
-    for (name, bytes) in extra {
-        add(name, bytes)?;
+        zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))?;
     }
     zip.finish()
-        .map_err(|e| format!("{}: {e}", fmu_path.display()))?;
-    Ok(fmu_path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(())
 }
 
 const REF_MANIFEST: &str = r#"<?xml version="1.0" encoding="UTF-8"?>

@@ -9,7 +9,6 @@
 //! start values in the default parameter set (interfaces.md 7), with the default initial speed.
 
 use hssv::fmi2::{Access, Causality, FmuModel, Variable};
-use std::io::Write;
 use std::path::Path;
 
 /// The system-level inputs (references), connected to the controller inputs of the same names.
@@ -120,26 +119,14 @@ pub fn system_structure<P: FmuModel, C: FmuModel>(
 
 /// Writes the SSP archive: `SystemStructure.ssd` and the two FMUs under `resources/`.
 pub fn write(path: &Path, ssd: &str, fmus: &[&Path]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut zip = zip::ZipWriter::new(file);
-    let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated)
-        .unix_permissions(0o644);
-    let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
-        zip.start_file(name, options)
-            .map_err(|e| format!("{name}: {e}"))?;
-        zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))
-    };
-    add("SystemStructure.ssd", ssd.as_bytes())?;
+    let mut entries = vec![("SystemStructure.ssd".to_string(), ssd.as_bytes().to_vec())];
     for fmu in fmus {
         let name = fmu
             .file_name()
             .and_then(|n| n.to_str())
             .ok_or("bad FMU path")?;
         let bytes = std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
-        add(&format!("resources/{name}"), &bytes)?;
+        entries.push((format!("resources/{name}"), bytes));
     }
-    zip.finish()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(())
+    crate::write_zip(path, &entries)
 }

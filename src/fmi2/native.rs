@@ -8,6 +8,7 @@ use super::types::Status;
 use super::xml;
 use crate::results::Table;
 use std::cell::RefCell;
+use std::path::Path;
 use std::rc::Rc;
 
 /// A start value given by name.
@@ -35,6 +36,25 @@ pub struct NativeResult {
 /// Input values at a communication time: `(value reference, value)` of Real inputs.
 pub type InputFn<'a> = &'a dyn Fn(f64) -> Vec<(u32, f64)>;
 
+/// What to run: every field has a default (the DefaultExperiment, start values, no inputs, no
+/// resources).
+#[derive(Default, Clone, Copy)]
+pub struct Run<'a> {
+    /// Start values applied in the instantiated state.
+    pub start: &'a [(&'a str, Start)],
+    /// Stop time (s); the DefaultExperiment's when `None`.
+    pub stop_time: Option<f64>,
+    /// Communication step (s); the DefaultExperiment's when `None`.
+    pub step: Option<f64>,
+    /// Real inputs, applied like the in-repo master and fmpy apply an input table: at the start
+    /// time in initialization mode, then before each `doStep` at the step's start time, held over
+    /// the step (zero-order hold at the communication points). Without them inputs stay at their
+    /// start values.
+    pub inputs: Option<InputFn<'a>>,
+    /// The unpacked `resources/` directory the instance gets (models that need resources).
+    pub resources: Option<&'a Path>,
+}
+
 /// Runs `M` from `start_time` to `stop_time` with communication step `step` (the DefaultExperiment
 /// where `None`), after applying `start` values in the instantiated state, inputs held at their
 /// start values.
@@ -43,18 +63,23 @@ pub fn simulate<M: FmuModel>(
     stop_time: Option<f64>,
     step: Option<f64>,
 ) -> Result<NativeResult, String> {
-    simulate_with_inputs::<M>(start, stop_time, step, None)
+    run::<M>(&Run {
+        start,
+        stop_time,
+        step,
+        ..Run::default()
+    })
 }
 
-/// [`simulate`] with Real inputs from `inputs`, applied like the in-repo master and fmpy apply an
-/// input table: at the start time in initialization mode, then before each `doStep` at the
-/// step's start time, held over the step (zero-order hold at the communication points).
-pub fn simulate_with_inputs<M: FmuModel>(
-    start: &[(&str, Start)],
-    stop_time: Option<f64>,
-    step: Option<f64>,
-    inputs: Option<InputFn<'_>>,
-) -> Result<NativeResult, String> {
+/// Runs `M` as `opts` says.
+pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, String> {
+    let Run {
+        start,
+        stop_time,
+        step,
+        inputs,
+        resources,
+    } = *opts;
     let info = M::info();
     let (t0, t1, h) = (
         info.start_time,
@@ -64,12 +89,14 @@ pub fn simulate_with_inputs<M: FmuModel>(
     let log: Rc<RefCell<Vec<(Status, String)>>> = Rc::default();
     let sink = log.clone();
     let guid = xml::guid::<M>();
+    // A plain absolute path is a resource location the instance accepts as it is.
+    let location = resources.map(|p| p.to_string_lossy().into_owned());
     let mut inst = Instance::<M>::instantiate(
         "native",
         true,
         Some(&guid),
         &guid,
-        None,
+        location.as_deref(),
         false,
         Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
     )?;

@@ -16,9 +16,8 @@
 //! `clamp(u_trim(ρ) + mixer·(CK x_K(t+h) + DK y))` with y and ρ the inputs currently set, and they
 //! follow every later fmi2SetReal of an input (direct feedthrough, declared in ModelStructure).
 
-use crate::fmi2::instance::Instance;
 use crate::fmi2::{
-    Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable, xml,
+    Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
 use crate::lpv::data::{ControllerData, PHYSICAL_CHANNELS};
 use crate::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, NU, NY};
@@ -425,86 +424,30 @@ impl FmuModel for HssvLpvController {
     }
 }
 
-/// `file://` URI of a directory, percent-encoding everything but unreserved characters and `/`.
-pub fn file_uri(dir: &Path) -> String {
-    let mut s = String::from("file://");
-    for b in dir.to_string_lossy().bytes() {
-        if b.is_ascii_alphanumeric() || b"-._~/".contains(&b) {
-            s.push(char::from(b));
-        } else {
-            s.push_str(&format!("%{b:02X}"));
-        }
-    }
-    s
-}
-
-/// Runs the FMU natively through the shell's [`Instance`] with `resources` as its resource
-/// directory: start values `start` (by name) applied before initialization, inputs held, from the
-/// DefaultExperiment's start to `stop_time` with step `step` (defaults where `None`). Returns
-/// `time` and the six outputs at the start and after every step: the reference result.
+/// Runs the FMU natively through the shell's [`Instance`](crate::fmi2::instance::Instance) with `resources` as its resource
+/// directory (the shared native runner, [`crate::fmi2::native`]): start values applied before
+/// initialization, inputs held, from the DefaultExperiment's start to `stop_time` with step `step`
+/// (defaults where `None`). Returns `time` and the six outputs at the start and after every step:
+/// the reference result.
 pub fn simulate(
     resources: &Path,
     start: &[(&str, f64)],
     stop_time: Option<f64>,
     step: Option<f64>,
 ) -> Result<Table, String> {
-    let info = HssvLpvController::info();
-    let (t0, t1, h) = (
-        info.start_time,
-        stop_time.unwrap_or(info.stop_time),
-        step.unwrap_or(info.step_size),
-    );
-    let messages = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
-    let sink = messages.clone();
-    let guid = xml::guid::<HssvLpvController>();
-    let mut inst = Instance::<HssvLpvController>::instantiate(
-        "controller",
-        true,
-        Some(&guid),
-        &guid,
-        Some(&file_uri(resources)),
-        false,
-        Box::new(move |_s, _c, m| sink.borrow_mut().push(m.to_string())),
-    )?;
-    let fail = |what: &str| format!("{what} failed: {}", messages.borrow().join("; "));
-    use crate::fmi2::types::Status;
-    for (name, value) in start {
-        let vr = inst
-            .table()
-            .by_name(name)
-            .map(|v| v.vr)
-            .ok_or_else(|| format!("HssvLpvController has no variable {name}"))?;
-        if inst.set_real(&[vr], &[*value]) != Status::Ok {
-            return Err(fail(&format!("setting {name}")));
-        }
+    use crate::fmi2::native::{self, Run, Start};
+    let start: Vec<(&str, Start)> = start.iter().map(|&(n, v)| (n, Start::Real(v))).collect();
+    let run = native::run::<HssvLpvController>(&Run {
+        start: &start,
+        stop_time,
+        step,
+        resources: Some(resources),
+        ..Run::default()
+    })?;
+    match run.discarded {
+        Some(d) => Err(d),
+        None => Ok(run.table),
     }
-    if inst.setup_experiment(t0, Some(t1)) != Status::Ok
-        || inst.enter_initialization_mode() != Status::Ok
-        || inst.exit_initialization_mode() != Status::Ok
-    {
-        return Err(fail("initialization"));
-    }
-    let vrs: Vec<u32> = (0..NU as u32).map(|i| VR_OUT0 + i).collect();
-    let mut names = vec!["time".to_string()];
-    names.extend(PHYSICAL_CHANNELS.iter().map(|s| s.to_string()));
-    let mut table = Table::new(names);
-    let mut values = [0.0; NU];
-    let mut record = |inst: &mut Instance<HssvLpvController>, t: f64, table: &mut Table| {
-        inst.get_real(&vrs, &mut values);
-        let mut row = vec![t];
-        row.extend_from_slice(&values);
-        table.rows.push(row);
-    };
-    record(&mut inst, t0, &mut table);
-    let n = ((t1 - t0) / h).round() as u64;
-    for k in 0..n {
-        let t_next = t0 + (k + 1) as f64 * h;
-        if inst.do_step(inst.time(), t_next - inst.time()) != Status::Ok {
-            return Err(fail(&format!("doStep at t = {}", inst.time())));
-        }
-        record(&mut inst, t_next, &mut table);
-    }
-    Ok(table)
 }
 
 impl super::Documented for HssvLpvController {
