@@ -25,37 +25,9 @@ pub enum VarType {
     String,
 }
 
-/// `causality` of a scalar variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Causality {
-    /// `parameter`.
-    Parameter,
-    /// `calculatedParameter`.
-    CalculatedParameter,
-    /// `input`.
-    Input,
-    /// `output`.
-    Output,
-    /// `local` (the default).
-    Local,
-    /// `independent` (the time variable).
-    Independent,
-}
-
-/// `variability` of a scalar variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variability {
-    /// `constant`.
-    Constant,
-    /// `fixed`.
-    Fixed,
-    /// `tunable`.
-    Tunable,
-    /// `discrete`.
-    Discrete,
-    /// `continuous` (the default).
-    Continuous,
-}
+/// `causality` and `variability` of a scalar variable: the same enums the exporting shell writes,
+/// with their XML names (`local` and `continuous` are the defaults when the attribute is absent).
+pub use crate::fmi2::model::{Causality, Variability};
 
 /// A typed value (start values, values given on the command line).
 #[derive(Debug, Clone, PartialEq)]
@@ -395,26 +367,15 @@ fn finish_variable(
     let value_reference = vr_text.trim().parse::<u32>().map_err(|_| {
         format!("variable '{name}': valueReference \"{vr_text}\" is not an unsigned 32-bit integer")
     })?;
-    let causality = match attrs.get("causality").map(String::as_str) {
-        None | Some("local") => Causality::Local,
-        Some("parameter") => Causality::Parameter,
-        Some("calculatedParameter") => Causality::CalculatedParameter,
-        Some("input") => Causality::Input,
-        Some("output") => Causality::Output,
-        Some("independent") => Causality::Independent,
-        Some(other) => return Err(format!("variable '{name}': unknown causality \"{other}\"")),
+    let causality = match attrs.get("causality") {
+        None => Causality::Local,
+        Some(c) => Causality::parse(c)
+            .ok_or_else(|| format!("variable '{name}': unknown causality \"{c}\""))?,
     };
-    let variability = match attrs.get("variability").map(String::as_str) {
-        None | Some("continuous") => Variability::Continuous,
-        Some("constant") => Variability::Constant,
-        Some("fixed") => Variability::Fixed,
-        Some("tunable") => Variability::Tunable,
-        Some("discrete") => Variability::Discrete,
-        Some(other) => {
-            return Err(format!(
-                "variable '{name}': unknown variability \"{other}\""
-            ));
-        }
+    let variability = match attrs.get("variability") {
+        None => Variability::Continuous,
+        Some(v) => Variability::parse(v)
+            .ok_or_else(|| format!("variable '{name}': unknown variability \"{v}\""))?,
     };
     let (ty, type_attrs) = ty.ok_or_else(|| {
         format!("variable '{name}' has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)")

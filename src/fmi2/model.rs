@@ -45,6 +45,62 @@ pub enum Variability {
     Continuous,
 }
 
+impl Causality {
+    /// Every causality, in the standard's order.
+    pub const ALL: [Causality; 6] = [
+        Causality::Parameter,
+        Causality::CalculatedParameter,
+        Causality::Input,
+        Causality::Output,
+        Causality::Local,
+        Causality::Independent,
+    ];
+
+    /// The attribute value in `modelDescription.xml`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+            Causality::Independent => "independent",
+        }
+    }
+
+    /// Reads the attribute value (`None` for an unknown one).
+    pub fn parse(s: &str) -> Option<Causality> {
+        Self::ALL.into_iter().find(|c| c.as_str() == s)
+    }
+}
+
+impl Variability {
+    /// Every variability, in the standard's order.
+    pub const ALL: [Variability; 5] = [
+        Variability::Constant,
+        Variability::Fixed,
+        Variability::Tunable,
+        Variability::Discrete,
+        Variability::Continuous,
+    ];
+
+    /// The attribute value in `modelDescription.xml`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Variability::Constant => "constant",
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Discrete => "discrete",
+            Variability::Continuous => "continuous",
+        }
+    }
+
+    /// Reads the attribute value (`None` for an unknown one).
+    pub fn parse(s: &str) -> Option<Variability> {
+        Self::ALL.into_iter().find(|v| v.as_str() == s)
+    }
+}
+
 /// FMI 2.0 `initial` attribute.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Initial {

@@ -21,28 +21,6 @@ fn real(x: f64) -> String {
     format!("{x:?}")
 }
 
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Parameter => "parameter",
-        Causality::CalculatedParameter => "calculatedParameter",
-        Causality::Input => "input",
-        Causality::Output => "output",
-        Causality::Local => "local",
-        Causality::Independent => "independent",
-    }
-}
-
-fn variability(v: super::model::Variability) -> &'static str {
-    use super::model::Variability as V;
-    match v {
-        V::Constant => "constant",
-        V::Fixed => "fixed",
-        V::Tunable => "tunable",
-        V::Discrete => "discrete",
-        V::Continuous => "continuous",
-    }
-}
-
 fn initial(i: Initial) -> &'static str {
     match i {
         Initial::Exact => "exact",
@@ -97,8 +75,8 @@ fn write_variable<M>(w: &mut Writer<Vec<u8>>, v: &Variable<M>) -> io::Result<()>
         .with_attribute(("name", v.name))
         .with_attribute(("valueReference", v.vr.to_string().as_str()))
         .with_attribute(("description", v.description))
-        .with_attribute(("causality", causality(v.causality)))
-        .with_attribute(("variability", variability(v.variability)));
+        .with_attribute(("causality", v.causality.as_str()))
+        .with_attribute(("variability", v.variability.as_str()));
     if let Some(i) = v.initial {
         el = el.with_attribute(("initial", initial(i)));
     }
