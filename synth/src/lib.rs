@@ -1,0 +1,22 @@
+//! LPV synthesis for the HSSV rate loop (issue 4; lpv-synthesis.md).
+//!
+//! - [`lmi`]: the LMI engine on clarabel's PSD-triangle cones, with the mandatory a-posteriori
+//!   eigenvalue check of every LMI.
+//! - [`analysis`]: LMI-free checks: stability, the H-infinity norm (Hamiltonian iteration with
+//!   sigma-max confirmation), closed loops, zero-order-hold simulation.
+//! - [`lpvsyn`]: the gridded rate-bounded synthesis (Wu 1996 / LPVTools form) and the controller
+//!   reconstruction.
+//! - [`wu96`]: the regression example of Appendix A.
+//! - [`hssv`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
+//!
+//! This crate links clarabel and OpenBLAS; no FMU crate and not the `hssv` package depend on it
+//! (interfaces.md 1).
+
+pub mod analysis;
+pub mod hssv;
+pub mod lmi;
+pub mod lpvsyn;
+pub mod wu96;
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,507 @@
+//! A small LMI engine on top of clarabel's PSD-triangle cones (lpv-synthesis 7.2, 7.3, 7.5).
+//!
+//! - Decision variables are scalars; a symmetric `n x n` matrix variable ([`SymVar`]) is `n(n+1)/2`
+//!   scalars, its entry `(i, j)`, `i <= j`, at `offset + j(j+1)/2 + i` (the svec triangle order,
+//!   unscaled): `X = sum_{i<=j} x_ij E_ij` with `E_ii = e_i e_i'` and `E_ij = e_i e_j' + e_j e_i'`.
+//! - An [`Lmi`] is a symmetric block matrix `F(x) = F0 + sum_k x_k F_k` with a sense: `F(x) < 0`
+//!   ([`Sense::Neg`]) or `F(x) > 0` ([`Sense::Pos`]) and a strictness margin `eps`. Terms are added
+//!   per block `(bi, bj)` and mirrored, so only one triangle of blocks needs to be given.
+//! - [`Problem::solve`] writes every LMI as `S(x) = -s F(x) - eps I ⪰ 0` (s = +1 for `Neg`, -1 for
+//!   `Pos`) after dividing `F0` and all `F_k` of that LMI by their largest absolute entry
+//!   (per-LMI normalization, 7.5), i.e. clarabel's `A x + s = b` with `b = svec(-s F0/c - eps I)` and
+//!   column `k` of `A` equal to `svec(s F_k / c)`; svec is the upper triangle column by column with
+//!   off-diagonal entries times sqrt(2) (7.2). Linear scalar inequalities go into a nonnegative
+//!   cone. Settings: chordal decomposition off, faer KKT, `max_iter` 500.
+//! - The solver status is reported but never trusted: [`Problem::check`] evaluates every LMI at the
+//!   returned point and gives its extreme eigenvalue in the LMI's own sense (must be negative).
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::DMatrix;
+use std::collections::HashMap;
+
+/// A symmetric matrix decision variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SymVar {
+    /// Index of its first scalar.
+    pub offset: usize,
+    /// Dimension.
+    pub n: usize,
+}
+
+impl SymVar {
+    /// Scalar index of entry `(i, j)` (either order).
+    pub fn index(&self, i: usize, j: usize) -> usize {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        self.offset + j * (j + 1) / 2 + i
+    }
+    /// Number of scalars.
+    pub fn len(&self) -> usize {
+        self.n * (self.n + 1) / 2
+    }
+    /// True for a 0 x 0 variable.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The matrix value at the solution `x`.
+    pub fn value(&self, x: &[f64]) -> DMatrix<f64> {
+        DMatrix::from_fn(self.n, self.n, |i, j| x[self.index(i, j)])
+    }
+}
+
+/// The sense of an LMI.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sense {
+    /// `F(x) ≺ 0`.
+    Neg,
+    /// `F(x) ≻ 0`.
+    Pos,
+}
+
+/// A symmetric linear matrix inequality in block form.
+#[derive(Debug, Clone)]
+pub struct Lmi {
+    /// A label for reports (e.g. `"X-LMI point 3 vertex 1"`).
+    pub label: String,
+    /// Block sizes.
+    pub blocks: Vec<usize>,
+    /// Strictness margin: `-s F(x) ⪰ eps I` after normalization.
+    pub eps: f64,
+    /// The sense.
+    pub sense: Sense,
+    offsets: Vec<usize>,
+    dim: usize,
+    /// Upper-triangle entries `(p, q) p <= q` of the constant term.
+    f0: HashMap<(usize, usize), f64>,
+    /// Upper-triangle entries of the variable terms: (var, p, q) -> value.
+    fk: HashMap<(usize, usize, usize), f64>,
+}
+
+impl Lmi {
+    /// A zero LMI with the given block sizes.
+    pub fn new(label: impl Into<String>, blocks: &[usize], sense: Sense, eps: f64) -> Lmi {
+        let mut offsets = Vec::with_capacity(blocks.len());
+        let mut dim = 0;
+        for &b in blocks {
+            offsets.push(dim);
+            dim += b;
+        }
+        Lmi {
+            label: label.into(),
+            blocks: blocks.to_vec(),
+            eps,
+            sense,
+            offsets,
+            dim,
+            f0: HashMap::new(),
+            fk: HashMap::new(),
+        }
+    }
+
+    /// Total dimension.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
+    /// Adds a general block term `t` (rows of block `bi`, columns of block `bj`) to the map
+    /// `sink(p, q, value)` in upper-triangle form; `herm` on a diagonal block adds `t + t'`
+    /// (otherwise `t` must be symmetric there).
+    fn place(
+        &self,
+        bi: usize,
+        bj: usize,
+        t: &DMatrix<f64>,
+        herm: bool,
+        mut sink: impl FnMut(usize, usize, f64),
+    ) {
+        assert_eq!(
+            t.nrows(),
+            self.blocks[bi],
+            "{}: rows of block ({bi},{bj})",
+            self.label
+        );
+        assert_eq!(
+            t.ncols(),
+            self.blocks[bj],
+            "{}: cols of block ({bi},{bj})",
+            self.label
+        );
+        let (ri, cj) = (self.offsets[bi], self.offsets[bj]);
+        if bi == bj {
+            for b in 0..t.ncols() {
+                for a in 0..=b {
+                    let v = if herm {
+                        t[(a, b)] + t[(b, a)]
+                    } else {
+                        t[(a, b)]
+                    };
+                    if v != 0.0 {
+                        sink(ri + a, ri + b, v);
+                    }
+                }
+            }
+        } else {
+            for a in 0..t.nrows() {
+                for b in 0..t.ncols() {
+                    let v = t[(a, b)];
+                    if v != 0.0 {
+                        let (p, q) = if bi < bj {
+                            (ri + a, cj + b)
+                        } else {
+                            (cj + b, ri + a)
+                        };
+                        sink(p, q, v);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds the constant `m` to block `(bi, bj)` (and `m'` to `(bj, bi)`); `herm` on a diagonal
+    /// block adds `m + m'`.
+    pub fn add_const(&mut self, bi: usize, bj: usize, m: &DMatrix<f64>, herm: bool) {
+        let mut tmp = Vec::new();
+        self.place(bi, bj, m, herm, |p, q, v| tmp.push((p, q, v)));
+        for (p, q, v) in tmp {
+            *self.f0.entry((p, q)).or_insert(0.0) += v;
+        }
+    }
+
+    /// Adds `x_k · m` to block `(bi, bj)` (mirrored as [`Lmi::add_const`]).
+    pub fn add_scalar(&mut self, bi: usize, bj: usize, k: usize, m: &DMatrix<f64>, herm: bool) {
+        let mut tmp = Vec::new();
+        self.place(bi, bj, m, herm, |p, q, v| tmp.push((p, q, v)));
+        for (p, q, v) in tmp {
+            *self.fk.entry((k, p, q)).or_insert(0.0) += v;
+        }
+    }
+
+    /// Adds `c · L X R` to block `(bi, bj)` for the symmetric variable `X` (mirrored); with `herm`
+    /// on a diagonal block it adds `c (L X R + (L X R)')`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_sym(
+        &mut self,
+        bi: usize,
+        bj: usize,
+        l: &DMatrix<f64>,
+        x: SymVar,
+        r: &DMatrix<f64>,
+        c: f64,
+        herm: bool,
+    ) {
+        if c == 0.0 {
+            return;
+        }
+        assert_eq!(l.ncols(), x.n);
+        assert_eq!(r.nrows(), x.n);
+        let mut t = DMatrix::zeros(l.nrows(), r.ncols());
+        for j in 0..x.n {
+            for i in 0..=j {
+                // L E_ij R = L[:,i] R[j,:] + L[:,j] R[i,:] (once on the diagonal).
+                t.fill(0.0);
+                t.ger(c, &l.column(i), &r.row(j).transpose(), 0.0);
+                if i != j {
+                    t.ger(c, &l.column(j), &r.row(i).transpose(), 1.0);
+                }
+                self.add_scalar(bi, bj, x.index(i, j), &t, herm);
+            }
+        }
+    }
+
+    /// `F(x)` as a dense symmetric matrix.
+    pub fn eval(&self, x: &[f64]) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(self.dim, self.dim);
+        for (&(p, q), &v) in &self.f0 {
+            m[(p, q)] += v;
+            if p != q {
+                m[(q, p)] += v;
+            }
+        }
+        for (&(k, p, q), &v) in &self.fk {
+            let w = v * x[k];
+            m[(p, q)] += w;
+            if p != q {
+                m[(q, p)] += w;
+            }
+        }
+        m
+    }
+
+    /// The largest absolute entry of `F0` and all `F_k` (the normalization constant, at least
+    /// the smallest positive normal number).
+    pub fn scale(&self) -> f64 {
+        self.f0
+            .values()
+            .chain(self.fk.values())
+            .fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()))
+    }
+
+    /// The extreme eigenvalue in the LMI's sense at `x`: `max eig F` for `Neg`, `max eig (-F)` for
+    /// `Pos`; it must be negative. Returned raw and divided by [`Lmi::scale`].
+    pub fn margin(&self, x: &[f64]) -> (f64, f64) {
+        let mut f = self.eval(x);
+        if self.sense == Sense::Pos {
+            f.neg_mut();
+        }
+        let e = f.symmetric_eigenvalues().max();
+        (e, e / self.scale())
+    }
+}
+
+/// A linear scalar inequality `sum a_k x_k <= b`.
+#[derive(Debug, Clone)]
+pub struct LinIneq {
+    /// Coefficients `(k, a_k)`.
+    pub coeffs: Vec<(usize, f64)>,
+    /// Right-hand side.
+    pub rhs: f64,
+}
+
+/// An LMI problem: minimize `c' x` subject to LMIs and linear inequalities.
+#[derive(Debug, Clone, Default)]
+pub struct Problem {
+    nvar: usize,
+    /// The LMIs.
+    pub lmis: Vec<Lmi>,
+    /// The linear inequalities.
+    pub ineqs: Vec<LinIneq>,
+    /// The objective `c` (minimized), sparse.
+    pub objective: Vec<(usize, f64)>,
+}
+
+/// The outcome of a solve.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    /// The primal point.
+    pub x: Vec<f64>,
+    /// clarabel's status (informative only).
+    pub status: SolverStatus,
+    /// Objective value.
+    pub objective: f64,
+    /// clarabel's solve time \[s\].
+    pub solve_time: f64,
+    /// Wall time of setup + solve \[s\].
+    pub wall_time: f64,
+    /// Interior-point iterations.
+    pub iterations: u32,
+}
+
+/// Problem size counters (lpv-synthesis 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Size {
+    /// Scalar decision variables.
+    pub variables: usize,
+    /// PSD cones.
+    pub psd_cones: usize,
+    /// Rows of `A` (cone rows, PSD and nonnegative).
+    pub rows: usize,
+    /// Largest LMI dimension.
+    pub max_block: usize,
+}
+
+/// The a-posteriori check of every LMI.
+#[derive(Debug, Clone)]
+pub struct Check {
+    /// Worst raw extreme eigenvalue over all LMIs (in their sense; must be < 0).
+    pub worst: f64,
+    /// Worst normalized extreme eigenvalue.
+    pub worst_normalized: f64,
+    /// The label of the worst LMI (normalized measure).
+    pub worst_label: String,
+    /// Worst linear-inequality violation `max(a'x - b)` (must be <= 0).
+    pub worst_ineq: f64,
+}
+
+impl Check {
+    /// True when every LMI holds strictly and every scalar inequality to `1e-7` (these only
+    /// bound g and t, whose values are reported as they are).
+    pub fn holds(&self) -> bool {
+        self.worst < 0.0 && self.worst_ineq <= 1e-7
+    }
+}
+
+impl Problem {
+    /// An empty problem.
+    pub fn new() -> Problem {
+        Problem::default()
+    }
+    /// Number of scalar variables.
+    pub fn nvar(&self) -> usize {
+        self.nvar
+    }
+    /// A new scalar variable.
+    pub fn scalar(&mut self) -> usize {
+        self.nvar += 1;
+        self.nvar - 1
+    }
+    /// A new symmetric `n x n` variable.
+    pub fn sym(&mut self, n: usize) -> SymVar {
+        let v = SymVar {
+            offset: self.nvar,
+            n,
+        };
+        self.nvar += v.len();
+        v
+    }
+    /// Adds an LMI.
+    pub fn push(&mut self, lmi: Lmi) {
+        self.lmis.push(lmi);
+    }
+
+    /// The size counters.
+    pub fn size(&self) -> Size {
+        let rows: usize = self.lmis.iter().map(|l| l.dim * (l.dim + 1) / 2).sum();
+        Size {
+            variables: self.nvar,
+            psd_cones: self.lmis.len(),
+            rows: rows + self.ineqs.len(),
+            max_block: self.lmis.iter().map(Lmi::dim).max().unwrap_or(0),
+        }
+    }
+
+    /// Solves with clarabel (settings of lpv-synthesis 7.5) from scratch.
+    pub fn solve(&self, verbose: bool) -> Result<Solution, String> {
+        let start = std::time::Instant::now();
+        let mut ti = Vec::new();
+        let mut tj = Vec::new();
+        let mut tv = Vec::new();
+        let mut b = Vec::new();
+        let mut cones = Vec::new();
+        let sq2 = std::f64::consts::SQRT_2;
+        let mut row0 = 0;
+        for l in &self.lmis {
+            let c = l.scale();
+            let s = match l.sense {
+                Sense::Neg => 1.0,
+                Sense::Pos => -1.0,
+            } / c;
+            let m = l.dim;
+            let tri = m * (m + 1) / 2;
+            let svec = |p: usize, q: usize| q * (q + 1) / 2 + p;
+            let mut bl = vec![0.0; tri];
+            for p in 0..m {
+                bl[svec(p, p)] = -l.eps;
+            }
+            for (&(p, q), &v) in &l.f0 {
+                let w = if p == q { 1.0 } else { sq2 };
+                bl[svec(p, q)] -= s * v * w;
+            }
+            for (&(k, p, q), &v) in &l.fk {
+                let w = if p == q { 1.0 } else { sq2 };
+                ti.push(row0 + svec(p, q));
+                tj.push(k);
+                tv.push(s * v * w);
+            }
+            b.extend(bl);
+            cones.push(SupportedConeT::PSDTriangleConeT(m));
+            row0 += tri;
+        }
+        if !self.ineqs.is_empty() {
+            for (r, ineq) in self.ineqs.iter().enumerate() {
+                for &(k, a) in &ineq.coeffs {
+                    ti.push(row0 + r);
+                    tj.push(k);
+                    tv.push(a);
+                }
+                b.push(ineq.rhs);
+            }
+            cones.push(SupportedConeT::NonnegativeConeT(self.ineqs.len()));
+            row0 += self.ineqs.len();
+        }
+        let a = CscMatrix::new_from_triplets(row0, self.nvar, ti, tj, tv);
+        let p = CscMatrix::zeros((self.nvar, self.nvar));
+        let mut q = vec![0.0; self.nvar];
+        for &(k, c) in &self.objective {
+            q[k] += c;
+        }
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(verbose)
+            .max_iter(500)
+            .chordal_decomposition_enable(false)
+            .direct_solve_method("faer".to_string())
+            .build()
+            .map_err(|e| format!("clarabel settings: {e:?}"))?;
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+            .map_err(|e| format!("clarabel setup: {e}"))?;
+        solver.solve();
+        let sol = &solver.solution;
+        Ok(Solution {
+            x: sol.x.clone(),
+            status: sol.status,
+            objective: sol.obj_val,
+            solve_time: sol.solve_time,
+            wall_time: start.elapsed().as_secs_f64(),
+            iterations: sol.iterations,
+        })
+    }
+
+    /// The a-posteriori check at `x` (independent of the solver's status and of its scaling).
+    pub fn check(&self, x: &[f64]) -> Check {
+        let mut c = Check {
+            worst: f64::NEG_INFINITY,
+            worst_normalized: f64::NEG_INFINITY,
+            worst_label: String::new(),
+            worst_ineq: f64::NEG_INFINITY,
+        };
+        for l in &self.lmis {
+            let (raw, norm) = l.margin(x);
+            c.worst = c.worst.max(raw);
+            if norm > c.worst_normalized {
+                c.worst_normalized = norm;
+                c.worst_label = l.label.clone();
+            }
+        }
+        for ineq in &self.ineqs {
+            let v: f64 = ineq.coeffs.iter().map(|&(k, a)| a * x[k]).sum::<f64>() - ineq.rhs;
+            c.worst_ineq = c.worst_ineq.max(v);
+        }
+        c
+    }
+}
+
+/// Pins OpenBLAS (used by clarabel's dense PSD-cone kernels) to one thread (lpv-synthesis 7.5:
+/// the blocks are small and threads only add overhead). Safe to call repeatedly.
+pub fn single_thread_blas() {
+    unsafe extern "C" {
+        fn openblas_set_num_threads(n: std::ffi::c_int);
+    }
+    // SAFETY: a plain setter of OpenBLAS's thread count, taking an int; the static libopenblas that
+    // clarabel links through openblas-src exports it.
+    unsafe { openblas_set_num_threads(1) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svec_index_is_upper_triangle_column_by_column() {
+        let v = SymVar { offset: 10, n: 3 };
+        let order: Vec<usize> = [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)]
+            .iter()
+            .map(|&(i, j)| v.index(i, j) - 10)
+            .collect();
+        assert_eq!(order, vec![0, 1, 2, 3, 4, 5]);
+        assert_eq!(v.index(2, 1), v.index(1, 2));
+    }
+
+    #[test]
+    fn add_sym_builds_l_x_r() {
+        let mut p = Problem::new();
+        let x = p.sym(2);
+        let l = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+        let r = DMatrix::from_row_slice(2, 1, &[0.5, -1.0]);
+        let mut lmi = Lmi::new("t", &[3, 1], Sense::Neg, 0.0);
+        lmi.add_sym(0, 1, &l, x, &r, 2.0, false);
+        let xv = [0.3, -0.7, 1.1];
+        let xm = x.value(&xv);
+        let want = &l * &xm * &r * 2.0;
+        let f = lmi.eval(&xv);
+        for a in 0..3 {
+            assert!((f[(a, 3)] - want[(a, 0)]).abs() < 1e-14);
+            assert!((f[(3, a)] - want[(a, 0)]).abs() < 1e-14);
+        }
+    }
+}

@@ -1,0 +1,2 @@
+//! The `hssv-synth` command line.
+fn main() {}
