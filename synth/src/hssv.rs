@@ -1,1 +1,891 @@
-//! The HSSV rate-loop design (lpv-synthesis 4.1-4.2, 3.3).
+//! The HSSV rate-loop design (lpv-synthesis 4.1-4.2, 3.3; hssv-model 3; interfaces.md 5).
+//!
+//! - The gridded plant: `sixdof::linearize` at the zero-incidence trims, reduced to the rate loop
+//!   `x_p = (w, q, v, r, p)`, the six physical deflections mixed from the five virtual controls
+//!   `(delta_e, delta_c_p, delta_r, delta_c_y, delta_a)` by a fixed mixer ([`mixer`]).
+//! - The generalized plant of 4.1 (13 states: rigid body 5, first-order actuators 5, W_p 3;
+//!   d = (r_hat 3, n_hat 3, w_delta 5), e = (e_p 3, e_u 5, z_delta 5), y = (r 3, omega + noise 3)),
+//!   weights from the config file ([`Config`]).
+//! - Regions overlapping in V, blended by C1 cubic partitions of unity (joint synthesis with one
+//!   common gamma, 3.3); per-region solo gammas as diagnostics.
+//! - Reconstruction at every grid point, a-posteriori analysis on the grid and a denser grid, and
+//!   the controller data file plus a report.
+
+use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
+use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
+use hssv::lpv::data::{
+    CONTROLLER_INPUTS, ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
+    VIRTUAL_CONTROLS,
+};
+use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::sync::Arc;
+
+/// `[scheduling]` of the config.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SchedulingConfig {
+    /// V breakpoints \[m/s\].
+    #[serde(rename = "V")]
+    pub v: Vec<f64>,
+    /// sigma breakpoints \[1\].
+    pub sigma: Vec<f64>,
+    /// |V_dot| \[m/s^2\], |sigma_dot| \[1/s\].
+    pub rate_bounds: Vec<f64>,
+}
+
+/// `[regions]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RegionsConfig {
+    /// V intervals \[m/s\], increasing, consecutive ones overlapping.
+    #[serde(rename = "V")]
+    pub v: Vec<[f64; 2]>,
+}
+
+/// `[lyapunov]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LyapunovConfig {
+    /// `"constant"` (normative default) or `"affine"` (X with the same per-region basis as Y and
+    /// rho-dot terms in the controller).
+    pub x: String,
+    /// Per-region Y basis terms: `"1"`, `"V"`, `"sigma"`.
+    pub y_basis: Vec<String>,
+    /// Centre of the normalized V term \[m/s\].
+    #[serde(rename = "V_ref")]
+    pub v_ref: f64,
+    /// Scale of the normalized V term \[m/s\].
+    #[serde(rename = "V_scale")]
+    pub v_scale: f64,
+    /// Centre of the normalized sigma term \[1\].
+    pub sigma_ref: f64,
+    /// Scale of the normalized sigma term \[1\].
+    pub sigma_scale: f64,
+    /// Back-off factor.
+    pub backoff: f64,
+}
+
+/// `[weights]` (lpv-synthesis 4.1-4.2).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct WeightsConfig {
+    /// Reference sizes (p, q, r) \[rad/s\].
+    pub r_max: [f64; 3],
+    /// Gyro noise \[rad/s\].
+    pub sigma_n: f64,
+    /// Input-multiplicative uncertainty weight \[1\].
+    pub w_delta: f64,
+    /// Allowed virtual control size \[rad\].
+    pub u_max: f64,
+    /// W_p high-frequency gain is 1/M \[1\].
+    #[serde(rename = "wp_M")]
+    pub wp_m: f64,
+    /// W_p low-frequency pole fraction \[1\].
+    pub wp_eps: f64,
+    /// W_p bandwidth \[rad/s\].
+    pub wp_omega_b: f64,
+    /// Actuator time constant \[s\] (default: the plant's `tau_act`).
+    pub tau_act: Option<f64>,
+}
+
+/// `[analysis]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AnalysisConfig {
+    /// Subdivisions of every V interval in the dense check grid.
+    #[serde(rename = "V_subdivisions")]
+    pub v_subdivisions: usize,
+    /// Subdivisions of every sigma interval.
+    pub sigma_subdivisions: usize,
+    /// Closed-loop matrices of the dense points in the report.
+    pub dense_matrices: bool,
+    /// H-infinity norm relative tolerance.
+    pub hinf_tol: f64,
+}
+
+/// The design configuration (`synth/config/default.toml`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Config {
+    /// Grid and rates.
+    pub scheduling: SchedulingConfig,
+    /// Regions.
+    pub regions: RegionsConfig,
+    /// Lyapunov structure.
+    pub lyapunov: LyapunovConfig,
+    /// Weights.
+    pub weights: WeightsConfig,
+    /// Analysis.
+    pub analysis: AnalysisConfig,
+}
+
+impl Config {
+    /// Parses a TOML config.
+    pub fn from_toml(text: &str) -> Result<Config, String> {
+        let c: Config = toml::from_str(text).map_err(|e| e.to_string())?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let inc = |v: &[f64]| v.windows(2).all(|w| w[0] < w[1]) && !v.is_empty();
+        if !inc(&self.scheduling.v) || !inc(&self.scheduling.sigma) {
+            return Err("scheduling breakpoints must be strictly increasing".into());
+        }
+        if self.scheduling.rate_bounds.len() != 2 {
+            return Err("rate_bounds must be [V_dot, sigma_dot]".into());
+        }
+        let r = &self.regions.v;
+        if r.is_empty() {
+            return Err("at least one region".into());
+        }
+        for w in r.windows(2) {
+            if !(w[1][0] < w[0][1] && w[0][0] < w[1][0] && w[0][1] < w[1][1]) {
+                return Err(format!(
+                    "regions {:?} and {:?} must overlap in order",
+                    w[0], w[1]
+                ));
+            }
+        }
+        for w in r.windows(3) {
+            if w[2][0] < w[0][1] {
+                return Err("overlaps of consecutive regions must not intersect".into());
+            }
+        }
+        for (k, o) in overlaps(r).iter().enumerate() {
+            let mid = 0.5 * (o.0 + o.1);
+            if !self.scheduling.v.iter().any(|v| (v - mid).abs() < 1e-9) {
+                return Err(format!(
+                    "overlap {k} [{}, {}] has no V breakpoint at its midpoint {mid} (lpv-synthesis 3.3)",
+                    o.0, o.1
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The overlaps `[a_{r+1}, b_r]` of consecutive regions.
+pub fn overlaps(regions: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    regions.windows(2).map(|w| (w[1][0], w[0][1])).collect()
+}
+
+/// The C1 cubic ramp `1 - 3t^2 + 2t^3` on [a, b] (1 below a, 0 above b) and its derivative.
+fn ramp_down(v: f64, a: f64, b: f64) -> (f64, f64) {
+    if v <= a {
+        (1.0, 0.0)
+    } else if v >= b {
+        (0.0, 0.0)
+    } else {
+        let t = (v - a) / (b - a);
+        (
+            1.0 - 3.0 * t * t + 2.0 * t * t * t,
+            (-6.0 * t + 6.0 * t * t) / (b - a),
+        )
+    }
+}
+
+/// The partition of unity `lambda_r(V)` and `d lambda_r / dV` for chained regions.
+pub fn blend(regions: &[[f64; 2]], v: f64) -> Vec<(f64, f64)> {
+    let ov = overlaps(regions);
+    (0..regions.len())
+        .map(|r| {
+            let (mut l, mut dl) = (1.0, 0.0);
+            if r > 0 {
+                let (f, df) = ramp_down(v, ov[r - 1].0, ov[r - 1].1);
+                // rising: 1 - f
+                let (g, dg) = (1.0 - f, -df);
+                dl = dl * g + l * dg;
+                l *= g;
+            }
+            if r + 1 < regions.len() {
+                let (f, df) = ramp_down(v, ov[r].0, ov[r].1);
+                dl = dl * f + l * df;
+                l *= f;
+            }
+            (l, dl)
+        })
+        .collect()
+}
+
+/// The product basis `{lambda_r(V) f_k(rho)}` (lpv-synthesis 3.3).
+pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
+    let ly = &cfg.lyapunov;
+    let mut names = Vec::new();
+    let mut funcs: Vec<BasisFn> = Vec::new();
+    for r in 0..regions.len() {
+        for term in &ly.y_basis {
+            let regs = regions.to_vec();
+            let (vr, vs, sr, ss) = (ly.v_ref, ly.v_scale, ly.sigma_ref, ly.sigma_scale);
+            let f: Arc<dyn Fn(&[f64]) -> (f64, Vec<f64>) + Send + Sync> = match term.as_str() {
+                "1" => Arc::new(|_r: &[f64]| (1.0, vec![0.0, 0.0])),
+                "V" => Arc::new(move |rho: &[f64]| ((rho[0] - vr) / vs, vec![1.0 / vs, 0.0])),
+                "sigma" => Arc::new(move |rho: &[f64]| ((rho[1] - sr) / ss, vec![0.0, 1.0 / ss])),
+                other => return Err(format!("unknown basis term {other:?}")),
+            };
+            names.push(format!("lambda_{r}*{term}"));
+            funcs.push(Arc::new(move |rho: &[f64]| {
+                let (l, dl) = blend(&regs, rho[0])[r];
+                let (fv, df) = f(rho);
+                (l * fv, vec![dl * fv + l * df[0], l * df[1]])
+            }));
+        }
+    }
+    Ok(Basis { names, funcs })
+}
+
+/// The mixer (6 x 5): physical (delta_c_pitch, delta_c_yaw, delta_f1..4) = M virtual
+/// (delta_e, delta_c_p, delta_r, delta_c_y, delta_a): elevator f1 = -f3, rudder f2 = -f4, aileron
+/// equal on all four fins (hssv-model 2.4); the fourth fin combination is held at 0.
+pub fn mixer() -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(6, 5);
+    m[(0, 1)] = 1.0;
+    m[(1, 3)] = 1.0;
+    m[(2, 0)] = 1.0;
+    m[(4, 0)] = -1.0;
+    m[(3, 2)] = 1.0;
+    m[(5, 2)] = -1.0;
+    for f in 2..6 {
+        m[(f, 4)] = 1.0;
+    }
+    m
+}
+
+/// Rate-loop states by name.
+pub const RATE_STATES: [&str; 5] = ["w", "q", "v", "r", "p"];
+
+/// The rate-loop model `(A_p 5x5, B_p 5x5 virtual)` from a linearization.
+pub fn rate_loop(lin: &Linearization) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+    let si: Vec<usize> = RATE_STATES
+        .iter()
+        .map(|s| lin.state_index(s).ok_or(format!("no state {s}")))
+        .collect::<Result<_, _>>()?;
+    let ui: Vec<usize> = PHYSICAL_CHANNELS
+        .iter()
+        .map(|s| lin.input_index(s).ok_or(format!("no input {s}")))
+        .collect::<Result<_, _>>()?;
+    let (a, b) = (lin.a_matrix(), lin.b_matrix());
+    let ap = DMatrix::from_fn(5, 5, |i, j| a[(si[i], si[j])]);
+    let bphys = DMatrix::from_fn(5, 6, |i, j| b[(si[i], ui[j])]);
+    Ok((ap, bphys * mixer()))
+}
+
+/// The generalized plant of lpv-synthesis 4.1 from the rate-loop model.
+pub fn generalized_plant(
+    ap: &DMatrix<f64>,
+    bv: &DMatrix<f64>,
+    w: &WeightsConfig,
+    tau: f64,
+) -> GenPlant {
+    let (n, nd, nu, ne, ny) = (13, 11, 5, 13, 6);
+    let rm = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&w.r_max));
+    let rmi = rm.clone().try_inverse().expect("r_max > 0");
+    // omega = (p, q, r) = x_p[4], x_p[1], x_p[3].
+    let mut s = DMatrix::zeros(3, n);
+    s[(0, 4)] = 1.0;
+    s[(1, 1)] = 1.0;
+    s[(2, 3)] = 1.0;
+    let (eb, m) = (w.wp_eps * w.wp_omega_b, w.wp_m);
+    let kw = w.wp_omega_b * (1.0 - w.wp_eps / m);
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (5, 5)).copy_from(ap);
+    a.view_mut((0, 5), (5, 5)).copy_from(bv);
+    for i in 0..5 {
+        a[(5 + i, 5 + i)] = -1.0 / tau;
+    }
+    let ws = -(&rmi * &s);
+    for i in 0..3 {
+        a[(10 + i, 10 + i)] = -eb;
+    }
+    let mut rows = a.view_mut((10, 0), (3, n));
+    rows += &ws;
+    let mut b1 = DMatrix::zeros(n, nd);
+    b1.view_mut((0, 6), (5, 5)).copy_from(&(bv * w.w_delta));
+    for i in 0..3 {
+        b1[(10 + i, i)] = 1.0;
+    }
+    let mut b2 = DMatrix::zeros(n, nu);
+    for i in 0..5 {
+        b2[(5 + i, i)] = 1.0 / tau;
+    }
+    let mut c1 = DMatrix::zeros(ne, n);
+    c1.view_mut((0, 0), (3, n)).copy_from(&(&ws / m));
+    for i in 0..3 {
+        c1[(i, 10 + i)] = kw;
+    }
+    for i in 0..5 {
+        c1[(8 + i, 5 + i)] = 1.0;
+    }
+    let mut d11 = DMatrix::zeros(ne, nd);
+    for i in 0..3 {
+        d11[(i, i)] = 1.0 / m;
+    }
+    let mut d12 = DMatrix::zeros(ne, nu);
+    for i in 0..5 {
+        d12[(3 + i, i)] = 1.0 / w.u_max;
+    }
+    let mut c2 = DMatrix::zeros(ny, n);
+    c2.view_mut((3, 0), (3, n)).copy_from(&s);
+    let mut d21 = DMatrix::zeros(ny, nd);
+    d21.view_mut((0, 0), (3, 3)).copy_from(&rm);
+    for i in 0..3 {
+        d21[(3 + i, 3 + i)] = w.sigma_n;
+    }
+    GenPlant::from_parts(
+        a,
+        &b1,
+        &b2,
+        &c1,
+        &c2,
+        &d11,
+        &d12,
+        &d21,
+        &DMatrix::zeros(ny, nu),
+    )
+}
+
+/// One linearized scheduling point.
+#[derive(Debug, Clone)]
+pub struct PlantPoint {
+    /// (V, sigma).
+    pub rho: Vec<f64>,
+    /// The linearization.
+    pub lin: Linearization,
+    /// The generalized plant.
+    pub gp: GenPlant,
+    /// Cavity radius at the transom at the trim \[m\].
+    pub cavity_radius_transom: f64,
+    /// Trim fin immersion \[1\].
+    pub fin_immersion: f64,
+}
+
+/// Linearizes and builds the generalized plant at (V, sigma); errors when the cavity does not
+/// reach the transom (its radius there must exceed the body radius).
+pub fn plant_point(
+    params: &PlantParams,
+    w: &WeightsConfig,
+    v: f64,
+    sigma: f64,
+) -> Result<PlantPoint, String> {
+    let lin = sixdof::linearize(params, v, sigma).map_err(|e| e.to_string())?;
+    let plant = Plant::trimmed(params.clone(), 0.0, v, sigma).map_err(|e| e.to_string())?;
+    let out = plant.outputs().map_err(|e| e.to_string())?;
+    let tr = sixdof::trim(params, v, sigma).map_err(|e| e.to_string())?;
+    if out.cavity_radius_transom <= params.radius {
+        return Err(format!(
+            "at V = {v}, sigma = {sigma} the cavity does not reach the transom: R_c = {} m <= R = {} m",
+            out.cavity_radius_transom, params.radius
+        ));
+    }
+    let (ap, bv) = rate_loop(&lin)?;
+    let tau = w.tau_act.unwrap_or(params.tau_act);
+    Ok(PlantPoint {
+        rho: vec![v, sigma],
+        gp: generalized_plant(&ap, &bv, w, tau),
+        cavity_radius_transom: out.cavity_radius_transom,
+        fin_immersion: tr.fin_immersion,
+        lin,
+    })
+}
+
+/// Row-major (V outer, sigma inner) points of two breakpoint lists.
+pub fn grid_points(v: &[f64], s: &[f64]) -> Vec<(f64, f64)> {
+    v.iter()
+        .flat_map(|&a| s.iter().map(move |&b| (a, b)))
+        .collect()
+}
+
+/// The plant digest of interfaces.md 5: SHA-256 of the plant parameters, the model version and
+/// the grid.
+pub fn plant_digest(params: &PlantParams, v: &[f64], s: &[f64]) -> String {
+    let text = serde_json::json!({
+        "plant_params": params,
+        "model_version": format!("hssv {}", env!("CARGO_PKG_VERSION")),
+        "grid": {"V": v, "sigma": s},
+    })
+    .to_string();
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| m.row(i).iter().copied().collect())
+        .collect()
+}
+
+/// Multilinear interpolation of gridded controllers at `rho` (clamped), as the FMU does.
+pub fn interpolate(cfg: &Config, ks: &[Controller], rho: &[f64]) -> Controller {
+    let bps = [&cfg.scheduling.v, &cfg.scheduling.sigma];
+    let mut idx = [0usize; 2];
+    let mut frac = [0.0; 2];
+    for j in 0..2 {
+        let bp = bps[j];
+        let x = rho[j].clamp(bp[0], bp[bp.len() - 1]);
+        let mut i = 0;
+        while i + 2 < bp.len() && x > bp[i + 1] {
+            i += 1;
+        }
+        if bp.len() == 1 {
+            idx[j] = 0;
+            frac[j] = 0.0;
+        } else {
+            idx[j] = i;
+            frac[j] = (x - bp[i]) / (bp[i + 1] - bp[i]);
+        }
+    }
+    let ns = bps[1].len();
+    let mut out: Option<Controller> = None;
+    for (di, wi) in [(0, 1.0 - frac[0]), (1, frac[0])] {
+        for (dj, wj) in [(0, 1.0 - frac[1]), (1, frac[1])] {
+            let w = wi * wj;
+            if w == 0.0 {
+                continue;
+            }
+            let k = &ks[(idx[0] + di) * ns + idx[1] + dj];
+            out = Some(match out {
+                None => Controller {
+                    ak: &k.ak * w,
+                    bk: &k.bk * w,
+                    ck: &k.ck * w,
+                    dk: &k.dk * w,
+                },
+                Some(o) => Controller {
+                    ak: o.ak + &k.ak * w,
+                    bk: o.bk + &k.bk * w,
+                    ck: o.ck + &k.ck * w,
+                    dk: o.dk + &k.dk * w,
+                },
+            });
+        }
+    }
+    out.expect("at least one weight is positive")
+}
+
+/// A closed-loop analysis at one point.
+#[derive(Debug, Clone, Serialize)]
+pub struct AnalysisPoint {
+    /// (V, sigma).
+    pub rho: Vec<f64>,
+    /// On the synthesis grid.
+    pub grid_point: bool,
+    /// Which controller: `"reconstructed"` (at grid points) or `"interpolated"`.
+    pub controller: String,
+    /// Closed-loop spectral abscissa \[1/s\].
+    pub abscissa: f64,
+    /// Closed-loop H-infinity norm d -> e.
+    pub hinf: f64,
+    /// Frequency of the peak \[rad/s\].
+    pub peak_freq: f64,
+    /// Closed-loop matrices (A, B, C, D), row-major; omitted for dense points unless configured.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<[Vec<Vec<f64>>; 4]>,
+}
+
+/// A synthesis run summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunReport {
+    /// What was solved.
+    pub name: String,
+    /// Grid points used.
+    pub grid_points: usize,
+    /// gamma*.
+    pub gamma_star: f64,
+    /// gamma after back-off (when run).
+    pub gamma: f64,
+    /// Stage reports.
+    pub stages: Vec<crate::lpvsyn::StageReport>,
+    /// Problem size.
+    pub size: crate::lmi::Size,
+    /// Basis of X and Y.
+    pub x_basis: Vec<String>,
+    /// Basis of Y.
+    pub y_basis: Vec<String>,
+}
+
+fn run_report(name: &str, npts: usize, s: &Synthesis) -> RunReport {
+    let mut stages = vec![s.stage1.clone()];
+    stages.extend(s.stage2.clone());
+    RunReport {
+        name: name.into(),
+        grid_points: npts,
+        gamma_star: s.gamma_star,
+        gamma: s.gamma,
+        stages,
+        size: s.size,
+        x_basis: s.options.xbasis.names.clone(),
+        y_basis: s.options.ybasis.names.clone(),
+    }
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct Report {
+    /// The config used.
+    pub config: Config,
+    /// Plant digest.
+    pub plant_digest: String,
+    /// Per grid point: (V, sigma), cavity radius at the transom, trim fin immersion, and the
+    /// linearization (for the staleness test of interfaces.md 5).
+    pub plant_points: Vec<serde_json::Value>,
+    /// Per-region solo synthesis (diagnostics, stage 1 only).
+    pub regions_solo: Vec<RunReport>,
+    /// The joint synthesis.
+    pub joint: RunReport,
+    /// The common gamma of the controller.
+    pub gamma: f64,
+    /// Dense a-posteriori LMI check: worst eigenvalue (raw, normalized) and its LMI.
+    pub dense_lmi_check: (f64, f64, String, usize),
+    /// Closed-loop analysis per point.
+    pub analysis: Vec<AnalysisPoint>,
+    /// Summary: worst norm at grid points / dense points, worst abscissa.
+    pub summary: serde_json::Value,
+    /// Wall time of the whole run \[s\].
+    pub total_time: f64,
+}
+
+fn opts(cfg: &Config, ybasis: Basis, xbasis: Basis, backoff: Option<f64>) -> Options {
+    let mut o = Options::new(xbasis, ybasis, &cfg.scheduling.rate_bounds);
+    o.backoff = backoff;
+    o.verbose = std::env::var_os("HSSV_SYNTH_VERBOSE").is_some();
+    o
+}
+
+/// Runs the HSSV design; returns the controller data and the report.
+pub fn design(
+    cfg: &Config,
+    params: &PlantParams,
+    log: &mut dyn FnMut(&str),
+) -> Result<(ControllerData, Report), String> {
+    let t0 = std::time::Instant::now();
+    let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
+    let pts = grid_points(vb, sb);
+    let plants: Vec<PlantPoint> = pts
+        .iter()
+        .map(|&(v, s)| plant_point(params, &cfg.weights, v, s))
+        .collect::<Result<_, _>>()?;
+    log(&format!(
+        "{} grid points linearized; cavity reaches the transom everywhere (min R_c(L) - R = {:.4} m)",
+        plants.len(),
+        plants
+            .iter()
+            .map(|p| p.cavity_radius_transom - params.radius)
+            .fold(f64::INFINITY, f64::min)
+    ));
+    let regions = &cfg.regions.v;
+    // Per-region solo diagnostics.
+    let mut solo = Vec::new();
+    for (r, reg) in regions.iter().enumerate() {
+        let sel: Vec<&PlantPoint> = plants
+            .iter()
+            .filter(|p| p.rho[0] >= reg[0] - 1e-9 && p.rho[0] <= reg[1] + 1e-9)
+            .collect();
+        let grid = GridPlant {
+            points: sel.iter().map(|p| p.rho.clone()).collect(),
+            plants: sel.iter().map(|p| p.gp.clone()).collect(),
+        };
+        let yb = blended_basis(cfg, &[*reg])?;
+        let xb = xbasis(cfg, &[*reg])?;
+        let s = synthesize(&grid, &opts(cfg, yb, xb, None))?;
+        log(&format!(
+            "region {r} {reg:?} solo: gamma* = {:.4} ({} points, {} vars, {} rows, {:.1} s, {})",
+            s.gamma_star,
+            sel.len(),
+            s.size.variables,
+            s.size.rows,
+            s.stage1.solve_time,
+            s.stage1.status
+        ));
+        solo.push(run_report(
+            &format!("region {r} V in {reg:?} (solo)"),
+            sel.len(),
+            &s,
+        ));
+    }
+    // The joint partition-of-unity synthesis.
+    let grid = GridPlant {
+        points: plants.iter().map(|p| p.rho.clone()).collect(),
+        plants: plants.iter().map(|p| p.gp.clone()).collect(),
+    };
+    let yb = blended_basis(cfg, regions)?;
+    let xb = xbasis(cfg, regions)?;
+    let syn = synthesize(&grid, &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff)))?;
+    log(&format!(
+        "joint: gamma* = {:.4}, gamma = {:.4} ({} vars, {} cones, {} rows; stages {:.1} s + {:.1} s)",
+        syn.gamma_star,
+        syn.gamma,
+        syn.size.variables,
+        syn.size.psd_cones,
+        syn.size.rows,
+        syn.stage1.solve_time,
+        syn.stage2.as_ref().map_or(0.0, |s| s.solve_time)
+    ));
+    let joint = run_report("joint blended synthesis", plants.len(), &syn);
+    // Reconstruction at the grid points.
+    let lpv: Vec<crate::lpvsyn::LpvPoint> = plants
+        .iter()
+        .map(|p| syn.controller(&p.rho, &p.gp))
+        .collect::<Result<_, _>>()?;
+    let ks: Vec<Controller> = lpv.iter().map(|k| k.k0.clone()).collect();
+    // Dense grid.
+    let sub = |bp: &[f64], k: usize| -> Vec<f64> {
+        let mut out = vec![bp[0]];
+        for w in bp.windows(2) {
+            for i in 1..=k {
+                out.push(w[0] + (w[1] - w[0]) * i as f64 / k as f64);
+            }
+        }
+        out
+    };
+    let dv = sub(vb, cfg.analysis.v_subdivisions);
+    let ds = sub(sb, cfg.analysis.sigma_subdivisions);
+    let dense_pts = grid_points(&dv, &ds);
+    let mut analysis = Vec::new();
+    let on_grid = |v: f64, s: f64| {
+        pts.iter()
+            .position(|&(a, b)| (a - v).abs() < 1e-9 && (b - s).abs() < 1e-9)
+    };
+    let mut dense_plants = Vec::new();
+    for &(v, s) in &dense_pts {
+        let (pp, k, name, gp) = match on_grid(v, s) {
+            Some(i) => (plants[i].clone(), ks[i].clone(), "reconstructed", true),
+            None => {
+                let pp = plant_point(params, &cfg.weights, v, s)?;
+                let k = interpolate(cfg, &ks, &[v, s]);
+                (pp, k, "interpolated", false)
+            }
+        };
+        let cl = closed_loop(&pp.gp, &k);
+        let h = hinf_norm(&cl, cfg.analysis.hinf_tol);
+        analysis.push(AnalysisPoint {
+            rho: vec![v, s],
+            grid_point: gp,
+            controller: name.into(),
+            abscissa: h.abscissa,
+            hinf: h.value,
+            peak_freq: h.freq,
+            closed_loop: (gp || cfg.analysis.dense_matrices)
+                .then(|| [rows(&cl.a), rows(&cl.b), rows(&cl.c), rows(&cl.d)]),
+        });
+        dense_plants.push(pp);
+    }
+    let dense_grid = GridPlant {
+        points: dense_plants.iter().map(|p| p.rho.clone()).collect(),
+        plants: dense_plants.iter().map(|p| p.gp.clone()).collect(),
+    };
+    let dchk = syn.check_at(&dense_grid)?;
+    let worst = |f: &dyn Fn(&AnalysisPoint) -> bool| {
+        analysis
+            .iter()
+            .filter(|a| f(a))
+            .map(|a| a.hinf)
+            .fold(0.0f64, f64::max)
+    };
+    let summary = serde_json::json!({
+        "gamma": syn.gamma,
+        "gamma_star": syn.gamma_star,
+        "max_hinf_grid_points": worst(&|a| a.grid_point),
+        "max_hinf_dense_points": worst(&|a| !a.grid_point),
+        "max_abscissa": analysis.iter().map(|a| a.abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "analysis_points": analysis.len(),
+        "dense_lmi_worst_eig": dchk.worst,
+        "dense_lmi_worst_eig_normalized": dchk.worst_normalized,
+        "dense_lmi_worst": dchk.worst_label,
+        "dense_lmi_points": dense_grid.points.len(),
+    });
+    log(&format!("analysis: {summary}"));
+    // The controller data file.
+    let mix = mixer();
+    let digest = plant_digest(params, vb, sb);
+    let points = plants
+        .iter()
+        .zip(&lpv)
+        .map(|(p, k)| GridPoint {
+            rho: p.rho.clone(),
+            u_trim: PHYSICAL_CHANNELS
+                .iter()
+                .map(|c| p.lin.trim.input.get(c).unwrap_or(0.0))
+                .collect(),
+            ak0: rows(&k.k0.ak),
+            ak_rho_dot: k.ak_rate.iter().map(rows).collect(),
+            bk: rows(&k.k0.bk),
+            ck: rows(&k.k0.ck),
+            dk: rows(&k.k0.dk),
+        })
+        .collect();
+    let data = ControllerData {
+        schema_version: SCHEMA_VERSION,
+        scheduling: Scheduling {
+            names: vec!["V".into(), "sigma".into()],
+            units: vec!["m/s".into(), "1".into()],
+            breakpoints: vec![vb.clone(), sb.clone()],
+            interpolation: "multilinear".into(),
+        },
+        rate_bounds: cfg.scheduling.rate_bounds.clone(),
+        inputs: CONTROLLER_INPUTS.iter().map(|s| s.to_string()).collect(),
+        virtual_controls: VIRTUAL_CONTROLS.iter().map(|s| s.to_string()).collect(),
+        physical_channels: PHYSICAL_CHANNELS.iter().map(|s| s.to_string()).collect(),
+        points,
+        mixer: rows(&mix),
+        limits: vec![params.delta_max; 6],
+        gamma: syn.gamma,
+        plant_digest: digest.clone(),
+        content_sha256: String::new(),
+    };
+    data.validate()?;
+    let plant_points = plants
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "V": p.rho[0], "sigma": p.rho[1],
+                "cavity_radius_transom": p.cavity_radius_transom,
+                "fin_immersion_trim": p.fin_immersion,
+                "linearization": p.lin,
+            })
+        })
+        .collect();
+    let report = Report {
+        config: cfg.clone(),
+        plant_digest: digest,
+        plant_points,
+        regions_solo: solo,
+        joint,
+        gamma: syn.gamma,
+        dense_lmi_check: (
+            dchk.worst,
+            dchk.worst_normalized,
+            dchk.worst_label,
+            dense_grid.points.len(),
+        ),
+        analysis,
+        summary,
+        total_time: t0.elapsed().as_secs_f64(),
+    };
+    Ok((data, report))
+}
+
+fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
+    match cfg.lyapunov.x.as_str() {
+        "constant" => Ok(Basis::constant(2)),
+        "affine" => blended_basis(cfg, regions),
+        other => Err(format!(
+            "lyapunov.x must be \"constant\" or \"affine\", not {other:?}"
+        )),
+    }
+}
+
+/// The human-readable summary.
+pub fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    s.push_str("# HSSV LPV rate-loop synthesis report\n\n");
+    s.push_str(&format!(
+        "Generated by `cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/` \
+         (total {:.0} s). Plant digest `{}`.\n\n",
+        r.total_time, r.plant_digest
+    ));
+    s.push_str(&format!(
+        "**Common gamma = {:.4}** (joint partition-of-unity synthesis, gamma* = {:.4}, back-off {}).\n\n",
+        r.gamma, r.joint.gamma_star, r.config.lyapunov.backoff
+    ));
+    s.push_str("## Syntheses\n\n| run | points | vars | PSD cones | rows | max block | gamma* | gamma | stage times [s] | statuses | worst LMI eig (normalized) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for run in r.regions_solo.iter().chain(std::iter::once(&r.joint)) {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {:.4} | {:.4} | {} | {} | {} |\n",
+            run.name,
+            run.grid_points,
+            run.size.variables,
+            run.size.psd_cones,
+            run.size.rows,
+            run.size.max_block,
+            run.gamma_star,
+            run.gamma,
+            run.stages
+                .iter()
+                .map(|x| format!("{:.1}", x.solve_time))
+                .collect::<Vec<_>>()
+                .join(" + "),
+            run.stages
+                .iter()
+                .map(|x| x.status.clone())
+                .collect::<Vec<_>>()
+                .join(", "),
+            run.stages
+                .iter()
+                .map(|x| format!("{:.1e}", x.worst_lmi_eig_normalized))
+                .collect::<Vec<_>>()
+                .join(", "),
+        ));
+    }
+    s.push_str(&format!(
+        "\nSolo regions are diagnostics only (stage 1, region grid points, regional basis); the controller uses the joint design's single gamma.\n\n\
+         ## A-posteriori checks\n\n- LMIs of the joint solution re-evaluated on the dense grid ({} points, every rate vertex): worst eigenvalue {:.3e} (normalized {:.3e}) in {}.\n- Closed loops (plant linearized at the point, controller reconstructed at grid points, interpolated multilinearly elsewhere): {}\n\n",
+        r.dense_lmi_check.3, r.dense_lmi_check.0, r.dense_lmi_check.1, r.dense_lmi_check.2, r.summary
+    ));
+    s.push_str("## Closed-loop norm per analysis point\n\n| V [m/s] | sigma | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|\n");
+    for a in &r.analysis {
+        s.push_str(&format!(
+            "| {:.2} | {:.4} | {} | {:.3} | {:.4} | {:.2} |\n",
+            a.rho[0], a.rho[1], a.controller, a.abscissa, a.hinf, a.peak_freq
+        ));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn blend_is_a_c1_partition_of_unity() {
+        let regs = [[60.0, 90.0], [70.0, 100.0]];
+        for k in 0..=400 {
+            let v = 60.0 + 0.1 * k as f64;
+            let b = blend(&regs, v);
+            let sum: f64 = b.iter().map(|x| x.0).sum();
+            let dsum: f64 = b.iter().map(|x| x.1).sum();
+            assert!((sum - 1.0).abs() < 1e-14 && dsum.abs() < 1e-14, "V = {v}");
+            let h = 1e-6;
+            let fd = (blend(&regs, v + h)[0].0 - blend(&regs, v - h)[0].0) / (2.0 * h);
+            assert!((fd - b[0].1).abs() < 1e-6, "V = {v}: {fd} vs {}", b[0].1);
+        }
+        assert_eq!(blend(&regs, 65.0)[0].0, 1.0);
+        assert_eq!(blend(&regs, 95.0)[1].0, 1.0);
+        // Largest slope 1.5/(b1 - a2) at the overlap midpoint.
+        assert!((blend(&regs, 80.0)[0].1 + 1.5 / 20.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn generalized_plant_meets_the_rank_conditions() {
+        let params = PlantParams::default();
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml"))
+                .unwrap();
+        let cfg = Config::from_toml(&text).unwrap();
+        let pp = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap();
+        let gp = &pp.gp;
+        assert_eq!((gp.n(), gp.nd, gp.nu, gp.ne, gp.ny), (13, 11, 5, 13, 6));
+        assert!(gp.d22().iter().all(|v| *v == 0.0));
+        let n12 = crate::lpvsyn::normalize(gp).unwrap();
+        assert_eq!(n12.plant.ne, 13);
+        // The rigid-body pitch mode is unstable (hssv-model 1.7, about +15.5 1/s at 75 m/s).
+        let (ap, _) = rate_loop(&pp.lin).unwrap();
+        assert!(crate::analysis::spectral_abscissa(&ap) > 5.0);
+        assert!(pp.cavity_radius_transom > params.radius);
+    }
+
+    #[test]
+    fn mixer_maps_virtual_to_physical() {
+        let m = mixer();
+        // Pure elevator: f1 = -f3, nothing else.
+        let e = m.column(0);
+        assert_eq!(
+            e.iter().copied().collect::<Vec<_>>(),
+            vec![0.0, 0.0, 1.0, 0.0, -1.0, 0.0]
+        );
+        // Aileron: equal on all four fins.
+        assert_eq!(
+            m.column(4).iter().copied().collect::<Vec<_>>(),
+            vec![0.0, 0.0, 1.0, 1.0, 1.0, 1.0]
+        );
+        assert_eq!(m.rank(1e-12), 5);
+    }
+}

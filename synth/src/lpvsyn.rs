@@ -441,6 +441,8 @@ pub struct Synthesis {
     pub gamma: f64,
     /// Stage 1 report.
     pub stage1: StageReport,
+    /// The a-posteriori check of stage 1's point.
+    pub gamma_star_check: Check,
     /// Stage 2 report.
     pub stage2: Option<StageReport>,
     /// Problem size (stage 1).
@@ -453,6 +455,8 @@ pub struct Synthesis {
     pub balance: Balance,
     /// The bases and rates.
     pub options: Options,
+    /// The decision variables of the returned stage.
+    pub x: Vec<f64>,
 }
 
 /// The LMI problem of section 1.2 for given (balanced) plants.
@@ -670,10 +674,12 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
         stage1,
         stage2,
         size,
+        gamma_star_check: c1,
         xk: built.xs.iter().map(|v| v.value(&x)).collect(),
         yk: built.ys.iter().map(|v| v.value(&x)).collect(),
         balance: bal,
         options: opt.clone(),
+        x,
     })
 }
 
@@ -698,6 +704,18 @@ impl LpvPoint {
 }
 
 impl Synthesis {
+    /// The a-posteriori check of the section 1.2 LMIs (every rate vertex) with this solution at
+    /// other points (e.g. a denser grid), each with its own balanced and normalized plant.
+    pub fn check_at(&self, grid: &GridPlant) -> Result<Check, String> {
+        let norm: Vec<Normalized> = grid
+            .plants
+            .iter()
+            .map(|p| normalize(&self.balance.apply(p)))
+            .collect::<Result<_, _>>()?;
+        let b = build(&grid.points, &norm, &self.options, None)?;
+        Ok(b.prob.check(&self.x))
+    }
+
     /// X(rho), its partials, Y(rho).
     pub fn xy(&self, rho: &[f64]) -> (DMatrix<f64>, Vec<DMatrix<f64>>, DMatrix<f64>) {
         let n = self.xk[0].nrows();
