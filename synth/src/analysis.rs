@@ -18,14 +18,41 @@ pub struct Ss {
     pub d: DMatrix<f64>,
 }
 
-/// Largest real part of the eigenvalues of `a` (`-inf` for an empty matrix).
+/// Eigenvalues by nalgebra's real Schur form with a bounded iteration count (the unbounded
+/// default can spin on stiff, badly scaled matrices); `None` when it does not converge.
+///
+/// The matrix is first Osborne-balanced; if the QR iteration stalls, it is retried after fixed
+/// orthogonal similarity transforms (same spectrum, different iteration path).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
+    let n = a.nrows();
+    let t = balance_diag(a);
+    let ab = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
+    for attempt in 0..4 {
+        let m = if attempt == 0 {
+            ab.clone()
+        } else {
+            let r = DMatrix::from_fn(n, n, |i, j| {
+                ((1 + i * 31 + j * 17 + attempt * 7) as f64 * 0.618).sin()
+            });
+            let q = r.qr().q();
+            q.transpose() * &ab * q
+        };
+        if let Some(s) = m.try_schur(1e-14, 500 * n.max(10)) {
+            return Some(s.complex_eigenvalues().iter().copied().collect());
+        }
+    }
+    None
+}
+
+/// Largest real part of the eigenvalues of `a` (`-inf` for an empty matrix, `+inf` when the
+/// eigenvalue iteration fails: then stability is not established).
 pub fn spectral_abscissa(a: &DMatrix<f64>) -> f64 {
     if a.is_empty() {
         return f64::NEG_INFINITY;
     }
-    a.complex_eigenvalues()
-        .iter()
-        .fold(f64::NEG_INFINITY, |m, l| m.max(l.re))
+    eigenvalues(a).map_or(f64::INFINITY, |e| {
+        e.iter().fold(f64::NEG_INFINITY, |m, l| m.max(l.re))
+    })
 }
 
 /// Solves `A' P + P A + Q = 0` by the Kronecker form (small `n` only).
@@ -142,6 +169,7 @@ pub struct HinfNorm {
 /// and the initial lower bound includes a log sweep from 1e-3 to 1e5 rad/s and the pole magnitudes.
 pub fn hinf_norm(sys: &Ss, rel_tol: f64) -> HinfNorm {
     let sys = sys.balanced();
+    let sys = &sys;
     let abscissa = spectral_abscissa(&sys.a);
     if abscissa >= 0.0 {
         return HinfNorm {
@@ -170,7 +198,7 @@ pub fn hinf_norm(sys: &Ss, rel_tol: f64) -> HinfNorm {
     for k in 0..=80 {
         consider(10f64.powf(-3.0 + 8.0 * k as f64 / 80.0), &mut lb, &mut wpk);
     }
-    for l in sys.a.complex_eigenvalues().iter() {
+    for l in eigenvalues(&sys.a).unwrap_or_default().iter() {
         consider(l.norm(), &mut lb, &mut wpk);
         consider(l.im.abs(), &mut lb, &mut wpk);
     }
@@ -199,8 +227,11 @@ pub fn hinf_norm(sys: &Ss, rel_tol: f64) -> HinfNorm {
             .copy_from(&(-(sys.c.transpose() * q * &sys.c)));
         h.view_mut((n, n), (n, n)).copy_from(&(-ae.transpose()));
         let hn = h.abs().max().max(1.0);
-        let mut cand: Vec<f64> = h
-            .complex_eigenvalues()
+        let Some(eh) = eigenvalues(&h) else {
+            // No Hamiltonian spectrum: report the confirmed lower bound, upper bound unknown.
+            break;
+        };
+        let mut cand: Vec<f64> = eh
             .iter()
             .filter(|l| l.im >= 0.0 && l.re.abs() <= 1e-6 * (hn.sqrt() + l.norm()))
             .map(|l| l.im)

@@ -214,7 +214,7 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
         for term in &ly.y_basis {
             let regs = regions.to_vec();
             let (vr, vs, sr, ss) = (ly.v_ref, ly.v_scale, ly.sigma_ref, ly.sigma_scale);
-            let f: Arc<dyn Fn(&[f64]) -> (f64, Vec<f64>) + Send + Sync> = match term.as_str() {
+            let f: BasisFn = match term.as_str() {
                 "1" => Arc::new(|_r: &[f64]| (1.0, vec![0.0, 0.0])),
                 "V" => Arc::new(move |rho: &[f64]| ((rho[0] - vr) / vs, vec![1.0 / vs, 0.0])),
                 "sigma" => Arc::new(move |rho: &[f64]| ((rho[1] - sr) / ss, vec![0.0, 1.0 / ss])),
