@@ -82,7 +82,7 @@ def test_fmpy_reads_the_ssp(fmus):
         assert ("plant", y, "controller", y) in pairs
     # sigma and thrust are parameters of the set, never connectors (interfaces.md 7).
     assert not any(c.endConnector in ("sigma", "thrust") for c in ssd.system.connections)
-    params = {p.name for p in ssd.system.parameterBindings[0].parameterValues.parameters}
+    params = {p.name for p in ssd.system.parameterBindings[0].parameterValues[0].parameters}
     assert {"plant.sigma", "plant.thrust", "controller.sigma"} <= params
 
 
@@ -96,14 +96,18 @@ def test_fmpy_ssp_master_flies_the_reference_maneuver_like_the_master_in_jacobi_
     h, stop = scenario["run"]["step"], scenario["run"]["stop_time"]
     ssp = FMU_DIR / "HssvClosedLoop.ssp"
     ssd = read_ssd(str(ssp))
-    parameter_set = ssd.system.parameterBindings[0].parameterValues
-    # Each system input reaches the controller one step after it is sampled: sample it one step ahead.
-    inputs = {name: (lambda t, f=signals[name]: f(t + h)) if name in signals else (lambda t: 0.0)
+    parameter_set = ssd.system.parameterBindings[0].parameterValues[0]
+    # Each system input reaches the controller one step after it is sampled: sample it one step
+    # ahead. simulate_ssp accumulates its time by repeated addition (1.2999999999999676 for 1300
+    # steps of 1 ms), so sample at the exact grid time k h the master uses, or a step edge lands one
+    # step apart.
+    inputs = {name: (lambda t, f=signals[name]: f(round(t / h + 1) * h)) if name in signals else (lambda t: 0.0)
               for name in ("p_ref", "q_ref", "r_ref")}
     result = simulate_ssp(str(ssp), stop_time=stop, step_size=h, parameter_set=parameter_set, input=inputs)
     # simulate_ssp's row k holds the values at the end of step k: master row k + 1.
     n = min(len(result), len(master) - 1)
     shifted = master[1:n + 1]
-    columns = [c for c in result.dtype.names if c != "time" and c in master.dtype.names]
+    # The instances' signals (the reference columns are bookkeeping of each master, sampled differently).
+    columns = [c for c in result.dtype.names if c.startswith(("plant.", "controller.")) and c in master.dtype.names]
     assert {"plant.p", "plant.q", "plant.r", "controller.delta_f1"} <= set(columns), columns
     assert_agree(result[:n], shifted, "fmpy SSP master vs master (Jacobi, shifted)", columns)
