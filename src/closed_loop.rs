@@ -198,7 +198,7 @@ pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
         .zip(f.iter().skip(1))
         .filter(|(_, f)| **f != 0.0)
         .map(|(w, _)| w[1] - w[0])
-        .sum();
+        .fold(0.0, |a, b| a + b);
     Ok(FlightMetrics {
         steps,
         peak_actuator,

@@ -281,3 +281,29 @@ impl ControllerData {
         Ok(data)
     }
 }
+
+impl ControllerData {
+    /// The unscheduled baseline of this design: every grid point gets the controller dynamics
+    /// (AK, BK, CK, DK) of the single-point design `single` (a one-point data file), while the trim
+    /// stays scheduled. Flying it against `self` isolates what scheduling the dynamics buys.
+    pub fn with_dynamics_of(&self, single: &ControllerData) -> Result<ControllerData, String> {
+        let [p] = single.points.as_slice() else {
+            return Err(format!(
+                "the baseline must be a single-point design, it has {} points",
+                single.points.len()
+            ));
+        };
+        let mut out = self.clone();
+        for q in &mut out.points {
+            q.ak0 = p.ak0.clone();
+            q.ak_rho_dot = p.ak_rho_dot.clone();
+            q.bk = p.bk.clone();
+            q.ck = p.ck.clone();
+            q.dk = p.dk.clone();
+        }
+        out.gamma = single.gamma;
+        out.content_sha256 = String::new();
+        out.validate()?;
+        Ok(out)
+    }
+}
