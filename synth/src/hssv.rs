@@ -99,6 +99,14 @@ pub struct AnalysisConfig {
     pub dense_matrices: bool,
     /// H-infinity norm relative tolerance.
     pub hinf_tol: f64,
+    /// Also solve every region alone (stage 1 only) and report its gamma as a diagnostic; each costs
+    /// about as much as the joint design's first stage.
+    #[serde(default = "yes")]
+    pub solo_regions: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The design configuration (`synth/config/default.toml`).
@@ -572,35 +580,6 @@ pub fn design(
             .fold(f64::INFINITY, f64::min)
     ));
     let regions = &cfg.regions.v;
-    // Per-region solo diagnostics.
-    let mut solo = Vec::new();
-    for (r, reg) in regions.iter().enumerate() {
-        let sel: Vec<&PlantPoint> = plants
-            .iter()
-            .filter(|p| p.rho[0] >= reg[0] - 1e-9 && p.rho[0] <= reg[1] + 1e-9)
-            .collect();
-        let grid = GridPlant {
-            points: sel.iter().map(|p| p.rho.clone()).collect(),
-            plants: sel.iter().map(|p| p.gp.clone()).collect(),
-        };
-        let yb = blended_basis(cfg, &[*reg])?;
-        let xb = xbasis(cfg, &[*reg])?;
-        let s = synthesize(&grid, &opts(cfg, yb, xb, None))?;
-        log(&format!(
-            "region {r} {reg:?} solo: gamma* = {:.4} ({} points, {} vars, {} rows, {:.1} s, {})",
-            s.gamma_star,
-            sel.len(),
-            s.size.variables,
-            s.size.rows,
-            s.stage1.solve_time,
-            s.stage1.status
-        ));
-        solo.push(run_report(
-            &format!("region {r} V in {reg:?} (solo)"),
-            sel.len(),
-            &s,
-        ));
-    }
     // The joint partition-of-unity synthesis.
     let grid = GridPlant {
         points: plants.iter().map(|p| p.rho.clone()).collect(),
@@ -619,6 +598,48 @@ pub fn design(
         syn.stage1.solve_time,
         syn.stage2.as_ref().map_or(0.0, |s| s.solve_time)
     ));
+    // Per-region solo diagnostics, after the joint design (which is the product): a region that
+    // fails its a-posteriori check is reported, not fatal.
+    let mut solo = Vec::new();
+    for (r, reg) in regions
+        .iter()
+        .enumerate()
+        .filter(|_| cfg.analysis.solo_regions)
+    {
+        let sel: Vec<&PlantPoint> = plants
+            .iter()
+            .filter(|p| p.rho[0] >= reg[0] - 1e-9 && p.rho[0] <= reg[1] + 1e-9)
+            .collect();
+        let grid = GridPlant {
+            points: sel.iter().map(|p| p.rho.clone()).collect(),
+            plants: sel.iter().map(|p| p.gp.clone()).collect(),
+        };
+        let yb = blended_basis(cfg, &[*reg])?;
+        let xb = xbasis(cfg, &[*reg])?;
+        let s = match synthesize(&grid, &opts(cfg, yb, xb, None)) {
+            Ok(s) => s,
+            Err(e) => {
+                log(&format!(
+                    "region {r} {reg:?} solo: no certified solution ({e})"
+                ));
+                continue;
+            }
+        };
+        log(&format!(
+            "region {r} {reg:?} solo: gamma* = {:.4} ({} points, {} vars, {} rows, {:.1} s, {})",
+            s.gamma_star,
+            sel.len(),
+            s.size.variables,
+            s.size.rows,
+            s.stage1.solve_time,
+            s.stage1.status
+        ));
+        solo.push(run_report(
+            &format!("region {r} V in {reg:?} (solo)"),
+            sel.len(),
+            &s,
+        ));
+    }
     let joint = run_report("joint blended synthesis", plants.len(), &syn);
     // Reconstruction at the grid points.
     let lpv: Vec<crate::lpvsyn::LpvPoint> = plants
