@@ -623,7 +623,8 @@ pub struct GridPlant {
 }
 
 /// Runs the synthesis: balance, normalize, stage 1 (max g), optional stage 2 (MaxFeas at
-/// `backoff * gamma*`). Fails when the a-posteriori check of the returned stage fails.
+/// `backoff * gamma*`). Fails when the a-posteriori check of the returned stage fails; when only
+/// the back-off stage fails it, the certified stage-1 solution is returned instead.
 pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
     for p in &grid.plants {
         if p.d22().iter().any(|v| *v != 0.0) {
@@ -657,11 +658,19 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
         let c2 = b1_check.check(&s2.x);
         let r = stage_report(&s2, &c2, b2.g);
         let _ = b2.t;
-        x = s2.x;
-        built = b2;
+        // A back-off solution that fails the a-posteriori check is not used: the controller is
+        // then reconstructed from the certified gamma* solution of stage 1 (recorded in the
+        // report as stage 2 not passing its check).
+        if r.check_passed || !stage1.check_passed {
+            x = s2.x;
+            built = b2;
+        }
         stage2 = Some(r);
     }
-    let last = stage2.as_ref().unwrap_or(&stage1);
+    let last = match &stage2 {
+        Some(r) if r.check_passed || !stage1.check_passed => r,
+        _ => &stage1,
+    };
     if !last.check_passed {
         return Err(format!(
             "a-posteriori LMI check failed (status {}): worst eigenvalue {:.3e} ({:.3e} normalized) in {}",
