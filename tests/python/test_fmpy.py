@@ -64,8 +64,10 @@ def assert_agree(result, ref, what):
     print(f"{what}: max |d| = {worst:e}")
 
 
-@pytest.mark.parametrize("name", FMUS)
+@pytest.mark.parametrize("name", FMUS + ["HssvLpvController"])
 def test_validates_with_no_problems(name):
+    if name == "HssvLpvController" and not (ROOT / "data" / "controller.json").exists():
+        pytest.skip("no synthesized controller (data/controller.json) in this checkout")
     problems = validate_fmu(str(fmu_path(name)))
     assert problems == [], "\n".join(problems)
 
