@@ -203,7 +203,7 @@ fn fly(args: FlyArgs) -> Result<(), String> {
     );
     for s in &m.steps {
         println!(
-            "  {} step {:+.3} rad/s at {:.2}-{:.2} s: rise {} , overshoot {:.1} %, steady-state error {:.1} %, cross-coupling {:.1} %",
+            "  {} step {:+.3} rad/s at {:.2}-{:.2} s: rise {}, overshoot {:.1} %, steady-state error {:.1} %, cross-coupling {:.1} %",
             s.reference,
             s.amplitude,
             s.t_start,
