@@ -120,14 +120,8 @@ pub struct FlightMetrics {
 }
 
 const RATES: [&str; 3] = ["plant.p", "plant.q", "plant.r"];
-const CHANNELS: [&str; 6] = [
-    "delta_c_pitch",
-    "delta_c_yaw",
-    "delta_f1",
-    "delta_f2",
-    "delta_f3",
-    "delta_f4",
-];
+/// The physical channels, in the data file's normative order.
+const CHANNELS: [&str; 6] = crate::lpv::data::PHYSICAL_CHANNELS;
 
 /// Computes the tracking metrics of a flight's table.
 pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
