@@ -63,6 +63,15 @@ pub struct LyapunovConfig {
     pub sigma_scale: f64,
     /// Back-off factor.
     pub backoff: f64,
+    /// Objective of the back-off stage: `"coupling"` (LPVTools MaxFeas, the default) or
+    /// `"feasibility"` (lpv-synthesis 7.8 item 7). A coupling stage that fails its check is
+    /// retried as a feasibility stage either way.
+    #[serde(default = "coupling")]
+    pub backoff_objective: String,
+}
+
+fn coupling() -> String {
+    "coupling".into()
 }
 
 /// `[weights]` (lpv-synthesis 4.1-4.2).
@@ -136,6 +145,12 @@ impl Config {
         let inc = |v: &[f64]| v.windows(2).all(|w| w[0] < w[1]) && !v.is_empty();
         if !inc(&self.scheduling.v) || !inc(&self.scheduling.sigma) {
             return Err("scheduling breakpoints must be strictly increasing".into());
+        }
+        if !["coupling", "feasibility"].contains(&self.lyapunov.backoff_objective.as_str()) {
+            return Err(format!(
+                "lyapunov.backoff_objective must be \"coupling\" or \"feasibility\", not {:?}",
+                self.lyapunov.backoff_objective
+            ));
         }
         if self.scheduling.rate_bounds.len() != 2 {
             return Err("rate_bounds must be [V_dot, sigma_dot]".into());
@@ -512,7 +527,7 @@ pub struct RunReport {
 
 fn run_report(name: &str, npts: usize, s: &Synthesis) -> RunReport {
     let mut stages = vec![s.stage1.clone()];
-    stages.extend(s.stage2.clone());
+    stages.extend(s.stage2_attempts.iter().cloned());
     RunReport {
         name: name.into(),
         grid_points: npts,
@@ -555,6 +570,7 @@ fn opts(cfg: &Config, ybasis: Basis, xbasis: Basis, backoff: Option<f64>) -> Opt
     let mut o = Options::new(xbasis, ybasis, &cfg.scheduling.rate_bounds);
     o.backoff = backoff;
     o.verbose = std::env::var_os("HSSV_SYNTH_VERBOSE").is_some();
+    o.feasibility_backoff = cfg.lyapunov.backoff_objective == "feasibility";
     o
 }
 
@@ -807,7 +823,7 @@ pub fn markdown(r: &Report) -> String {
         "**Common gamma = {:.4}** (joint partition-of-unity synthesis, gamma* = {:.4}, back-off {}).\n\n",
         r.gamma, r.joint.gamma_star, r.config.lyapunov.backoff
     ));
-    s.push_str("## Syntheses\n\n| run | points | vars | PSD cones | rows | max block | gamma* | gamma | stage times [s] | statuses | worst LMI eig (normalized) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("## Syntheses\n\n| run | points | vars | PSD cones | rows | max block | gamma* | gamma | stage times [s] | stages: objective, solver status | worst LMI eig (normalized) |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for run in r.regions_solo.iter().chain(std::iter::once(&r.joint)) {
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {:.4} | {:.4} | {} | {} | {} |\n",
@@ -826,7 +842,16 @@ pub fn markdown(r: &Report) -> String {
                 .join(" + "),
             run.stages
                 .iter()
-                .map(|x| x.status.clone())
+                .map(|x| format!(
+                    "{} {}{}",
+                    x.objective,
+                    x.status,
+                    if x.check_passed {
+                        ""
+                    } else {
+                        " (check failed)"
+                    }
+                ))
                 .collect::<Vec<_>>()
                 .join(", "),
             run.stages

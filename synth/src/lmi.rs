@@ -6,10 +6,12 @@
 //! - An [`Lmi`] is a symmetric block matrix `F(x) = F0 + sum_k x_k F_k` with a sense: `F(x) < 0`
 //!   ([`Sense::Neg`]) or `F(x) > 0` ([`Sense::Pos`]) and a strictness margin `eps`. Terms are added
 //!   per block `(bi, bj)` and mirrored, so only one triangle of blocks needs to be given.
-//! - [`Problem::solve`] writes every LMI as `S(x) = -s F(x) - eps I ⪰ 0` (s = +1 for `Neg`, -1 for
-//!   `Pos`) after dividing `F0` and all `F_k` of that LMI by their largest absolute entry
-//!   (per-LMI normalization, 7.5), i.e. clarabel's `A x + s = b` with `b = svec(-s F0/c - eps I)` and
-//!   column `k` of `A` equal to `svec(s F_k / c)`; svec is the upper triangle column by column with
+//! - [`Problem::solve`] writes every LMI as `S(x) = -s T F(x) T / c - eps I ⪰ 0` (s = +1 for `Neg`,
+//!   -1 for `Pos`): `T` is a diagonal congruence that equilibrates the LMI's entries (symmetric
+//!   Ruiz scaling, [`Lmi::congruence`]; it leaves the feasible set unchanged) and `c` the largest
+//!   absolute entry of `T F0 T` and all `T F_k T` (the per-LMI normalization of 7.5), i.e.
+//!   clarabel's `A x + s = b` with `b = svec(-s T F0 T/c - eps I)` and column `k` of `A` equal to
+//!   `svec(s T F_k T / c)`; svec is the upper triangle column by column with
 //!   off-diagonal entries times sqrt(2) (7.2). Linear scalar inequalities go into a nonnegative
 //!   cone. Settings: chordal decomposition off, faer KKT, `max_iter` 500.
 //! - The solver status is reported but never trusted: [`Problem::check`] evaluates every LMI at the
@@ -229,26 +231,89 @@ impl Lmi {
         m
     }
 
-    /// The largest absolute entry of `F0` and all `F_k` (the normalization constant, at least
-    /// the smallest positive normal number).
+    /// The diagonal congruence `T = diag(t)` that equilibrates this LMI (symmetric Ruiz scaling of
+    /// the entry magnitudes `max(|F0_pq|, max_k |Fk_pq|)`: a few sweeps of `t_p <- t_p / sqrt(max_q
+    /// t_p M_pq t_q)`, powers of two so the scaling itself adds no round-off). `T F(x) T ≺ 0` iff
+    /// `F(x) ≺ 0`, so the feasible set is unchanged; what changes is the conditioning of the cone
+    /// constraint the solver sees. Without it an LMI whose entries span many decades (the HSSV
+    /// Y-LMI: `C2'C2` of the normalized gyro channels is about 1e8 against O(1) elsewhere) loses
+    /// its small entries below the solver's relative accuracy, and the interior-point iteration
+    /// stalls or returns points that fail the a-posteriori check.
+    pub fn congruence(&self) -> Vec<f64> {
+        let mut mag = vec![0.0f64; 0];
+        mag.resize(self.dim * self.dim, 0.0);
+        let mut put = |p: usize, q: usize, v: f64| {
+            let a = v.abs();
+            let (i, j) = (p * self.dim + q, q * self.dim + p);
+            mag[i] = mag[i].max(a);
+            mag[j] = mag[j].max(a);
+        };
+        for (&(p, q), &v) in &self.f0 {
+            put(p, q, v);
+        }
+        for (&(_, p, q), &v) in &self.fk {
+            put(p, q, v);
+        }
+        let mut t = vec![1.0f64; self.dim];
+        for _ in 0..EQUILIBRATION_SWEEPS {
+            let mut done = true;
+            let r: Vec<f64> = (0..self.dim)
+                .map(|p| {
+                    (0..self.dim).fold(0.0f64, |m, q| m.max(t[p] * mag[p * self.dim + q] * t[q]))
+                })
+                .collect();
+            for p in 0..self.dim {
+                if r[p] > 0.0 {
+                    // Round the correction to a power of two.
+                    let f = 2f64.powi((-0.5 * r[p].log2()).round() as i32);
+                    if f != 1.0 {
+                        done = false;
+                    }
+                    t[p] *= f;
+                }
+            }
+            if done {
+                break;
+            }
+        }
+        t
+    }
+
+    /// The largest absolute entry of `T F0 T` and all `T F_k T` with `T` from
+    /// [`Lmi::congruence`] (the normalization constant, at least the smallest positive normal
+    /// number).
     pub fn scale(&self) -> f64 {
+        let t = self.congruence();
+        self.scale_with(&t)
+    }
+
+    fn scale_with(&self, t: &[f64]) -> f64 {
         self.f0
-            .values()
-            .chain(self.fk.values())
+            .iter()
+            .map(|(&(p, q), v)| v * t[p] * t[q])
+            .chain(self.fk.iter().map(|(&(_, p, q), v)| v * t[p] * t[q]))
             .fold(f64::MIN_POSITIVE, |m, v| m.max(v.abs()))
     }
 
     /// The extreme eigenvalue in the LMI's sense at `x`: `max eig F` for `Neg`, `max eig (-F)` for
-    /// `Pos`; it must be negative. Returned raw and divided by [`Lmi::scale`].
+    /// `Pos`; it must be negative. Returned raw (`F` as built) and for the equilibrated,
+    /// normalized `T F T / c` the solver sees ([`Lmi::congruence`], [`Lmi::scale`]). Both have the
+    /// sign of the same question; the second is the better-conditioned evaluation of it.
     pub fn margin(&self, x: &[f64]) -> (f64, f64) {
         let mut f = self.eval(x);
         if self.sense == Sense::Pos {
             f.neg_mut();
         }
-        let e = f.symmetric_eigenvalues().max();
-        (e, e / self.scale())
+        let raw = f.clone().symmetric_eigenvalues().max();
+        let t = self.congruence();
+        let c = self.scale_with(&t);
+        let g = DMatrix::from_fn(self.dim, self.dim, |p, q| f[(p, q)] * t[p] * t[q] / c);
+        (raw, g.symmetric_eigenvalues().max())
     }
 }
+
+/// Sweeps of the symmetric Ruiz equilibration of [`Lmi::congruence`].
+const EQUILIBRATION_SWEEPS: usize = 20;
 
 /// A linear scalar inequality `sum a_k x_k <= b`.
 #[derive(Debug, Clone)]
@@ -318,7 +383,7 @@ impl Check {
     /// True when every LMI holds strictly and every scalar inequality to `1e-7` (these only
     /// bound g and t, whose values are reported as they are).
     pub fn holds(&self) -> bool {
-        self.worst < 0.0 && self.worst_ineq <= 1e-7
+        self.worst < 0.0 && self.worst_normalized < 0.0 && self.worst_ineq <= 1e-7
     }
 }
 
@@ -372,7 +437,8 @@ impl Problem {
         let sq2 = std::f64::consts::SQRT_2;
         let mut row0 = 0;
         for l in &self.lmis {
-            let c = l.scale();
+            let t = l.congruence();
+            let c = l.scale_with(&t);
             let s = match l.sense {
                 Sense::Neg => 1.0,
                 Sense::Pos => -1.0,
@@ -385,11 +451,11 @@ impl Problem {
                 bl[svec(p, p)] = -l.eps;
             }
             for (&(p, q), &v) in &l.f0 {
-                let w = if p == q { 1.0 } else { sq2 };
+                let w = if p == q { 1.0 } else { sq2 } * t[p] * t[q];
                 bl[svec(p, q)] -= s * v * w;
             }
             for (&(k, p, q), &v) in &l.fk {
-                let w = if p == q { 1.0 } else { sq2 };
+                let w = if p == q { 1.0 } else { sq2 } * t[p] * t[q];
                 ti.push(row0 + svec(p, q));
                 tj.push(k);
                 tv.push(s * v * w);
@@ -502,6 +568,30 @@ mod tests {
         for a in 0..3 {
             assert!((f[(a, 3)] - want[(a, 0)]).abs() < 1e-14);
             assert!((f[(3, a)] - want[(a, 0)]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn congruence_equilibrates_without_changing_the_sign() {
+        // F = [-1e8, 1; 1, -x]: F < 0 iff x > 1e-8.
+        let mut p = Problem::new();
+        let x = p.scalar();
+        let mut lmi = Lmi::new("t", &[1, 1], Sense::Neg, 0.0);
+        lmi.add_const(0, 0, &DMatrix::from_element(1, 1, -1e8), false);
+        lmi.add_const(1, 0, &DMatrix::from_element(1, 1, 1.0), false);
+        lmi.add_scalar(1, 1, x, &DMatrix::from_element(1, 1, -1.0), false);
+        let t = lmi.congruence();
+        // Every row of T|F|T has its largest entry within a factor 2 of 1 (powers of two).
+        let m = [[1e8, 1.0], [1.0, 1.0]];
+        for r in 0..2 {
+            let big = (0..2).fold(0.0f64, |a, c| a.max(t[r] * m[r][c] * t[c]));
+            assert!((0.25..=2.0).contains(&big), "row {r}: {big}");
+        }
+        // Both measures agree on either side of x = 1e-8.
+        for (xv, neg) in [(0.0, false), (0.5e-8, false), (2e-8, true), (1e-3, true)] {
+            let (raw, eq) = lmi.margin(&[xv]);
+            assert_eq!(raw < 0.0, neg, "raw {raw} at {xv}");
+            assert_eq!(eq < 0.0, neg, "equilibrated {eq} at {xv}");
         }
     }
 }

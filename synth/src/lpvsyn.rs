@@ -81,6 +81,9 @@ pub struct Options {
     pub balance: bool,
     /// clarabel output.
     pub verbose: bool,
+    /// Stage 2 objective: maximize the coupling margin (LPVTools MaxFeas, `false`) or plain
+    /// feasibility at the backed-off gamma (`true`, lpv-synthesis 7.8 item 7).
+    pub feasibility_backoff: bool,
 }
 
 impl Options {
@@ -98,6 +101,7 @@ impl Options {
             xy_ub: 1e6,
             balance: true,
             verbose: false,
+            feasibility_backoff: false,
         }
     }
 }
@@ -416,6 +420,11 @@ pub struct StageReport {
     pub worst_lmi: String,
     /// Whether the a-posteriori check passed.
     pub check_passed: bool,
+    /// The stage's objective: `"gamma"` (stage 1), `"coupling"` or `"feasibility"` (back-off).
+    pub objective: String,
+    /// Relative reduction of g applied to the solver's point to certify it (0 when the
+    /// returned point passed the check as it was).
+    pub g_shrink: f64,
 }
 
 fn stage_report(sol: &crate::lmi::Solution, chk: &Check, g: usize) -> StageReport {
@@ -429,6 +438,8 @@ fn stage_report(sol: &crate::lmi::Solution, chk: &Check, g: usize) -> StageRepor
         worst_lmi_eig_normalized: chk.worst_normalized,
         worst_lmi: chk.worst_label.clone(),
         check_passed: chk.holds(),
+        objective: "gamma".into(),
+        g_shrink: 0.0,
     }
 }
 
@@ -443,8 +454,11 @@ pub struct Synthesis {
     pub stage1: StageReport,
     /// The a-posteriori check of stage 1's point.
     pub gamma_star_check: Check,
-    /// Stage 2 report.
+    /// Stage 2 report (the last back-off attempt).
     pub stage2: Option<StageReport>,
+    /// Every back-off attempt, in order (a coupling stage that failed its check, then the
+    /// feasibility retry).
+    pub stage2_attempts: Vec<StageReport>,
     /// Problem size (stage 1).
     pub size: Size,
     /// X_k.
@@ -465,8 +479,6 @@ struct Built {
     g: usize,
     xs: Vec<SymVar>,
     ys: Vec<SymVar>,
-    /// The coupling-margin variable of MaxFeas.
-    t: Option<usize>,
 }
 
 fn build(
@@ -597,6 +609,7 @@ fn build(
         rhs: 1e6,
     });
     match t {
+        Some(_) if opt.feasibility_backoff => prob.objective = vec![],
         Some(t) => {
             prob.objective = vec![(t, -1.0)];
             prob.ineqs.push(LinIneq {
@@ -610,7 +623,34 @@ fn build(
         }
         None => prob.objective = vec![(g, -1.0)],
     }
-    Ok(Built { prob, g, xs, ys, t })
+    Ok(Built { prob, g, xs, ys })
+}
+
+/// Verbose diagnostics: eigenvalue ranges of X(rho), Y(rho) and of the coupling at the points.
+fn diag_xy(stage: &str, b: &Built, x: &[f64], pts: &[Vec<f64>], opt: &Options) {
+    for rho in pts {
+        let (fx, _) = opt.xbasis.eval(rho);
+        let (fy, _) = opt.ybasis.eval(rho);
+        let n = b.xs[0].n;
+        let mut xm = DMatrix::zeros(n, n);
+        let mut ym = DMatrix::zeros(n, n);
+        for (k, v) in b.xs.iter().enumerate() {
+            xm += v.value(x) * fx[k];
+        }
+        for (k, v) in b.ys.iter().enumerate() {
+            ym += v.value(x) * fy[k];
+        }
+        let ex = xm.clone().symmetric_eigenvalues();
+        let ey = ym.clone().symmetric_eigenvalues();
+        eprintln!(
+            "{stage} rho {rho:?}: X eig [{:.3e}, {:.3e}], Y eig [{:.3e}, {:.3e}], g {:.4e}",
+            ex.min(),
+            ex.max(),
+            ey.min(),
+            ey.max(),
+            x[b.g]
+        );
+    }
 }
 
 /// A gridded generalized plant.
@@ -644,28 +684,73 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
-    let s1 = b1.prob.solve(opt.verbose)?;
-    let c1 = b1.prob.check(&s1.x);
-    let stage1 = stage_report(&s1, &c1, b1.g);
+    let mut s1 = b1.prob.solve(opt.verbose)?;
+    let mut c1 = b1.prob.check(&s1.x);
+    let mut shrink = 0.0;
+    if !c1.holds() {
+        // The gamma optimum lies on the boundary of the feasible set, and the solver's last
+        // iterate can sit a hair outside it. Every LMI of 1.2 gets strictly easier as g decreases
+        // (the g-terms enter through Schur complements as g^2 B B', and the coupling as
+        // X - g^2 Y^-1), so the same X, Y with a slightly smaller g is the certified point.
+        for k in (2..=8).rev() {
+            let f = 1.0 - 10f64.powi(-k);
+            let mut x = s1.x.clone();
+            x[b1.g] *= f;
+            let c = b1.prob.check(&x);
+            if c.holds() {
+                shrink = 1.0 - f;
+                s1.x = x;
+                c1 = c;
+                break;
+            }
+        }
+    }
+    let mut stage1 = stage_report(&s1, &c1, b1.g);
+    stage1.g_shrink = shrink;
     let gamma_star = stage1.gamma;
+    if opt.verbose {
+        diag_xy("stage 1", &b1, &s1.x, &grid.points, opt);
+        eprintln!("stage 1 check: {c1:?}");
+    }
     let b1_check = b1.prob.clone();
     let (mut x, mut built, mut stage2) = (s1.x, b1, None);
+    let mut stage2_attempts: Vec<StageReport> = Vec::new();
     if let Some(f) = opt.backoff {
-        let b2 = build(&grid.points, &norm, opt, Some(f * gamma_star))?;
-        let s2 = b2.prob.solve(opt.verbose)?;
-        // Check against the plain LMIs of section 1.2 (stage 1's problem: same variable layout,
-        // the margin variable t last and unused there), not the t-shifted coupling.
-        let c2 = b1_check.check(&s2.x);
-        let r = stage_report(&s2, &c2, b2.g);
-        let _ = b2.t;
-        // A back-off solution that fails the a-posteriori check is not used: the controller is
-        // then reconstructed from the certified gamma* solution of stage 1 (recorded in the
-        // report as stage 2 not passing its check).
-        if r.check_passed || !stage1.check_passed {
-            x = s2.x;
-            built = b2;
+        // LPVTools' MaxFeas stage (or plain feasibility, when asked); a MaxFeas point that fails
+        // the check is retried as a feasibility problem at the same gamma, whose central-path
+        // point is well inside the feasible set (lpv-synthesis 7.8 item 7).
+        let mut attempts = vec![opt.feasibility_backoff];
+        if !opt.feasibility_backoff {
+            attempts.push(true);
         }
-        stage2 = Some(r);
+        for feas in attempts {
+            let mut o = opt.clone();
+            o.feasibility_backoff = feas;
+            let b2 = build(&grid.points, &norm, &o, Some(f * gamma_star))?;
+            let s2 = b2.prob.solve(opt.verbose)?;
+            // Check against the plain LMIs of section 1.2 (stage 1's problem: same variable
+            // layout, the margin variable t last and unused there), not the t-shifted coupling.
+            let c2 = b1_check.check(&s2.x);
+            let mut r = stage_report(&s2, &c2, b2.g);
+            r.objective = if feas { "feasibility" } else { "coupling" }.into();
+            if opt.verbose {
+                diag_xy("stage 2", &b2, &s2.x, &grid.points, opt);
+                eprintln!("stage 2 ({}) check: {c2:?}", r.objective);
+            }
+            let passed = r.check_passed;
+            // A back-off solution that fails the a-posteriori check is not used: the controller
+            // is then reconstructed from the certified gamma* solution of stage 1 (recorded in
+            // the report as stage 2 not passing its check).
+            if passed || !stage1.check_passed {
+                x = s2.x;
+                built = b2;
+            }
+            stage2_attempts.push(r);
+            if passed {
+                break;
+            }
+        }
+        stage2 = stage2_attempts.last().cloned();
     }
     let last = match &stage2 {
         Some(r) if r.check_passed || !stage1.check_passed => r,
@@ -682,6 +767,7 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
         gamma: 1.0 / x[built.g],
         stage1,
         stage2,
+        stage2_attempts,
         size,
         gamma_star_check: c1,
         xk: built.xs.iter().map(|v| v.value(&x)).collect(),
