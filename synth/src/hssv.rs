@@ -784,7 +784,9 @@ pub fn design(
     Ok((data, report))
 }
 
-fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
+/// The basis of X for the given regions: `{1}` for `lyapunov.x = "constant"` (the normative
+/// default), the blended Y basis ([`blended_basis`]) for `"affine"`.
+pub fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
     match cfg.lyapunov.x.as_str() {
         "constant" => Ok(Basis::constant(2)),
         "affine" => blended_basis(cfg, regions),

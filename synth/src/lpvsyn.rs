@@ -626,6 +626,23 @@ pub struct GridPlant {
 /// `backoff * gamma*`). Fails when the a-posteriori check of the returned stage fails; when only
 /// the back-off stage fails it, the certified stage-1 solution is returned instead.
 pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
+    let s = synthesize_uncertified(grid, opt)?;
+    let last = s.returned_stage();
+    if !last.check_passed {
+        return Err(format!(
+            "a-posteriori LMI check failed (status {}): worst eigenvalue {:.3e} ({:.3e} normalized) in {}",
+            last.status, last.worst_lmi_eig, last.worst_lmi_eig_normalized, last.worst_lmi
+        ));
+    }
+    Ok(s)
+}
+
+/// [`synthesize`] without its final verdict: the result is returned even when the a-posteriori
+/// check of the returned stage fails (then `check_passed` is false in
+/// [`Synthesis::returned_stage`] and the Lyapunov matrices are not certified). For measurements
+/// such as the synthesis benchmark, which records the cost of a solve whatever its outcome; a
+/// design must use [`synthesize`]. Still fails on an invalid plant or a solver setup error.
+pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
     for p in &grid.plants {
         if p.d22().iter().any(|v| *v != 0.0) {
             return Err("D22 must be zero (lpv-synthesis 1.1 item 1)".into());
@@ -667,16 +684,6 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
         }
         stage2 = Some(r);
     }
-    let last = match &stage2 {
-        Some(r) if r.check_passed || !stage1.check_passed => r,
-        _ => &stage1,
-    };
-    if !last.check_passed {
-        return Err(format!(
-            "a-posteriori LMI check failed (status {}): worst eigenvalue {:.3e} ({:.3e} normalized) in {}",
-            last.status, last.worst_lmi_eig, last.worst_lmi_eig_normalized, last.worst_lmi
-        ));
-    }
     Ok(Synthesis {
         gamma_star,
         gamma: 1.0 / x[built.g],
@@ -713,6 +720,15 @@ impl LpvPoint {
 }
 
 impl Synthesis {
+    /// The report of the stage whose solution this is: stage 2 when it ran and passed its
+    /// check (or when stage 1 did not pass either), else stage 1.
+    pub fn returned_stage(&self) -> &StageReport {
+        match &self.stage2 {
+            Some(r) if r.check_passed || !self.stage1.check_passed => r,
+            _ => &self.stage1,
+        }
+    }
+
     /// The a-posteriori check of the section 1.2 LMIs (every rate vertex) with this solution at
     /// other points (e.g. a denser grid), each with its own balanced and normalized plant.
     pub fn check_at(&self, grid: &GridPlant) -> Result<Check, String> {

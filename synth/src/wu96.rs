@@ -94,3 +94,78 @@ pub fn basis() -> Basis {
         ],
     }
 }
+
+/// `plant` with `k` extra "dummy" states appended (lpv-synthesis 7.5), only there to grow the
+/// state dimension `n` of a benchmark while the problem stays essentially the same: state `j`
+/// (`0..k`) has the stable pole `-(1 + 0.3 j)` (-1, -1.3, -1.6, ...), is driven with gain 1 by the
+/// exogenous input `d_(j mod nd)`, and is seen with the weak gain 0.1 in one error channel that
+/// does not carry `u` (a zero row of D12; for [`plant`] these are e2 = the two tracking errors,
+/// taken in turn) and in the measurement `y_(j mod ny)`. It does not enter the original states, and
+/// D11, D12, D21, D22 are unchanged (so D12 and D21 keep their ranks and D22 stays 0); gamma* of the
+/// Wu example stays about 0.905.
+///
+/// Panics when every error channel carries `u` (no zero row of D12).
+pub fn with_dummy_states(plant: &GenPlant, k: usize) -> GenPlant {
+    let (n0, nd, nu, ne, ny) = (plant.n(), plant.nd, plant.nu, plant.ne, plant.ny);
+    let d12 = plant.d12();
+    let free: Vec<usize> = (0..ne)
+        .filter(|&i| d12.row(i).iter().all(|v| *v == 0.0))
+        .collect();
+    assert!(
+        !free.is_empty(),
+        "with_dummy_states: every error channel carries u (D12 has no zero row)"
+    );
+    let n = n0 + k;
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((0, 0), (n0, n0)).copy_from(&plant.a);
+    let mut b1 = DMatrix::zeros(n, nd);
+    b1.view_mut((0, 0), (n0, nd)).copy_from(&plant.b1());
+    let mut b2 = DMatrix::zeros(n, nu);
+    b2.view_mut((0, 0), (n0, nu)).copy_from(&plant.b2());
+    let mut c1 = DMatrix::zeros(ne, n);
+    c1.view_mut((0, 0), (ne, n0)).copy_from(&plant.c1());
+    let mut c2 = DMatrix::zeros(ny, n);
+    c2.view_mut((0, 0), (ny, n0)).copy_from(&plant.c2());
+    for j in 0..k {
+        let s = n0 + j;
+        a[(s, s)] = -(1.0 + 0.3 * j as f64);
+        b1[(s, j % nd)] = 1.0;
+        c1[(free[j % free.len()], s)] = 0.1;
+        c2[(j % ny, s)] = 0.1;
+    }
+    GenPlant::from_parts(
+        a,
+        &b1,
+        &b2,
+        &c1,
+        &c2,
+        &plant.d11(),
+        &d12,
+        &plant.d21(),
+        &plant.d22(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dummy_states_only_grow_n() {
+        let p = plant(0.4);
+        let q = with_dummy_states(&p, 3);
+        assert_eq!((q.n(), q.nd, q.nu, q.ne, q.ny), (11, 5, 2, 4, 2));
+        assert_eq!(q.a.view((0, 0), (8, 8)), p.a);
+        assert_eq!(q.d, p.d);
+        assert!(q.a.view((0, 8), (8, 3)).iter().all(|v| *v == 0.0));
+        assert!(q.b2().rows(8, 3).iter().all(|v| *v == 0.0));
+        let poles: Vec<f64> = (8..11).map(|i| q.a[(i, i)]).collect();
+        assert_eq!(poles, vec![-1.0, -1.3, -1.6]);
+        // Seen in the tracking errors (e rows 2, 3) only, weakly.
+        assert!(q.c1().view((0, 8), (2, 3)).iter().all(|v| *v == 0.0));
+        assert_eq!(q.c1()[(2, 8)], 0.1);
+        assert_eq!(q.c1()[(3, 9)], 0.1);
+        assert!(crate::lpvsyn::normalize(&q).is_ok());
+        assert_eq!(with_dummy_states(&p, 0), p);
+    }
+}
