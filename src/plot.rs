@@ -46,8 +46,23 @@ const COLORS: [RGBColor; 6] = [
 
 /// Draws `panels` of `table` against its `time` column into a PNG at `path`.
 pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result<(), String> {
+    plot_against(table, "time", "time [s]", title, panels, path)
+}
+
+/// Draws `panels` of `table` against its column `x` (increasing; axis label `x_label`) into a PNG
+/// at `path`.
+pub fn plot_against(
+    table: &Table,
+    x: &str,
+    x_label: &str,
+    title: &str,
+    panels: &[Panel],
+    path: &Path,
+) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let time = table.column("time").ok_or_else(|| err(&"no time column"))?;
+    let time = table
+        .column(x)
+        .ok_or_else(|| err(&format!("no {x} column")))?;
     if time.len() < 2 {
         return Err(err(&"fewer than two samples"));
     }
@@ -100,7 +115,7 @@ pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result
         if text {
             chart
                 .configure_mesh()
-                .x_desc("time [s]")
+                .x_desc(x_label)
                 .label_style(("sans-serif", 13))
                 .draw()
                 .map_err(|e| err(&e))?;

@@ -21,22 +21,29 @@ pub struct Ss {
 /// Eigenvalues by nalgebra's real Schur form with a bounded iteration count (the unbounded
 /// default can spin on stiff, badly scaled matrices); `None` when it does not converge.
 ///
-/// The matrix is first Osborne-balanced; if the QR iteration stalls, it is retried after fixed
-/// orthogonal similarity transforms (same spectrum, different iteration path).
+/// The matrix is first Osborne-balanced; if the QR iteration stalls, faer's eigenvalue routine is
+/// tried, then nalgebra again after fixed orthogonal similarity transforms (same spectrum,
+/// different iteration path).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let n = a.nrows();
     let t = balance_diag(a);
     let ab = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
-    for attempt in 0..4 {
-        let m = if attempt == 0 {
-            ab.clone()
-        } else {
-            let r = DMatrix::from_fn(n, n, |i, j| {
-                ((1 + i * 31 + j * 17 + attempt * 7) as f64 * 0.618).sin()
-            });
-            let q = r.qr().q();
-            q.transpose() * &ab * q
-        };
+    if let Some(s) = ab.clone().try_schur(1e-14, 500 * n.max(10)) {
+        return Some(s.complex_eigenvalues().iter().copied().collect());
+    }
+    // faer's real Schur form (aggressive early deflation) where nalgebra's stalls.
+    let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| ab[(i, j)]);
+    if let Ok(ev) = fm.eigenvalues_from_real() {
+        if ev.iter().all(|c| c.re.is_finite() && c.im.is_finite()) {
+            return Some(ev.iter().map(|c| Complex::new(c.re, c.im)).collect());
+        }
+    }
+    for attempt in 1..4 {
+        let r = DMatrix::from_fn(n, n, |i, j| {
+            ((1 + i * 31 + j * 17 + attempt * 7) as f64 * 0.618).sin()
+        });
+        let q = r.qr().q();
+        let m = q.transpose() * &ab * q;
         if let Some(s) = m.try_schur(1e-14, 500 * n.max(10)) {
             return Some(s.complex_eigenvalues().iter().copied().collect());
         }

@@ -92,6 +92,12 @@ pub struct WeightsConfig {
     pub wp_eps: f64,
     /// W_p bandwidth \[rad/s\].
     pub wp_omega_b: f64,
+    /// Diagonal scaling of the uncertainty channel per virtual control \[rad\]: `w_Delta` is
+    /// counted in units of `delta_scale` of deflection and `z_Delta = a / delta_scale` (default 1).
+    /// A diagonal scaling commutes with the diagonal (per-actuator) uncertainty it models, so the
+    /// robust-stability block `z_Delta <- w_Delta` keeps its meaning; it only sets how large a
+    /// deflection error counts as "one unit" of disturbance in the performance channels.
+    pub delta_scale: Option<[f64; 5]>,
     /// Actuator time constant \[s\] (default: the plant's `tau_act`).
     pub tau_act: Option<f64>,
 }
@@ -320,7 +326,11 @@ pub fn generalized_plant(
     let mut rows = a.view_mut((10, 0), (3, n));
     rows += &ws;
     let mut b1 = DMatrix::zeros(n, nd);
-    b1.view_mut((0, 6), (5, 5)).copy_from(&(bv * w.w_delta));
+    // w_Delta in units of delta_scale (rad of deflection per channel), z_Delta = a / delta_scale.
+    let ds = w.delta_scale.unwrap_or([1.0; 5]);
+    let dsm = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&ds));
+    b1.view_mut((0, 6), (5, 5))
+        .copy_from(&(bv * &dsm * w.w_delta));
     for i in 0..3 {
         b1[(10 + i, i)] = 1.0;
     }
@@ -334,7 +344,7 @@ pub fn generalized_plant(
         c1[(i, 10 + i)] = kw;
     }
     for i in 0..5 {
-        c1[(8 + i, 5 + i)] = 1.0;
+        c1[(8 + i, 5 + i)] = 1.0 / ds[i];
     }
     let mut d11 = DMatrix::zeros(ne, nd);
     for i in 0..3 {

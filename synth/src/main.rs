@@ -1,11 +1,15 @@
 //! `hssv-synth`: the HSSV LPV rate-loop synthesis.
 //!
 //! `cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/` writes
-//! `controller.json` (interfaces.md 5), `synthesis_report.json` and `synthesis_report.md`.
+//! `controller.json` (interfaces.md 5), `synthesis_report.json`, `synthesis_report.md` and the
+//! plots `synthesis_hinf.png` (closed-loop norms over the envelope) and
+//! `synthesis_time_varying.png` (the LPV closed loop along a rate-bound trajectory).
 
 use clap::Parser;
+use hssv::plot::{Panel, plot_against};
+use hssv::results::Table;
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{Config, design, markdown};
+use hssv_synth::hssv::{Config, Report, design, markdown};
 use std::path::PathBuf;
 
 /// Command line.
@@ -55,7 +59,49 @@ fn run() -> Result<(), String> {
         serde_json::to_string(&report).map_err(|e| e.to_string())?,
     )?;
     w("synthesis_report.md", markdown(&report))?;
+    let png = args.out.join("synthesis_hinf.png");
+    plot_norms(&report, &png)?;
+    eprintln!("wrote {}", png.display());
     Ok(())
+}
+
+/// The closed-loop H-infinity norm against V on the analysis grid, one line per sigma breakpoint,
+/// with the common gamma.
+fn plot_norms(report: &Report, path: &std::path::Path) -> Result<(), String> {
+    let sig = &report.config.scheduling.sigma;
+    let mut vs: Vec<f64> = report.analysis.iter().map(|a| a.rho[0]).collect();
+    vs.sort_by(f64::total_cmp);
+    vs.dedup();
+    let names: Vec<String> = std::iter::once("V".to_string())
+        .chain(std::iter::once("gamma".to_string()))
+        .chain(sig.iter().map(|s| format!("sigma {s:.3}")))
+        .collect();
+    let mut table = Table::new(names.clone());
+    for v in &vs {
+        let mut row = vec![*v, report.gamma];
+        for s in sig {
+            let h = report
+                .analysis
+                .iter()
+                .find(|a| a.rho[0] == *v && (a.rho[1] - s).abs() < 1e-12)
+                .map_or(f64::NAN, |a| a.hinf);
+            row.push(h);
+        }
+        table.rows.push(row);
+    }
+    let cols: Vec<&str> = names[1..].iter().map(String::as_str).collect();
+    plot_against(
+        &table,
+        "V",
+        "V [m/s]",
+        "Closed-loop H-infinity norm on the analysis grid (frozen rho)",
+        &[Panel {
+            title: "||T_ed||_inf against the common gamma [-]",
+            columns: &cols,
+            scale: 1.0,
+        }],
+        path,
+    )
 }
 
 fn main() {
