@@ -33,10 +33,10 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     }
     // faer's real Schur form (aggressive early deflation) where nalgebra's stalls.
     let fm = faer::Mat::<f64>::from_fn(n, n, |i, j| ab[(i, j)]);
-    if let Ok(ev) = fm.eigenvalues_from_real() {
-        if ev.iter().all(|c| c.re.is_finite() && c.im.is_finite()) {
-            return Some(ev.iter().map(|c| Complex::new(c.re, c.im)).collect());
-        }
+    if let Ok(ev) = fm.eigenvalues_from_real()
+        && ev.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+    {
+        return Some(ev.iter().map(|c| Complex::new(c.re, c.im)).collect());
     }
     for attempt in 1..4 {
         let r = DMatrix::from_fn(n, n, |i, j| {
