@@ -6,6 +6,8 @@
 //!   sigma-max confirmation), closed loops, zero-order-hold simulation.
 //! - [`lpvsyn`]: the gridded rate-bounded synthesis (Wu 1996 / LPVTools form) and the controller
 //!   reconstruction.
+//! - [`tvsim`]: time-varying simulation of an LPV closed loop along rate-bound trajectories (the
+//!   a-posteriori induced-L2 check of 3.3 and 7.4 iii-e).
 //! - [`wu96`]: the regression example of Appendix A.
 //! - [`hssv`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
 //!
@@ -16,6 +18,7 @@ pub mod analysis;
 pub mod hssv;
 pub mod lmi;
 pub mod lpvsyn;
+pub mod tvsim;
 pub mod wu96;
 
 #[cfg(test)]
