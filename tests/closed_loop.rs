@@ -75,17 +75,18 @@ struct Bounds {
     actuator: f64,
 }
 
-/// Stated for the committed design (`data/synthesis_report.md`): measured worst cases over the six
-/// scenarios are a 32 % steady-state error (roll at 60 m/s), 46 % overshoot (the 0.2 rad/s
-/// skid-to-turn), rise times up to 0.30 s and a roll response of up to 6.3 times a yaw-rate step
-/// (the asymmetric-immersion coupling of hssv-model 2.6, strongest at sigma = 0.025); the bounds
-/// leave a margin above those.
+/// Stated for the committed design (`data/synthesis_report.md`, gamma 1.93): measured worst cases
+/// over the six scenarios are an 18 % steady-state error 0.5 s after a step (steps_60; the W_p
+/// pole at 0.1 rad/s leaves a slow integral tail), 23 % overshoot (the 0.2 rad/s skid-to-turn,
+/// with planing), rise times up to 0.29 s, a roll response of up to 1.7 times a yaw-rate step (the
+/// asymmetric-immersion coupling of hssv-model 2.6, at the sigma ramp) and 0.105 rad of deflection;
+/// the bounds leave a margin above those.
 const BOUNDS: Bounds = Bounds {
-    steady_state_error: 0.4,
-    overshoot: 0.6,
+    steady_state_error: 0.25,
+    overshoot: 0.35,
     rise_time: 0.35,
-    cross_coupling: 7.0,
-    actuator: 0.3,
+    cross_coupling: 2.5,
+    actuator: 0.2,
 };
 
 fn check(
@@ -172,11 +173,12 @@ fn every_scenario_flies_within_the_tracking_bounds() {
 #[test]
 fn the_reference_maneuver_is_robust_to_ten_percent_plant_errors() {
     let controller = fmu("HssvLpvController");
+    // Measured: at most 10 % steady-state error, 6 % overshoot, 0.86 coupling (C_x0 x1.1).
     let loose = Bounds {
-        steady_state_error: 0.5,
-        overshoot: 0.8,
+        steady_state_error: 0.2,
+        overshoot: 0.25,
         rise_time: 0.5,
-        cross_coupling: 3.5,
+        cross_coupling: 1.5,
         actuator: 0.3,
     };
     let defaults = [

@@ -28,7 +28,7 @@
 //! (lpv-synthesis 7.5 claims about 3). The cases run one after the other, never in parallel.
 
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{Config, PlantPoint, blended_basis, plant_point, xbasis};
+use hssv_synth::hssv::{Config, PlantPoint, blended_basis, grid_points, plant_point, xbasis};
 use hssv_synth::lpvsyn::{Basis, GridPlant, Options, synthesize_uncertified};
 use hssv_synth::wu96;
 use serde::{Deserialize, Serialize};
@@ -50,6 +50,9 @@ enum Spec {
     },
     /// The HSSV plant at this many V points.
     Hssv { points: usize },
+    /// The full default envelope of `config/default.toml` (every grid point, the regions blended
+    /// by the joint partition-of-unity basis): the design's own stage 1.
+    Envelope,
 }
 
 /// A benchmark case.
@@ -92,6 +95,12 @@ fn cases() -> Vec<Case> {
         hssv("hssv/1pt", 1),
         hssv("hssv/2pt", 2),
         hssv("hssv/3pt", 3),
+        Case {
+            name: "hssv/envelope",
+            axis: "envelope",
+            spec: Spec::Envelope,
+            cheap: false,
+        },
     ]
 }
 
@@ -200,6 +209,34 @@ fn problem(spec: Spec) -> Result<(GridPlant, Options, String), String> {
                 8 + dummies
             );
             Ok((grid, Options::new(b.clone(), b, &[5.0]), desc))
+        }
+        Spec::Envelope => {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml");
+            let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+            let cfg = Config::from_toml(&text)?;
+            let params = PlantParams::default();
+            let pts: Vec<PlantPoint> = grid_points(&cfg.scheduling.v, &cfg.scheduling.sigma)
+                .iter()
+                .map(|&(v, s)| plant_point(&params, &cfg.weights, v, s))
+                .collect::<Result<_, _>>()?;
+            let regions = &cfg.regions.v;
+            let grid = GridPlant {
+                points: pts.iter().map(|p| p.rho.clone()).collect(),
+                plants: pts.iter().map(|p| p.gp.clone()).collect(),
+            };
+            let (xb, yb) = (xbasis(&cfg, regions)?, blended_basis(&cfg, regions)?);
+            let desc = format!(
+                "HSSV default envelope: V {:?} x sigma {:?}, regions {regions:?}, X {{{}}}, Y {{{}}}",
+                cfg.scheduling.v,
+                cfg.scheduling.sigma,
+                xb.names.join(", "),
+                yb.names.join(", ")
+            );
+            Ok((
+                grid,
+                Options::new(xb, yb, &cfg.scheduling.rate_bounds),
+                desc,
+            ))
         }
         Spec::Hssv { points } => {
             let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml");

@@ -13,6 +13,7 @@
 
 use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
 use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
+use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
 use hssv::lpv::data::{
     CONTROLLER_INPUTS, ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
     VIRTUAL_CONTROLS,
@@ -118,6 +119,27 @@ pub struct AnalysisConfig {
     /// about as much as the joint design's first stage.
     #[serde(default = "yes")]
     pub solo_regions: bool,
+    /// Time-varying check (lpv-synthesis 3.3, 7.4 iii-e): forced duration \[s\].
+    #[serde(default = "tv_duration")]
+    pub tv_duration: f64,
+    /// Its step \[s\].
+    #[serde(default = "tv_step")]
+    pub tv_step: f64,
+    /// Its unforced tail \[s\] (the state must decay once the disturbance stops).
+    #[serde(default = "tv_tail")]
+    pub tv_tail: f64,
+}
+
+fn tv_duration() -> f64 {
+    20.0
+}
+
+fn tv_step() -> f64 {
+    1e-3
+}
+
+fn tv_tail() -> f64 {
+    5.0
 }
 
 fn yes() -> bool {
@@ -446,9 +468,9 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// Multilinear interpolation of gridded controllers at `rho` (clamped), as the FMU does.
-pub fn interpolate(cfg: &Config, ks: &[Controller], rho: &[f64]) -> Controller {
-    let bps = [&cfg.scheduling.v, &cfg.scheduling.sigma];
+/// The multilinear interpolation weights at `rho` (clamped to the box) over the row-major
+/// (first parameter outer) grid of two breakpoint lists: `(flat index, weight)`, weights > 0.
+pub fn multilinear_weights(bps: [&[f64]; 2], rho: &[f64]) -> Vec<(usize, f64)> {
     let mut idx = [0usize; 2];
     let mut frac = [0.0; 2];
     for j in 0..2 {
@@ -458,40 +480,62 @@ pub fn interpolate(cfg: &Config, ks: &[Controller], rho: &[f64]) -> Controller {
         while i + 2 < bp.len() && x > bp[i + 1] {
             i += 1;
         }
-        if bp.len() == 1 {
-            idx[j] = 0;
-            frac[j] = 0.0;
-        } else {
+        if bp.len() > 1 {
             idx[j] = i;
             frac[j] = (x - bp[i]) / (bp[i + 1] - bp[i]);
         }
     }
     let ns = bps[1].len();
-    let mut out: Option<Controller> = None;
+    let mut out = Vec::with_capacity(4);
     for (di, wi) in [(0, 1.0 - frac[0]), (1, frac[0])] {
         for (dj, wj) in [(0, 1.0 - frac[1]), (1, frac[1])] {
             let w = wi * wj;
-            if w == 0.0 {
-                continue;
+            if w > 0.0 {
+                out.push(((idx[0] + di) * ns + idx[1] + dj, w));
             }
-            let k = &ks[(idx[0] + di) * ns + idx[1] + dj];
-            out = Some(match out {
-                None => Controller {
-                    ak: &k.ak * w,
-                    bk: &k.bk * w,
-                    ck: &k.ck * w,
-                    dk: &k.dk * w,
-                },
-                Some(o) => Controller {
-                    ak: o.ak + &k.ak * w,
-                    bk: o.bk + &k.bk * w,
-                    ck: o.ck + &k.ck * w,
-                    dk: o.dk + &k.dk * w,
-                },
-            });
         }
     }
-    out.expect("at least one weight is positive")
+    out
+}
+
+/// Multilinear interpolation of gridded controllers at `rho` (clamped), as the FMU does.
+pub fn interpolate(cfg: &Config, ks: &[Controller], rho: &[f64]) -> Controller {
+    let bps = [&cfg.scheduling.v[..], &cfg.scheduling.sigma[..]];
+    let mut w = multilinear_weights(bps, rho).into_iter();
+    let (i0, w0) = w.next().expect("at least one weight is positive");
+    let k = &ks[i0];
+    let mut out = Controller {
+        ak: &k.ak * w0,
+        bk: &k.bk * w0,
+        ck: &k.ck * w0,
+        dk: &k.dk * w0,
+    };
+    for (i, wi) in w {
+        out.ak += &ks[i].ak * wi;
+        out.bk += &ks[i].bk * wi;
+        out.ck += &ks[i].ck * wi;
+        out.dk += &ks[i].dk * wi;
+    }
+    out
+}
+
+/// Multilinear interpolation of raw generalized plants over a row-major grid (the LPV plant of the
+/// time-varying check between its linearization points).
+pub fn interpolate_plant(bps: [&[f64]; 2], plants: &[GenPlant], rho: &[f64]) -> GenPlant {
+    let mut w = multilinear_weights(bps, rho).into_iter();
+    let (i0, w0) = w.next().expect("at least one weight is positive");
+    let mut out = plants[i0].clone();
+    out.a *= w0;
+    out.b *= w0;
+    out.c *= w0;
+    out.d *= w0;
+    for (i, wi) in w {
+        out.a += &plants[i].a * wi;
+        out.b += &plants[i].b * wi;
+        out.c += &plants[i].c * wi;
+        out.d += &plants[i].d * wi;
+    }
+    out
 }
 
 /// A closed-loop analysis at one point.
@@ -570,6 +614,9 @@ pub struct Report {
     pub dense_lmi_check: (f64, f64, String, usize),
     /// Closed-loop analysis per point.
     pub analysis: Vec<AnalysisPoint>,
+    /// The time-varying simulation of the LPV closed loop with the parameters at their rate
+    /// bounds.
+    pub time_varying: TvSim,
     /// Summary: worst norm at grid points / dense points, worst abscissa.
     pub summary: serde_json::Value,
     /// Wall time of the whole run \[s\].
@@ -720,6 +767,17 @@ pub fn design(
         plants: dense_plants.iter().map(|p| p.gp.clone()).collect(),
     };
     let dchk = syn.check_at(&dense_grid)?;
+    let tv = time_varying_check(cfg, &lpv, &ks, [&dv, &ds], &dense_grid.plants);
+    log(&format!(
+        "time-varying check ({}): ||e||/||d|| = {:.4} (gamma {:.4}), {:?}, state norm {:.3e} at the end of the forcing, {:.3e} after the tail, {:.1} s",
+        tv.trajectory,
+        tv.ratio,
+        syn.gamma,
+        tv.status,
+        tv.forced_end_state_norm,
+        tv.final_state_norm,
+        tv.wall_time
+    ));
     let worst = |f: &dyn Fn(&AnalysisPoint) -> bool| {
         analysis
             .iter()
@@ -738,6 +796,8 @@ pub fn design(
         "dense_lmi_worst_eig_normalized": dchk.worst_normalized,
         "dense_lmi_worst": dchk.worst_label,
         "dense_lmi_points": dense_grid.points.len(),
+        "time_varying_ratio": tv.ratio,
+        "time_varying_consistent": tv.consistent_with(syn.gamma),
     });
     log(&format!("analysis: {summary}"));
     // The controller data file.
@@ -804,10 +864,54 @@ pub fn design(
             dense_grid.points.len(),
         ),
         analysis,
+        time_varying: tv,
         summary,
         total_time: t0.elapsed().as_secs_f64(),
     };
     Ok((data, report))
+}
+
+/// The time-varying check of the interpolated LPV closed loop (lpv-synthesis 3.3 last paragraph,
+/// 7.4 iii-e): V and sigma sweep their box as triangle waves at exactly their rate bounds
+/// ([`Trajectory::box_triangles`]), the plant is the dense analysis grid's linearizations
+/// interpolated multilinearly, the controller is the one the FMU evaluates (the stored grid
+/// controllers interpolated, with the rho-dot term when X depends on rho), and d is a seeded
+/// multisine of unit RMS on every normalized channel over 0.1-300 rad/s. `||e||_2 / ||d||_2`
+/// must not exceed gamma; it is a lower bound of the induced norm along this one trajectory.
+fn time_varying_check(
+    cfg: &Config,
+    lpv: &[crate::lpvsyn::LpvPoint],
+    ks: &[Controller],
+    dense_bps: [&[f64]; 2],
+    dense_plants: &[GenPlant],
+) -> TvSim {
+    let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
+    let bounds = Bounds::new(
+        &[vb[0], sb[0]],
+        &[vb[vb.len() - 1], sb[sb.len() - 1]],
+        &cfg.scheduling.rate_bounds,
+    );
+    let traj = Trajectory::box_triangles(&bounds);
+    let nd = dense_plants[0].nd;
+    let d = Multisine::new(&vec![1.0; nd], 8, (0.1, 300.0), 20261213);
+    let mut opt = SimOptions::new(cfg.analysis.tv_step, cfg.analysis.tv_duration);
+    opt.tail = cfg.analysis.tv_tail;
+    let rate_terms = lpv.iter().any(|k| !k.ak_rate.is_empty());
+    try_simulate_lpv(
+        &opt,
+        &traj,
+        &bounds,
+        |rho| Ok(interpolate_plant(dense_bps, dense_plants, rho)),
+        |rho, rho_dot| {
+            Ok(if rate_terms {
+                let at: Vec<Controller> = lpv.iter().map(|k| k.at(rho_dot)).collect();
+                interpolate(cfg, &at, rho)
+            } else {
+                interpolate(cfg, ks, rho)
+            })
+        },
+        |t| d.eval(t),
+    )
 }
 
 /// The basis of X for the given regions: `{1}` for `lyapunov.x = "constant"` (the normative
@@ -878,6 +982,25 @@ pub fn markdown(r: &Report) -> String {
          ## A-posteriori checks\n\n- LMIs of the joint solution re-evaluated on the dense grid ({} points, every rate vertex): worst eigenvalue {:.3e} (normalized {:.3e}) in {}.\n- Closed loops (plant linearized at the point, controller reconstructed at grid points, interpolated multilinearly elsewhere): {}\n\n",
         r.dense_lmi_check.3, r.dense_lmi_check.0, r.dense_lmi_check.1, r.dense_lmi_check.2, r.summary
     ));
+    let tv = &r.time_varying;
+    s.push_str(&format!(
+        "## Time-varying check\n\nThe interpolated LPV closed loop (plant: dense-grid linearizations interpolated; controller: as the FMU evaluates it) along {}, driven by a multisine of unit RMS on every normalized channel for {} s, then {} s unforced: **||e||_2 / ||d||_2 = {:.4}** (forced part only {:.4}) against gamma = {:.4}; status {:?}; largest |rho_dot| / bound {:?}; state norm {:.3e} at the end of the forcing, {:.3e} after the tail (largest {:.3e}); {} steps of {} s, {:.0} us per step. Plot: `synthesis_time_varying.png`.\n\n",
+        tv.trajectory,
+        tv.options.duration,
+        tv.options.tail,
+        tv.ratio,
+        tv.ratio_forced,
+        r.gamma,
+        tv.status,
+        tv.max_rate_ratio,
+        tv.forced_end_state_norm,
+        tv.final_state_norm,
+        tv.max_state_norm,
+        tv.steps,
+        tv.options.h,
+        tv.us_per_step
+    ));
+    s.push_str("Closed-loop norms over the envelope: `synthesis_hinf.png`.\n\n");
     s.push_str("## Closed-loop norm per analysis point\n\n| V [m/s] | sigma | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|\n");
     for a in &r.analysis {
         s.push_str(&format!(

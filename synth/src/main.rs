@@ -60,9 +60,65 @@ fn run() -> Result<(), String> {
     )?;
     w("synthesis_report.md", markdown(&report))?;
     let png = args.out.join("synthesis_hinf.png");
-    plot_norms(&report, &png)?;
+    if report.config.scheduling.v.len() > 1 {
+        plot_norms(&report, &png)?;
+        eprintln!("wrote {}", png.display());
+    }
+    let png = args.out.join("synthesis_time_varying.png");
+    plot_time_varying(&report, &png)?;
     eprintln!("wrote {}", png.display());
     Ok(())
+}
+
+/// The time-varying check: the scheduling trajectory, |e| and |d|, and the closed-loop state norm.
+fn plot_time_varying(report: &Report, path: &std::path::Path) -> Result<(), String> {
+    let tv = &report.time_varying;
+    let names = ["time", "V", "sigma", "|d|", "|e|", "|x|"];
+    let mut table = Table::new(names.iter().map(|s| s.to_string()).collect());
+    for k in 0..tv.series.t.len() {
+        let rho = &tv.series.rho[k];
+        table.rows.push(vec![
+            tv.series.t[k],
+            rho[0],
+            rho[1],
+            tv.series.d_norm[k],
+            tv.series.e_norm[k],
+            tv.series.x_norm[k],
+        ]);
+    }
+    let title = format!(
+        "LPV closed loop along the rate-bound trajectory: ||e||/||d|| = {:.3}, gamma = {:.3}",
+        tv.ratio, report.gamma
+    );
+    plot_against(
+        &table,
+        "time",
+        "time [s]",
+        &title,
+        &[
+            Panel {
+                title: "V [m/s]",
+                columns: &["V"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "sigma [-]",
+                columns: &["sigma"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "|d| and |e| (normalized signals) [-]",
+                columns: &["|d|", "|e|"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "closed-loop state 2-norm [-]",
+                columns: &["|x|"],
+                scale: 1.0,
+            },
+        ],
+        path,
+    )
 }
 
 /// The closed-loop H-infinity norm against V on the analysis grid, one line per sigma breakpoint,

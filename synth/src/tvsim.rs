@@ -85,15 +85,16 @@ pub struct Bounds {
 }
 
 impl Bounds {
-    /// From the three vectors (same length, `lo < hi`, `rate > 0`; panics otherwise).
+    /// From the three vectors (same length, `lo <= hi`, `rate > 0`; panics otherwise). A
+    /// parameter with `lo == hi` is frozen (a single-point design).
     pub fn new(lo: &[f64], hi: &[f64], rate: &[f64]) -> Bounds {
         assert!(
             lo.len() == hi.len() && lo.len() == rate.len(),
             "Bounds: lengths differ"
         );
         assert!(
-            lo.iter().zip(hi).all(|(l, h)| l < h) && rate.iter().all(|r| *r > 0.0),
-            "Bounds: need lo < hi and rate > 0"
+            lo.iter().zip(hi).all(|(l, h)| l <= h) && rate.iter().all(|r| *r > 0.0),
+            "Bounds: need lo <= hi and rate > 0"
         );
         Bounds {
             lo: lo.to_vec(),
@@ -266,10 +267,13 @@ impl Trajectory {
     /// path precesses and fills the box instead of retracing one line, and the dwells sit the
     /// path in the corners of the box (the rate vertices of the synthesis) for a moment.
     /// Parameter `j >= 1` is at its rate bound a fraction `1 / (1 + 0.1 frac(j * 0.618...))` of
-    /// the time (94 % for `j = 1`).
+    /// the time (94 % for `j = 1`). A frozen parameter (`lo == hi`) stays constant.
     pub fn box_triangles(b: &Bounds) -> Trajectory {
         let comps = (0..b.np())
             .map(|j| {
+                if b.hi[j] == b.lo[j] {
+                    return Component::Constant(b.lo[j]);
+                }
                 let run = (b.hi[j] - b.lo[j]) / b.rate[j];
                 let stretch = if j == 0 {
                     0.0

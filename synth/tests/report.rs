@@ -63,3 +63,39 @@ fn claimed_closed_loop_norms_hold_on_an_independent_frequency_sweep() {
     }
     assert!(checked > 0, "the report records no closed loop");
 }
+
+/// The report's time-varying check (lpv-synthesis 3.3, 7.4 iii-e) ran to completion along a
+/// trajectory that uses the rate bounds, stayed in the box, ended with the state decaying once the
+/// disturbance stopped, and did not contradict the common gamma.
+#[test]
+fn the_recorded_time_varying_check_is_consistent_with_gamma() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/synthesis_report.json");
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let gamma = report["gamma"].as_f64().unwrap();
+    let tv = &report["time_varying"];
+    assert_eq!(
+        tv["status"],
+        Value::String("Completed".into()),
+        "{}",
+        tv["status"]
+    );
+    assert_eq!(tv["inside_box"], Value::Bool(true));
+    let ratio = tv["ratio"].as_f64().unwrap();
+    assert!(
+        ratio > 0.0 && ratio <= gamma,
+        "||e||/||d|| = {ratio}, gamma {gamma}"
+    );
+    for r in tv["max_rate_ratio"].as_array().unwrap() {
+        let r = r.as_f64().unwrap();
+        assert!(
+            (0.99..=1.0 + 1e-9).contains(&r),
+            "rate use {r}: the trajectory must ride the bound"
+        );
+    }
+    let forced = tv["forced_end_state_norm"].as_f64().unwrap();
+    let last = tv["final_state_norm"].as_f64().unwrap();
+    assert!(
+        last < 0.1 * forced,
+        "state {forced} -> {last}: no decay after the forcing"
+    );
+}
