@@ -1,5 +1,6 @@
-//! The `hssv` command-line tool: co-simulation of FMUs, the open-loop benchmark run, and the
-//! 6-DOF plant's trim and linearization.
+//! The `hssv` command-line tool: co-simulation of FMUs, the open-loop benchmark run, closed-loop
+//! flights, the 6-DOF plant's trim and linearization, and (through the synthesis crate's own
+//! binary) the LPV synthesis.
 
 use clap::{Parser, Subcommand};
 use hssv::cosim::cli::{CosimArgs, run as run_cosim};
@@ -30,6 +31,39 @@ enum Command {
     Trim(PointArgs),
     /// Linearize the 6-DOF plant about its trim (memory frozen) and write the matrices as JSON.
     Linearize(LinearizeArgs),
+    /// The LPV synthesis (`hssv synth --config synth/config/default.toml --out data/`): runs the
+    /// `hssv-synth` binary of the synthesis crate beside this one, with these arguments (the solver
+    /// lives in its own crate so that nothing shipped links it; `cargo build --release -p
+    /// hssv-synth` builds it). `hssv synth --help` lists its options.
+    #[command(disable_help_flag = true)]
+    Synth {
+        /// Arguments passed on to `hssv-synth`.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
+}
+
+/// Runs `hssv-synth` (beside this executable) with `args`; its exit status becomes ours.
+fn synth(args: &[String]) -> Result<(), String> {
+    let name = format!("hssv-synth{}", std::env::consts::EXE_SUFFIX);
+    let exe = std::env::current_exe()
+        .map_err(|e| format!("cannot locate this executable: {e}"))?
+        .with_file_name(&name);
+    if !exe.exists() {
+        return Err(format!(
+            "{} is not built: run `cargo build --release -p hssv-synth` (or `cargo run --release -p hssv-synth -- ...`)",
+            exe.display()
+        ));
+    }
+    let status = std::process::Command::new(&exe)
+        .args(args)
+        .status()
+        .map_err(|e| format!("{}: {e}", exe.display()))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{name} failed ({status})"))
+    }
 }
 
 #[derive(clap::Args)]
@@ -108,6 +142,7 @@ fn main() {
         Command::Fly(args) => fly(args),
         Command::Trim(args) => trim(args),
         Command::Linearize(args) => linearize(args),
+        Command::Synth { args } => synth(&args),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

@@ -500,7 +500,12 @@ pub fn multilinear_weights(bps: [&[f64]; 2], rho: &[f64]) -> Vec<(usize, f64)> {
 
 /// Multilinear interpolation of gridded controllers at `rho` (clamped), as the FMU does.
 pub fn interpolate(cfg: &Config, ks: &[Controller], rho: &[f64]) -> Controller {
-    let bps = [&cfg.scheduling.v[..], &cfg.scheduling.sigma[..]];
+    interpolate_on([&cfg.scheduling.v, &cfg.scheduling.sigma], ks, rho)
+}
+
+/// Multilinear interpolation of controllers given on the row-major grid of `bps` at `rho`
+/// (clamped).
+pub fn interpolate_on(bps: [&[f64]; 2], ks: &[Controller], rho: &[f64]) -> Controller {
     let mut w = multilinear_weights(bps, rho).into_iter();
     let (i0, w0) = w.next().expect("at least one weight is positive");
     let k = &ks[i0];
@@ -614,6 +619,9 @@ pub struct Report {
     pub dense_lmi_check: (f64, f64, String, usize),
     /// Closed-loop analysis per point.
     pub analysis: Vec<AnalysisPoint>,
+    /// The output-blending baseline (lpv-synthesis 3.4) at the dense points inside each region
+    /// overlap: the solo regions' own controllers run in parallel, outputs mixed linearly.
+    pub output_blending: Vec<BlendPoint>,
     /// The time-varying simulation of the LPV closed loop with the parameters at their rate
     /// bounds.
     pub time_varying: TvSim,
@@ -660,6 +668,13 @@ pub fn design(
     };
     let yb = blended_basis(cfg, regions)?;
     let xb = xbasis(cfg, regions)?;
+    log(&format!(
+        "joint synthesis on {} points ({} regions, Y basis {:?}): gamma minimization, then the {} back-off (minutes) ...",
+        grid.points.len(),
+        regions.len(),
+        yb.names,
+        cfg.lyapunov.backoff
+    ));
     let syn = synthesize(&grid, &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff)))?;
     log(&format!(
         "joint: gamma* = {:.4}, gamma = {:.4} ({} vars, {} cones, {} rows; stages {:.1} s + {:.1} s)",
@@ -674,6 +689,7 @@ pub fn design(
     // Per-region solo diagnostics, after the joint design (which is the product): a region that
     // fails its a-posteriori check is reported, not fatal.
     let mut solo = Vec::new();
+    let mut regional: Vec<(usize, [f64; 2], Vec<Controller>)> = Vec::new();
     for (r, reg) in regions
         .iter()
         .enumerate()
@@ -689,7 +705,11 @@ pub fn design(
         };
         let yb = blended_basis(cfg, &[*reg])?;
         let xb = xbasis(cfg, &[*reg])?;
-        let s = match synthesize(&grid, &opts(cfg, yb, xb, None)) {
+        log(&format!(
+            "region {r} {reg:?} solo (diagnostic) on {} points ...",
+            grid.points.len()
+        ));
+        let s = match synthesize(&grid, &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff))) {
             Ok(s) => s,
             Err(e) => {
                 log(&format!(
@@ -712,6 +732,15 @@ pub fn design(
             sel.len(),
             &s,
         ));
+        // The region's own controllers, for the output-blending baseline (3.4).
+        let ks_r: Result<Vec<Controller>, String> = sel
+            .iter()
+            .map(|p| s.controller(&p.rho, &p.gp).map(|k| k.k0))
+            .collect();
+        match ks_r {
+            Ok(k) => regional.push((r, *reg, k)),
+            Err(e) => log(&format!("region {r}: reconstruction failed ({e})")),
+        }
     }
     let joint = run_report("joint blended synthesis", plants.len(), &syn);
     // Reconstruction at the grid points.
@@ -733,6 +762,10 @@ pub fn design(
     let dv = sub(vb, cfg.analysis.v_subdivisions);
     let ds = sub(sb, cfg.analysis.sigma_subdivisions);
     let dense_pts = grid_points(&dv, &ds);
+    log(&format!(
+        "analysis: linearizing, closing the loop and computing H-infinity norms at {} points ...",
+        dense_pts.len()
+    ));
     let mut analysis = Vec::new();
     let on_grid = |v: f64, s: f64| {
         pts.iter()
@@ -767,6 +800,23 @@ pub fn design(
         plants: dense_plants.iter().map(|p| p.gp.clone()).collect(),
     };
     let dchk = syn.check_at(&dense_grid)?;
+    let output_blending = output_blending_baseline(cfg, &regional, &analysis, &dense_plants);
+    if !output_blending.is_empty() {
+        let worst = |f: fn(&BlendPoint) -> f64| {
+            output_blending
+                .iter()
+                .map(f)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        log(&format!(
+            "output blending (3.4) at {} overlap points: max H-inf {:.4} (joint design there {:.4}), max Re(lambda) {:.3}",
+            output_blending.len(),
+            worst(|b| b.hinf_blended),
+            worst(|b| b.hinf_joint),
+            worst(|b| b.abscissa_blended)
+        ));
+    }
+    log("time-varying simulation of the LPV closed loop along the rate bounds ...");
     let tv = time_varying_check(cfg, &lpv, &ks, [&dv, &ds], &dense_grid.plants);
     log(&format!(
         "time-varying check ({}): ||e||/||d|| = {:.4} (gamma {:.4}), {:?}, state norm {:.3e} at the end of the forcing, {:.3e} after the tail, {:.1} s",
@@ -864,11 +914,99 @@ pub fn design(
             dense_grid.points.len(),
         ),
         analysis,
+        output_blending,
         time_varying: tv,
         summary,
         total_time: t0.elapsed().as_secs_f64(),
     };
     Ok((data, report))
+}
+
+/// One dense point of the output-blending baseline.
+#[derive(Debug, Clone, Serialize)]
+pub struct BlendPoint {
+    /// (V, sigma).
+    pub rho: Vec<f64>,
+    /// Weight of the upper region's controller (linear across the overlap, 3.4).
+    pub lambda: f64,
+    /// The joint partition-of-unity design's frozen closed-loop norm at this point.
+    pub hinf_joint: f64,
+    /// The output-blended controller's frozen closed-loop norm.
+    pub hinf_blended: f64,
+    /// Its closed-loop spectral abscissa \[1/s\].
+    pub abscissa_blended: f64,
+}
+
+/// `u = (1 - lambda) K1(y) + lambda K2(y)`: both controllers in parallel, outputs mixed.
+fn output_blend(k1: &Controller, k2: &Controller, lambda: f64) -> Controller {
+    let (n1, n2) = (k1.ak.nrows(), k2.ak.nrows());
+    let mut ak = DMatrix::zeros(n1 + n2, n1 + n2);
+    ak.view_mut((0, 0), (n1, n1)).copy_from(&k1.ak);
+    ak.view_mut((n1, n1), (n2, n2)).copy_from(&k2.ak);
+    let mut bk = DMatrix::zeros(n1 + n2, k1.bk.ncols());
+    bk.rows_mut(0, n1).copy_from(&k1.bk);
+    bk.rows_mut(n1, n2).copy_from(&k2.bk);
+    let mut ck = DMatrix::zeros(k1.ck.nrows(), n1 + n2);
+    ck.columns_mut(0, n1).copy_from(&(&k1.ck * (1.0 - lambda)));
+    ck.columns_mut(n1, n2).copy_from(&(&k2.ck * lambda));
+    Controller {
+        ak,
+        bk,
+        ck,
+        dk: &k1.dk * (1.0 - lambda) + &k2.dk * lambda,
+    }
+}
+
+/// The output-blending baseline of lpv-synthesis 3.4 (the MathWorks "1D Controller Blend"
+/// scheme, no LPV guarantee): at every dense analysis point strictly inside an overlap of regions
+/// r and r+1, each region's solo controller interpolated over its own grid, run in parallel,
+/// outputs mixed with lambda linear across the overlap; frozen closed-loop norm against the joint
+/// design's at the same point.
+fn output_blending_baseline(
+    cfg: &Config,
+    regional: &[(usize, [f64; 2], Vec<Controller>)],
+    analysis: &[AnalysisPoint],
+    dense_plants: &[PlantPoint],
+) -> Vec<BlendPoint> {
+    let sb = &cfg.scheduling.sigma;
+    let region_grid = |reg: &[f64; 2]| -> Vec<f64> {
+        cfg.scheduling
+            .v
+            .iter()
+            .copied()
+            .filter(|v| *v >= reg[0] - 1e-9 && *v <= reg[1] + 1e-9)
+            .collect()
+    };
+    let mut out = Vec::new();
+    for pair in regional.windows(2) {
+        let ((r1, reg1, k1s), (r2, reg2, k2s)) = (&pair[0], &pair[1]);
+        if r2 != &(r1 + 1) {
+            continue;
+        }
+        let (a, b) = (reg2[0], reg1[1]);
+        let (g1, g2) = (region_grid(reg1), region_grid(reg2));
+        for (pp, an) in dense_plants.iter().zip(analysis) {
+            let v = pp.rho[0];
+            if v <= a || v >= b {
+                continue;
+            }
+            let lambda = (v - a) / (b - a);
+            let k = output_blend(
+                &interpolate_on([&g1, sb], k1s, &pp.rho),
+                &interpolate_on([&g2, sb], k2s, &pp.rho),
+                lambda,
+            );
+            let h = hinf_norm(&closed_loop(&pp.gp, &k), cfg.analysis.hinf_tol);
+            out.push(BlendPoint {
+                rho: pp.rho.clone(),
+                lambda,
+                hinf_joint: an.hinf,
+                hinf_blended: h.value,
+                abscissa_blended: h.abscissa,
+            });
+        }
+    }
+    out
 }
 
 /// The time-varying check of the interpolated LPV closed loop (lpv-synthesis 3.3 last paragraph,
@@ -978,7 +1116,7 @@ pub fn markdown(r: &Report) -> String {
         ));
     }
     s.push_str(&format!(
-        "\nSolo regions are diagnostics only (stage 1, region grid points, regional basis); the controller uses the joint design's single gamma.\n\n\
+        "\nSolo regions are diagnostics: each region alone on its own grid points with the regional basis and its own back-off (their controllers are the output-blending baseline below); the controller uses the joint design's single gamma.\n\n\
          ## A-posteriori checks\n\n- LMIs of the joint solution re-evaluated on the dense grid ({} points, every rate vertex): worst eigenvalue {:.3e} (normalized {:.3e}) in {}.\n- Closed loops (plant linearized at the point, controller reconstructed at grid points, interpolated multilinearly elsewhere): {}\n\n",
         r.dense_lmi_check.3, r.dense_lmi_check.0, r.dense_lmi_check.1, r.dense_lmi_check.2, r.summary
     ));
@@ -1001,6 +1139,24 @@ pub fn markdown(r: &Report) -> String {
         tv.us_per_step
     ));
     s.push_str("Closed-loop norms over the envelope: `synthesis_hinf.png`.\n\n");
+    if !r.output_blending.is_empty() {
+        let ob = &r.output_blending;
+        let mx = |f: fn(&BlendPoint) -> f64| ob.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        s.push_str(&format!(
+            "## Output blending (lpv-synthesis 3.4) against the joint design\n\nThe solo regions' own controllers (each with its own back-off) run in parallel inside each overlap, outputs mixed with a weight linear in V; no LPV guarantee. At {} dense points strictly inside the overlaps: max frozen closed-loop norm **{:.4}** (the joint design there: {:.4}), max closed-loop Re(lambda) {:.3} 1/s.\n\n| V [m/s] | sigma | lambda | joint H-inf | blended H-inf | blended max Re(lambda) |\n|---|---|---|---|---|---|\n",
+            ob.len(),
+            mx(|b| b.hinf_blended),
+            mx(|b| b.hinf_joint),
+            mx(|b| b.abscissa_blended)
+        ));
+        for b in ob {
+            s.push_str(&format!(
+                "| {:.2} | {:.4} | {:.3} | {:.4} | {:.4} | {:.3} |\n",
+                b.rho[0], b.rho[1], b.lambda, b.hinf_joint, b.hinf_blended, b.abscissa_blended
+            ));
+        }
+        s.push('\n');
+    }
     s.push_str("## Closed-loop norm per analysis point\n\n| V [m/s] | sigma | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|\n");
     for a in &r.analysis {
         s.push_str(&format!(
