@@ -119,6 +119,11 @@ pub struct AnalysisConfig {
     /// about as much as the joint design's first stage.
     #[serde(default = "yes")]
     pub solo_regions: bool,
+    /// A single-point controller data file (the baseline of issue 4 item 9, e.g.
+    /// `data/baseline/controller.json`, path relative to the working directory) analyzed on the
+    /// same dense grid as the LPV design; skipped when absent.
+    #[serde(default)]
+    pub baseline_controller: Option<String>,
     /// Time-varying check (lpv-synthesis 3.3, 7.4 iii-e): forced duration \[s\].
     #[serde(default = "tv_duration")]
     pub tv_duration: f64,
@@ -619,6 +624,8 @@ pub struct Report {
     pub dense_lmi_check: (f64, f64, String, usize),
     /// Closed-loop analysis per point.
     pub analysis: Vec<AnalysisPoint>,
+    /// The single-point baseline controller on the same dense grid (when configured).
+    pub baseline: Option<BaselineComparison>,
     /// The output-blending baseline (lpv-synthesis 3.4) at the dense points inside each region
     /// overlap: the solo regions' own controllers run in parallel, outputs mixed linearly.
     pub output_blending: Vec<BlendPoint>,
@@ -800,6 +807,25 @@ pub fn design(
         plants: dense_plants.iter().map(|p| p.gp.clone()).collect(),
     };
     let dchk = syn.check_at(&dense_grid)?;
+    let baseline = match &cfg.analysis.baseline_controller {
+        Some(path) => match baseline_comparison(path, &analysis, &dense_plants, cfg) {
+            Ok(b) => {
+                log(&format!(
+                    "single-point baseline {path} on the {} dense points: {} unstable, max H-inf {:.4} (LPV {:.4})",
+                    b.points.len(),
+                    b.unstable,
+                    b.max_hinf_baseline,
+                    b.max_hinf_lpv
+                ));
+                Some(b)
+            }
+            Err(e) => {
+                log(&format!("single-point baseline {path}: not analyzed ({e})"));
+                None
+            }
+        },
+        None => None,
+    };
     let output_blending = output_blending_baseline(cfg, &regional, &analysis, &dense_plants);
     if !output_blending.is_empty() {
         let worst = |f: fn(&BlendPoint) -> f64| {
@@ -915,11 +941,72 @@ pub fn design(
         ),
         analysis,
         output_blending,
+        baseline,
         time_varying: tv,
         summary,
         total_time: t0.elapsed().as_secs_f64(),
     };
     Ok((data, report))
+}
+
+/// The single-point baseline on the LPV design's dense grid (issue 4 item 9).
+#[derive(Debug, Clone, Serialize)]
+pub struct BaselineComparison {
+    /// The data file.
+    pub file: String,
+    /// Its design point and gamma.
+    pub design_point: Vec<f64>,
+    /// Its gamma.
+    pub gamma: f64,
+    /// Per dense point: (rho, LPV H-inf, baseline H-inf, baseline max Re(lambda)).
+    pub points: Vec<(Vec<f64>, f64, f64, f64)>,
+    /// Points where the baseline's frozen closed loop is unstable.
+    pub unstable: usize,
+    /// Largest baseline norm (infinite when any point is unstable).
+    pub max_hinf_baseline: f64,
+    /// Largest LPV norm on the same points.
+    pub max_hinf_lpv: f64,
+}
+
+fn baseline_comparison(
+    path: &str,
+    analysis: &[AnalysisPoint],
+    dense_plants: &[PlantPoint],
+    cfg: &Config,
+) -> Result<BaselineComparison, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let data = ControllerData::from_json(&text)?;
+    let [p] = data.points.as_slice() else {
+        return Err(format!(
+            "{} points, not a single-point design",
+            data.points.len()
+        ));
+    };
+    let m = |rows: &Vec<Vec<f64>>| {
+        let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
+        DMatrix::from_fn(r, c, |i, j| rows[i][j])
+    };
+    let k = Controller {
+        ak: m(&p.ak0),
+        bk: m(&p.bk),
+        ck: m(&p.ck),
+        dk: m(&p.dk),
+    };
+    let mut points = Vec::new();
+    for (pp, an) in dense_plants.iter().zip(analysis) {
+        let h = hinf_norm(&closed_loop(&pp.gp, &k), cfg.analysis.hinf_tol);
+        points.push((pp.rho.clone(), an.hinf, h.value, h.abscissa));
+    }
+    let unstable = points.iter().filter(|q| !(q.3 < 0.0)).count();
+    Ok(BaselineComparison {
+        file: path.into(),
+        design_point: p.rho.clone(),
+        gamma: data.gamma,
+        unstable,
+        max_hinf_baseline: points.iter().map(|q| q.2).fold(0.0, f64::max),
+        max_hinf_lpv: points.iter().map(|q| q.1).fold(0.0, f64::max),
+        points,
+    })
 }
 
 /// One dense point of the output-blending baseline.
@@ -1139,6 +1226,26 @@ pub fn markdown(r: &Report) -> String {
         tv.us_per_step
     ));
     s.push_str("Closed-loop norms over the envelope: `synthesis_hinf.png`.\n\n");
+    if let Some(b) = &r.baseline {
+        s.push_str(&format!(
+            "## The single-point baseline on the same grid\n\n`{}` (designed at {:?} alone, gamma {:.4}, the same weights), its constant controller closed around the plant at each of the {} dense points: **{} unstable**, max frozen H-inf {:.4}, against {:.4} for the LPV design on the same points. Per V (worst over sigma):\n\n| V [m/s] | LPV H-inf | baseline H-inf |\n|---|---|---|\n",
+            b.file,
+            b.design_point,
+            b.gamma,
+            b.points.len(),
+            b.unstable,
+            b.max_hinf_baseline,
+            b.max_hinf_lpv
+        ));
+        let mut vs: Vec<f64> = b.points.iter().map(|q| q.0[0]).collect();
+        vs.dedup();
+        for v in vs {
+            let sel = b.points.iter().filter(|q| q.0[0] == v);
+            let (l, bl) = sel.fold((0.0f64, 0.0f64), |(a, c), q| (a.max(q.1), c.max(q.2)));
+            s.push_str(&format!("| {v:.2} | {l:.4} | {bl:.4} |\n"));
+        }
+        s.push('\n');
+    }
     if !r.output_blending.is_empty() {
         let ob = &r.output_blending;
         let mx = |f: fn(&BlendPoint) -> f64| ob.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
