@@ -997,7 +997,7 @@ fn baseline_comparison(
         let h = hinf_norm(&closed_loop(&pp.gp, &k), cfg.analysis.hinf_tol);
         points.push((pp.rho.clone(), an.hinf, h.value, h.abscissa));
     }
-    let unstable = points.iter().filter(|q| !(q.3 < 0.0)).count();
+    let unstable = points.iter().filter(|q| q.3.is_nan() || q.3 >= 0.0).count();
     Ok(BaselineComparison {
         file: path.into(),
         design_point: p.rho.clone(),
