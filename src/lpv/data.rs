@@ -32,6 +32,17 @@ pub const CONTROLLER_INPUTS: [&str; 6] = ["p_ref", "q_ref", "r_ref", "p", "q", "
 /// A dense matrix as row-major nested arrays.
 pub type Matrix = Vec<Vec<f64>>;
 
+/// A row-major [`Matrix`] as a nalgebra matrix (0 columns when it has no rows).
+pub fn to_dmatrix(m: &[Vec<f64>]) -> nalgebra::DMatrix<f64> {
+    let cols = m.first().map_or(0, Vec::len);
+    nalgebra::DMatrix::from_fn(m.len(), cols, |i, j| m[i][j])
+}
+
+/// A nalgebra matrix as a row-major [`Matrix`].
+pub fn from_dmatrix(m: &nalgebra::DMatrix<f64>) -> Matrix {
+    m.row_iter().map(|r| r.iter().copied().collect()).collect()
+}
+
 /// The scheduling definition.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scheduling {

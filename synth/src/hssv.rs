@@ -16,7 +16,7 @@ use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
 use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
 use hssv::lpv::data::{
     CONTROLLER_INPUTS, ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
-    VIRTUAL_CONTROLS,
+    VIRTUAL_CONTROLS, from_dmatrix, to_dmatrix,
 };
 use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
 use nalgebra::DMatrix;
@@ -467,12 +467,6 @@ pub fn plant_digest(params: &PlantParams, v: &[f64], s: &[f64]) -> String {
         .collect()
 }
 
-fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows())
-        .map(|i| m.row(i).iter().copied().collect())
-        .collect()
-}
-
 /// The multilinear interpolation weights at `rho` (clamped to the box) over the row-major
 /// (first parameter outer) grid of two breakpoint lists: `(flat index, weight)`, weights > 0.
 pub fn multilinear_weights(bps: [&[f64]; 2], rho: &[f64]) -> Vec<(usize, f64)> {
@@ -691,7 +685,7 @@ pub fn design(
         syn.size.psd_cones,
         syn.size.rows,
         syn.stage1.solve_time,
-        syn.stage2.as_ref().map_or(0.0, |s| s.solve_time)
+        syn.stage2().map_or(0.0, |s| s.solve_time)
     ));
     // Per-region solo diagnostics, after the joint design (which is the product): a region that
     // fails its a-posteriori check is reported, not fatal.
@@ -797,8 +791,14 @@ pub fn design(
             abscissa: h.abscissa,
             hinf: h.value,
             peak_freq: h.freq,
-            closed_loop: (gp || cfg.analysis.dense_matrices)
-                .then(|| [rows(&cl.a), rows(&cl.b), rows(&cl.c), rows(&cl.d)]),
+            closed_loop: (gp || cfg.analysis.dense_matrices).then(|| {
+                [
+                    from_dmatrix(&cl.a),
+                    from_dmatrix(&cl.b),
+                    from_dmatrix(&cl.c),
+                    from_dmatrix(&cl.d),
+                ]
+            }),
         });
         dense_plants.push(pp);
     }
@@ -888,11 +888,11 @@ pub fn design(
                 .iter()
                 .map(|c| p.lin.trim.input.get(c).unwrap_or(0.0))
                 .collect(),
-            ak0: rows(&k.k0.ak),
-            ak_rho_dot: k.ak_rate.iter().map(rows).collect(),
-            bk: rows(&k.k0.bk),
-            ck: rows(&k.k0.ck),
-            dk: rows(&k.k0.dk),
+            ak0: from_dmatrix(&k.k0.ak),
+            ak_rho_dot: k.ak_rate.iter().map(from_dmatrix).collect(),
+            bk: from_dmatrix(&k.k0.bk),
+            ck: from_dmatrix(&k.k0.ck),
+            dk: from_dmatrix(&k.k0.dk),
         })
         .collect();
     let data = ControllerData {
@@ -908,7 +908,7 @@ pub fn design(
         virtual_controls: VIRTUAL_CONTROLS.iter().map(|s| s.to_string()).collect(),
         physical_channels: PHYSICAL_CHANNELS.iter().map(|s| s.to_string()).collect(),
         points,
-        mixer: rows(&mix),
+        mixer: from_dmatrix(&mix),
         limits: vec![params.delta_max; 6],
         gamma: syn.gamma,
         plant_digest: digest.clone(),
@@ -982,15 +982,11 @@ fn baseline_comparison(
             data.points.len()
         ));
     };
-    let m = |rows: &Vec<Vec<f64>>| {
-        let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
-        DMatrix::from_fn(r, c, |i, j| rows[i][j])
-    };
     let k = Controller {
-        ak: m(&p.ak0),
-        bk: m(&p.bk),
-        ck: m(&p.ck),
-        dk: m(&p.dk),
+        ak: to_dmatrix(&p.ak0),
+        bk: to_dmatrix(&p.bk),
+        ck: to_dmatrix(&p.ck),
+        dk: to_dmatrix(&p.dk),
     };
     let mut points = Vec::new();
     for (pp, an) in dense_plants.iter().zip(analysis) {

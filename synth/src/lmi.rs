@@ -279,14 +279,9 @@ impl Lmi {
         t
     }
 
-    /// The largest absolute entry of `T F0 T` and all `T F_k T` with `T` from
+    /// The largest absolute entry of `T F0 T` and all `T F_k T` for the congruence `t` of
     /// [`Lmi::congruence`] (the normalization constant, at least the smallest positive normal
     /// number).
-    pub fn scale(&self) -> f64 {
-        let t = self.congruence();
-        self.scale_with(&t)
-    }
-
     fn scale_with(&self, t: &[f64]) -> f64 {
         self.f0
             .iter()
@@ -297,7 +292,7 @@ impl Lmi {
 
     /// The extreme eigenvalue in the LMI's sense at `x`: `max eig F` for `Neg`, `max eig (-F)` for
     /// `Pos`; it must be negative. Returned raw (`F` as built) and for the equilibrated,
-    /// normalized `T F T / c` the solver sees ([`Lmi::congruence`], [`Lmi::scale`]). Both have the
+    /// normalized `T F T / c` the solver sees ([`Lmi::congruence`] and the largest entry after it). Both have the
     /// sign of the same question; the second is the better-conditioned evaluation of it.
     pub fn margin(&self, x: &[f64]) -> (f64, f64) {
         let mut f = self.eval(x);

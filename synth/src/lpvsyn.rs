@@ -454,8 +454,6 @@ pub struct Synthesis {
     pub stage1: StageReport,
     /// The a-posteriori check of stage 1's point.
     pub gamma_star_check: Check,
-    /// Stage 2 report (the last back-off attempt).
-    pub stage2: Option<StageReport>,
     /// Every back-off attempt, in order (a coupling stage that failed its check, then the
     /// feasibility retry).
     pub stage2_attempts: Vec<StageReport>,
@@ -628,20 +626,13 @@ fn build(
 
 /// Verbose diagnostics: eigenvalue ranges of X(rho), Y(rho) and of the coupling at the points.
 fn diag_xy(stage: &str, b: &Built, x: &[f64], pts: &[Vec<f64>], opt: &Options) {
+    let xs: Vec<DMatrix<f64>> = b.xs.iter().map(|v| v.value(x)).collect();
+    let ys: Vec<DMatrix<f64>> = b.ys.iter().map(|v| v.value(x)).collect();
     for rho in pts {
         let (fx, _) = opt.xbasis.eval(rho);
         let (fy, _) = opt.ybasis.eval(rho);
-        let n = b.xs[0].n;
-        let mut xm = DMatrix::zeros(n, n);
-        let mut ym = DMatrix::zeros(n, n);
-        for (k, v) in b.xs.iter().enumerate() {
-            xm += v.value(x) * fx[k];
-        }
-        for (k, v) in b.ys.iter().enumerate() {
-            ym += v.value(x) * fy[k];
-        }
-        let ex = xm.clone().symmetric_eigenvalues();
-        let ey = ym.clone().symmetric_eigenvalues();
+        let ex = weighted_sum(&xs, |k| fx[k]).symmetric_eigenvalues();
+        let ey = weighted_sum(&ys, |k| fy[k]).symmetric_eigenvalues();
         eprintln!(
             "{stage} rho {rho:?}: X eig [{:.3e}, {:.3e}], Y eig [{:.3e}, {:.3e}], g {:.4e}",
             ex.min(),
@@ -651,6 +642,14 @@ fn diag_xy(stage: &str, b: &Built, x: &[f64], pts: &[Vec<f64>], opt: &Options) {
             x[b.g]
         );
     }
+}
+
+/// `sum_k w(k) M_k` (a basis expansion such as `X(rho) = sum_k f_k(rho) X_k`).
+fn weighted_sum(mats: &[DMatrix<f64>], w: impl Fn(usize) -> f64) -> DMatrix<f64> {
+    let (r, c) = mats[0].shape();
+    mats.iter()
+        .enumerate()
+        .fold(DMatrix::zeros(r, c), |acc, (k, m)| acc + m * w(k))
 }
 
 /// A gridded generalized plant.
@@ -730,7 +729,7 @@ pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthes
         eprintln!("stage 1 check: {c1:?}");
     }
     let b1_check = b1.prob.clone();
-    let (mut x, mut built, mut stage2) = (s1.x, b1, None);
+    let (mut x, mut built) = (s1.x, b1);
     let mut stage2_attempts: Vec<StageReport> = Vec::new();
     if let Some(f) = opt.backoff {
         // LPVTools' MaxFeas stage (or plain feasibility, when asked); a MaxFeas point that fails
@@ -767,13 +766,11 @@ pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthes
                 break;
             }
         }
-        stage2 = stage2_attempts.last().cloned();
     }
     Ok(Synthesis {
         gamma_star,
         gamma: 1.0 / x[built.g],
         stage1,
-        stage2,
         stage2_attempts,
         size,
         gamma_star_check: c1,
@@ -806,10 +803,15 @@ impl LpvPoint {
 }
 
 impl Synthesis {
+    /// The back-off stage's report (its last attempt), when it ran.
+    pub fn stage2(&self) -> Option<&StageReport> {
+        self.stage2_attempts.last()
+    }
+
     /// The report of the stage whose solution this is: stage 2 when it ran and passed its
     /// check (or when stage 1 did not pass either), else stage 1.
     pub fn returned_stage(&self) -> &StageReport {
-        match &self.stage2 {
+        match self.stage2() {
             Some(r) if r.check_passed || !self.stage1.check_passed => r,
             _ => &self.stage1,
         }
@@ -829,22 +831,16 @@ impl Synthesis {
 
     /// X(rho), its partials, Y(rho).
     pub fn xy(&self, rho: &[f64]) -> (DMatrix<f64>, Vec<DMatrix<f64>>, DMatrix<f64>) {
-        let n = self.xk[0].nrows();
         let (fx, dfx) = self.options.xbasis.eval(rho);
         let (fy, _) = self.options.ybasis.eval(rho);
-        let mut x = DMatrix::zeros(n, n);
-        let mut dx = vec![DMatrix::zeros(n, n); rho.len()];
-        for (k, xk) in self.xk.iter().enumerate() {
-            x += xk * fx[k];
-            for (j, d) in dx.iter_mut().enumerate() {
-                *d += xk * dfx[k][j];
-            }
-        }
-        let mut y = DMatrix::zeros(n, n);
-        for (k, yk) in self.yk.iter().enumerate() {
-            y += yk * fy[k];
-        }
-        (x, dx, y)
+        let dx = (0..rho.len())
+            .map(|j| weighted_sum(&self.xk, |k| dfx[k][j]))
+            .collect();
+        (
+            weighted_sum(&self.xk, |k| fx[k]),
+            dx,
+            weighted_sum(&self.yk, |k| fy[k]),
+        )
     }
 
     /// Reconstructs the controller (1.4) at `rho` for the raw plant `p` there, in original

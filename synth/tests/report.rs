@@ -12,8 +12,7 @@ use std::path::Path;
 
 fn matrix(v: &Value) -> DMatrix<f64> {
     let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("a row-major matrix");
-    let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
-    DMatrix::from_fn(r, c, |i, j| rows[i][j])
+    hssv::lpv::data::to_dmatrix(&rows)
 }
 
 #[test]

@@ -27,8 +27,8 @@ fn wu96_matches_lpvtools_tutorial() {
         syn.stage1.iterations,
         syn.stage1.status,
         syn.gamma,
-        syn.stage2.as_ref().unwrap().solve_time,
-        syn.stage2.as_ref().unwrap().status,
+        syn.stage2().unwrap().solve_time,
+        syn.stage2().unwrap().status,
     );
     assert_eq!(syn.size.variables, 217);
     assert_eq!(syn.size.psd_cones, 63);
