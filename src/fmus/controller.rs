@@ -8,7 +8,7 @@
 //! another synthesized controller.
 //!
 //! Value references (Real): `time` 0; inputs `p_ref` 1, `q_ref` 2, `r_ref` 3, `p` 4, `q` 5, `r` 6,
-//! `V` 7, `sigma` 8, `V_dot` 9, `sigma_dot` 10; outputs `delta_c_pitch` 20, `delta_c_yaw` 21,
+//! `V` 7, `sigma` 8, `V_dot` 9, `sigma_dot` 10, `alpha` 11, `beta` 12; outputs `delta_c_pitch` 20, `delta_c_yaw` 21,
 //! `delta_f1` … `delta_f4` 22..25.
 //!
 //! Timing (fmi2-cs 1.7): doStep(t, h) advances the controller state over [t, t + h] with the inputs
@@ -42,7 +42,9 @@ const VR_OUT0: u32 = 20;
 const SCHEDULING_INPUTS: [&str; 2] = ["V", "sigma"];
 /// The inputs every output depends on at the same instant (the references and rates through
 /// mixer·DK, V and sigma through the interpolation). V_dot and sigma_dot act only on the state.
-const FEEDTHROUGH: &[&str] = &["p_ref", "q_ref", "r_ref", "p", "q", "r", "V", "sigma"];
+const FEEDTHROUGH: &[&str] = &[
+    "p_ref", "q_ref", "r_ref", "p", "q", "r", "alpha", "beta", "V", "sigma",
+];
 
 /// The controller FMU model: the controller with its state, the inputs and the outputs.
 ///
@@ -55,7 +57,7 @@ pub struct HssvLpvController {
     source: String,
     /// For each scheduling parameter of the data file: 0 = V, 1 = sigma.
     map: [usize; MAX_PARAMS],
-    /// (p_ref, q_ref, r_ref, p, q, r) rad/s.
+    /// (p_ref, q_ref, r_ref, p, q, r) rad/s, (alpha, beta) rad.
     y: [f64; NY],
     /// (V, sigma).
     sched: [f64; 2],
@@ -302,6 +304,26 @@ impl FmuModel for HssvLpvController {
                 "Rate of sigma; used only when the data file has AK_rho_dot, then clamped to the synthesis \
                  rate bound",
             ),
+            input(
+                "alpha",
+                11,
+                |m| m.y[6],
+                |m, v| m.y[6] = v,
+                0.0,
+                "rad",
+                "Measured angle of attack atan2(w, u) at the c.g. (the vehicle's incidence estimate); \
+                 connect to the plant's alpha. Used only when the data file lists it among its inputs",
+            ),
+            input(
+                "beta",
+                12,
+                |m| m.y[7],
+                |m, v| m.y[7] = v,
+                0.0,
+                "rad",
+                "Measured sideslip angle atan2(v, u) at the c.g. (the vehicle's incidence estimate); \
+                 connect to the plant's beta. Used only when the data file lists it among its inputs",
+            ),
             output(
                 "delta_c_pitch",
                 VR_OUT0,
@@ -414,6 +436,7 @@ impl FmuModel for HssvLpvController {
                         .find(|&j| self.map[j] == (k - 7) as usize)
                         .map_or(0.0, |j| jac.drho[j][i]),
                     9 | 10 => 0.0,
+                    11 | 12 => jac.dy[i][k as usize - 5],
                     _ => return Err(format!("value reference {k} is not an input")),
                 };
                 acc += d * dv;

@@ -26,8 +26,21 @@ pub const PHYSICAL_CHANNELS: [&str; 6] = [
 /// cavitator yaw, aileron (rad).
 pub const VIRTUAL_CONTROLS: [&str; 5] = ["delta_e", "delta_c_p", "delta_r", "delta_c_y", "delta_a"];
 
-/// Controller inputs, in the normative order (rad/s).
+/// Controller inputs, in the normative order (rad/s): references and measured body rates.
 pub const CONTROLLER_INPUTS: [&str; 6] = ["p_ref", "q_ref", "r_ref", "p", "q", "r"];
+
+/// The incidence measurements a data file may add after [`CONTROLLER_INPUTS`] (rad): the angle of
+/// attack `alpha = atan2(w, u)` and the sideslip `beta = atan2(v, u)` at the c.g., as the plant
+/// outputs them (the vehicle's incidence estimate; zero at every zero-incidence trim, so the
+/// controller needs no trim offset for them).
+pub const INCIDENCE_INPUTS: [&str; 2] = ["alpha", "beta"];
+
+/// Every measured input the controller FMU offers, in data-file column order:
+/// [`CONTROLLER_INPUTS`] then [`INCIDENCE_INPUTS`]. A data file's `inputs` is either the first six
+/// (a rate-only design, schema 1 as first published) or all eight.
+pub const MEASURED_INPUTS: [&str; 8] = [
+    "p_ref", "q_ref", "r_ref", "p", "q", "r", "alpha", "beta",
+];
 
 /// A dense matrix as row-major nested arrays.
 pub type Matrix = Vec<Vec<f64>>;
@@ -72,13 +85,13 @@ pub struct GridPoint {
     /// One matrix per rate parameter multiplying ρ̇_j; empty for a constant X Lyapunov matrix.
     #[serde(rename = "AK_rho_dot")]
     pub ak_rho_dot: Vec<Matrix>,
-    /// BK (nK × 6).
+    /// BK (nK × number of inputs).
     #[serde(rename = "BK")]
     pub bk: Matrix,
     /// CK (5 × nK).
     #[serde(rename = "CK")]
     pub ck: Matrix,
-    /// DK (5 × 6).
+    /// DK (5 × number of inputs).
     #[serde(rename = "DK")]
     pub dk: Matrix,
 }
@@ -92,7 +105,8 @@ pub struct ControllerData {
     pub scheduling: Scheduling,
     /// Rate bounds |ρ̇_j| per parameter (units of the parameter per second).
     pub rate_bounds: Vec<f64>,
-    /// Controller inputs, [`CONTROLLER_INPUTS`].
+    /// Controller inputs: [`CONTROLLER_INPUTS`], or all of [`MEASURED_INPUTS`] for a design that
+    /// also measures the incidence.
     pub inputs: Vec<String>,
     /// Virtual controls, [`VIRTUAL_CONTROLS`].
     pub virtual_controls: Vec<String>,
@@ -191,7 +205,12 @@ impl ControllerData {
                 Err(format!("{what} must be {want:?}, found {v:?}"))
             }
         };
-        strs(&self.inputs, &CONTROLLER_INPUTS, "inputs")?;
+        let ny = self.inputs.len();
+        if ny == CONTROLLER_INPUTS.len() {
+            strs(&self.inputs, &CONTROLLER_INPUTS, "inputs")?;
+        } else {
+            strs(&self.inputs, &MEASURED_INPUTS, "inputs")?;
+        }
         strs(
             &self.virtual_controls,
             &VIRTUAL_CONTROLS,
@@ -242,9 +261,9 @@ impl ControllerData {
                 return Err(format!("point {k}: u_trim must hold 6 finite values"));
             }
             shape(&p.ak0, nk, nk, "AK0", k)?;
-            shape(&p.bk, nk, 6, "BK", k)?;
+            shape(&p.bk, nk, ny, "BK", k)?;
             shape(&p.ck, 5, nk, "CK", k)?;
-            shape(&p.dk, 5, 6, "DK", k)?;
+            shape(&p.dk, 5, ny, "DK", k)?;
             if !(p.ak_rho_dot.is_empty() || p.ak_rho_dot.len() == np) {
                 return Err(format!(
                     "point {k}: AK_rho_dot must be empty or one matrix per parameter"

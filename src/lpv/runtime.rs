@@ -3,7 +3,8 @@
 //! maps variables onto [`Inputs`] and [`Command`].
 //!
 //! What it evaluates, with ρ the scheduling parameters (data-file order), ρ̇ their rates and
-//! y = (p_ref, q_ref, r_ref, p, q, r):
+//! y = (p_ref, q_ref, r_ref, p, q, r, alpha, beta) (a rate-only data file has no alpha and beta
+//! columns; they are zero columns of BK and DK here, so the measurements do not act):
 //!
 //! ```text
 //! ẋ_K = (AK0(ρ) + Σ_j ρ̇_j AK_j(ρ)) x_K + BK(ρ) y          (continuous time, original signals)
@@ -48,8 +49,8 @@ use std::sync::Arc;
 
 /// Most scheduling parameters the runtime handles (fixed-size arrays keep the step allocation-light).
 pub const MAX_PARAMS: usize = 4;
-/// Controller inputs y (p_ref, q_ref, r_ref, p, q, r).
-pub const NY: usize = 6;
+/// Controller inputs y (p_ref, q_ref, r_ref, p, q, r, alpha, beta): [`super::data::MEASURED_INPUTS`].
+pub const NY: usize = super::data::MEASURED_INPUTS.len();
 /// Physical channels.
 pub const NU: usize = 6;
 /// Virtual controls.
@@ -147,7 +148,11 @@ impl Tables {
             for m in &p.ak_rho_dot {
                 dyn_tab.extend(m.iter().flatten());
             }
-            dyn_tab.extend(p.bk.iter().flatten());
+            // BK and DK padded with zero columns for the inputs the data file does not use.
+            let ny_data = data.inputs.len();
+            for row in &p.bk {
+                dyn_tab.extend((0..NY).map(|k| if k < ny_data { row[k] } else { 0.0 }));
+            }
             for row in mix {
                 for k in 0..nk {
                     out_tab.push((0..NV).map(|v| row[v] * p.ck[v][k]).sum());
@@ -155,7 +160,11 @@ impl Tables {
             }
             for row in mix {
                 for k in 0..NY {
-                    out_tab.push((0..NV).map(|v| row[v] * p.dk[v][k]).sum());
+                    out_tab.push(if k < ny_data {
+                        (0..NV).map(|v| row[v] * p.dk[v][k]).sum()
+                    } else {
+                        0.0
+                    });
                 }
             }
             let scale = v_index.map_or(1.0, |j| p.rho[j] * p.rho[j]);

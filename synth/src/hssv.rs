@@ -15,7 +15,7 @@ use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
 use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
 use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
 use hssv::lpv::data::{
-    CONTROLLER_INPUTS, ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
+    CONTROLLER_INPUTS, ControllerData, INCIDENCE_INPUTS, MEASURED_INPUTS, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
     VIRTUAL_CONTROLS, from_dmatrix, to_dmatrix,
 };
 use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
@@ -85,14 +85,14 @@ pub struct WeightsConfig {
     /// Input-multiplicative uncertainty weight \[1\].
     pub w_delta: f64,
     /// Allowed virtual control size \[rad\].
-    pub u_max: f64,
+    pub u_max: PerChannel,
     /// W_p high-frequency gain is 1/M \[1\].
     #[serde(rename = "wp_M")]
-    pub wp_m: f64,
+    pub wp_m: PerAxis,
     /// W_p low-frequency pole fraction \[1\].
     pub wp_eps: f64,
-    /// W_p bandwidth \[rad/s\].
-    pub wp_omega_b: f64,
+    /// W_p bandwidth \[rad/s\]: one value for all three axes, or one per axis (p, q, r).
+    pub wp_omega_b: PerAxis,
     /// Diagonal scaling of the uncertainty channel per virtual control \[rad\]: `w_Delta` is
     /// counted in units of `delta_scale` of deflection and `z_Delta = a / delta_scale` (default 1).
     /// A diagonal scaling commutes with the diagonal (per-actuator) uncertainty it models, so the
@@ -101,6 +101,138 @@ pub struct WeightsConfig {
     pub delta_scale: Option<[f64; 5]>,
     /// Actuator time constant \[s\] (default: the plant's `tau_act`).
     pub tau_act: Option<f64>,
+    /// Tracking error per axis (p, q, r) that counts as one unit in `e_p` \[rad/s\] (default
+    /// `r_max`, i.e. `e_p = W_p (r_hat - R^-1 omega)`). Setting it apart from `r_max` weights a
+    /// cross-axis rate like an error of the commanded axis: a roll rate of `e_scale[0]` costs as
+    /// much as a pitch-rate error of `e_scale[1]`, whichever axis is commanded.
+    #[serde(default)]
+    pub e_scale: Option<[f64; 3]>,
+    /// Bandwidths of a first-order ideal model `T_id = w_i / (s + w_i)` per axis (p, q, r)
+    /// \[rad/s\]: `e_p = W_p E^-1 (T_id R r_hat - omega)` (model following, lpv-synthesis 4.1
+    /// variant); 3 more states. Absent: `e_p = W_p E^-1 (R r_hat - omega)`.
+    #[serde(default)]
+    pub ideal_model_omega: Option<[f64; 3]>,
+    /// Loop delay lumped into the actuator lag \[s\]: the design's actuator time constant is
+    /// `tau_act + delay` (a first-order approximation of `exp(-s delay)`, accurate well below
+    /// `1/delay`). Default 0.
+    #[serde(default)]
+    pub delay: f64,
+    /// Actuator-rate penalty per virtual control \[rad/s\]: errors `e_rate = (u - a) / (tau
+    /// rate_max)` (the commanded actuator rate over the rate that counts as one unit; lpv-synthesis
+    /// 4.1, no new states). It makes loop bandwidth cost: the weight rises with frequency up to
+    /// `1/tau`, so the design keeps its crossover where the sampled loop (one step of delay at
+    /// 1 ms) can carry it. Absent: no rate penalty.
+    #[serde(default)]
+    pub rate_max: Option<[f64; 5]>,
+    /// Loop delay per virtual control modelled by a first-order Pade approximation
+    /// `(1 - s T/2) / (1 + s T/2)` in front of its actuator \[s\] (one state per non-zero entry;
+    /// such a channel does not also get the lumped `delay`). Absent: none.
+    #[serde(default)]
+    pub pade_delay: Option<[f64; 5]>,
+    /// Roll authority that the aileron weights refer to \[rad/s^2 per rad\] (absent: none). The
+    /// roll acceleration per radian of aileron varies fourfold over the envelope (V^2 and the fins'
+    /// immersion); with this set, the aileron's `delta_scale`, `u_max` and `rate_max` are read as
+    /// deflections at this authority, i.e. multiplied at each point by `L_ref / |dp_dot/d delta_a|`,
+    /// so the roll channel asks the same of the loop everywhere.
+    #[serde(default)]
+    pub aileron_authority: Option<f64>,
+    /// Frequency-shaped input uncertainty (absent: static `w_delta`): per virtual control with
+    /// `hf[i] > w_delta`, `W_Delta = hf (s + w_0) / (s + w_0 hf / w_delta)`, i.e. `w_delta` below
+    /// `w_0` rising to `hf` above `w_0 hf / w_delta` (one state per such channel). It covers what
+    /// the design model leaves out at high frequency: the sampled loop's hold and one-step delay
+    /// (`|exp(-j w T) - 1| ~ w T`, 2 ms in all, reaches 1 at 500 rad/s) and the cavity memory, so
+    /// the design keeps its crossover where they are small.
+    #[serde(default)]
+    pub w_delta_shape: Option<DeltaShape>,
+    /// Frequency-shaped gyro noise (absent: static `sigma_n`): `n = W_n(s) n_hat` per gyro with
+    /// `W_n = (sigma_hf s + sigma_n w_n) / (s + w_n)`, i.e. `sigma_n` below the corner `w_n` and
+    /// `sigma_hf` above it (one state per gyro). A small `sigma_n` keeps the low-frequency tracking
+    /// asked of `W_p` clear of the noise floor; a larger `sigma_hf` makes loop gain cost where the
+    /// 1 ms sampled loop cannot carry it (the roll loop first: its authority is the largest).
+    #[serde(default)]
+    pub gyro_noise_shape: Option<NoiseShape>,
+    /// The cavity-memory coupling in the design model (default false: the frozen-memory
+    /// linearization alone, interfaces.md 4). When true, the rigid-body model is the frozen one
+    /// plus the difference to the quasi-steady (tube) cavity
+    /// ([`sixdof::LinearCavity::QuasiSteady`]), reached through a first-order lag of the cavity's
+    /// age at the fins, `L/V` (the memory model's delay, hssv-model 2.6): `x_p' = A_f x_p + U z`,
+    /// `z' = (W' x_p - z) / (L/V)` with `A_qs - A_f = U W'` (rank 1 on the HSSV: the fins'
+    /// immersion asymmetry under sideslip and yaw rate rolls the vehicle).
+    #[serde(default)]
+    pub memory_coupling: bool,
+    /// Incidence measured and held (absent: the rate-only design of lpv-synthesis 4.1).
+    #[serde(default)]
+    pub incidence: Option<IncidenceWeights>,
+}
+
+/// A weight given once for the three axes (p, q, r) or per axis.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerAxis {
+    /// The same value on every axis.
+    All(f64),
+    /// One value per axis (p, q, r).
+    Each([f64; 3]),
+}
+
+impl PerAxis {
+    /// The value on axis `i` (0 p, 1 q, 2 r).
+    pub fn axis(&self, i: usize) -> f64 {
+        match self {
+            PerAxis::All(v) => *v,
+            PerAxis::Each(v) => v[i],
+        }
+    }
+}
+
+/// A weight given once for the five virtual controls or per control (delta_e, delta_c_p,
+/// delta_r, delta_c_y, delta_a).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PerChannel {
+    /// The same value on every channel.
+    All(f64),
+    /// One value per virtual control.
+    Each([f64; 5]),
+}
+
+impl PerChannel {
+    /// The value on virtual control `i`.
+    pub fn channel(&self, i: usize) -> f64 {
+        match self {
+            PerChannel::All(v) => *v,
+            PerChannel::Each(v) => v[i],
+        }
+    }
+}
+
+/// `[weights.w_delta_shape]`: see [`WeightsConfig::w_delta_shape`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DeltaShape {
+    /// High-frequency uncertainty per virtual control \[1\] (a channel with `hf <= w_delta`
+    /// keeps the static weight).
+    pub hf: [f64; 5],
+    /// Where the weight starts to rise \[rad/s\].
+    pub omega_zero: f64,
+}
+
+/// `[weights.gyro_noise_shape]`: see [`WeightsConfig::gyro_noise_shape`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NoiseShape {
+    /// High-frequency noise per gyro (p, q, r) \[rad/s\].
+    pub sigma_hf: PerAxis,
+    /// Corner frequency \[rad/s\].
+    pub omega: f64,
+}
+
+/// `[weights.incidence]`: the angle of attack and sideslip as measurements and as errors.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct IncidenceWeights {
+    /// Noise of the incidence estimate \[rad\]: `y_alpha = alpha + sigma_n n_hat`.
+    pub sigma_n: f64,
+    /// Incidence that counts as one unit of error, (alpha, beta) \[rad\]: `e_inc = (alpha, beta) /
+    /// max`.
+    pub max: [f64; 2],
 }
 
 /// `[analysis]`.
@@ -323,70 +455,229 @@ pub fn rate_loop(lin: &Linearization) -> Result<(DMatrix<f64>, DMatrix<f64>), St
     Ok((ap, bphys * mixer()))
 }
 
-/// The generalized plant of lpv-synthesis 4.1 from the rate-loop model.
+/// Rate-loop outputs `(alpha, beta)` of a linearization: their rows of C on [`RATE_STATES`]
+/// (2 x 5; at the zero-incidence trim `d alpha / d w = 1/V`, `d beta / d v = 1/V`).
+pub fn incidence_rows(lin: &Linearization) -> Result<DMatrix<f64>, String> {
+    let si: Vec<usize> = RATE_STATES
+        .iter()
+        .map(|s| lin.state_index(s).ok_or(format!("no state {s}")))
+        .collect::<Result<_, _>>()?;
+    let oi: Vec<usize> = INCIDENCE_INPUTS
+        .iter()
+        .map(|s| lin.output_index(s).ok_or(format!("no output {s}")))
+        .collect::<Result<_, _>>()?;
+    let c = lin.c_matrix();
+    Ok(DMatrix::from_fn(2, 5, |i, j| c[(oi[i], si[j])]))
+}
+
+/// The generalized plant of lpv-synthesis 4.1 from the rate-loop model `(ap, bv)` and the
+/// incidence rows `c_inc` (used only with `w.incidence`).
+///
+/// States: rate loop `(w, q, v, r, p)`, actuators (5, time constant `tau + w.delay`), the ideal
+/// model (3, with `w.ideal_model_omega`), W_p (3), Pade delays (one per channel of
+/// `w.pade_delay`). Exogenous inputs: `r_hat` (3), gyro noise (3),
+/// incidence noise (2, with `w.incidence`), `w_Delta` (5). Errors: `e_p` (3), `e_u` (5), `z_Delta`
+/// (5), `e_inc` (2, with `w.incidence`), `e_rate` (5, with `w.rate_max`). Measurements: `r` (3), gyros (3), incidence (2, with
+/// `w.incidence`), in the order of [`MEASURED_INPUTS`].
 pub fn generalized_plant(
     ap: &DMatrix<f64>,
     bv: &DMatrix<f64>,
+    c_inc: &DMatrix<f64>,
+    coupling: Option<&MemoryCoupling>,
     w: &WeightsConfig,
     tau: f64,
 ) -> GenPlant {
-    let (n, nd, nu, ne, ny) = (13, 11, 5, 13, 6);
+    let tid = w.ideal_model_omega;
+    let inc = w.incidence.as_ref();
+    let n_inc = if inc.is_some() { 2 } else { 0 };
+    // State offsets.
+    let (xa, xt) = (5, 10);
+    let xw = if tid.is_some() { 13 } else { 10 };
+    let pade = w.pade_delay.unwrap_or([0.0; 5]);
+    // Pade states after W_p, one per delayed channel: (channel, state index).
+    let pade_states: Vec<(usize, usize)> = (0..5)
+        .filter(|&i| pade[i] > 0.0)
+        .enumerate()
+        .map(|(k, i)| (i, xw + 3 + k))
+        .collect();
+    // Memory-coupling lag states after the Pade states.
+    let xc = xw + 3 + pade_states.len();
+    let n_c = coupling.map_or(0, |c| c.u.ncols());
+    // Noise-shaping states after the coupling states.
+    let xn = xc + n_c;
+    let n_ns = if w.gyro_noise_shape.is_some() { 3 } else { 0 };
+    // Uncertainty-shaping states last: (channel, state index).
+    let delta_states: Vec<(usize, usize)> = match &w.w_delta_shape {
+        None => Vec::new(),
+        Some(sh) => (0..5)
+            .filter(|&i| sh.hf[i] > w.w_delta)
+            .enumerate()
+            .map(|(k, i)| (i, xn + n_ns + k))
+            .collect(),
+    };
+    let n = xn + n_ns + delta_states.len();
+    // Input, error and measurement offsets.
+    let (d_r, d_n, d_ni) = (0, 3, 6);
+    let d_w = 6 + n_inc;
+    let nd = d_w + 5;
+    let nu = 5;
+    let n_rate = if w.rate_max.is_some() { 5 } else { 0 };
+    let (e_p, e_u, e_z, e_i) = (0, 3, 8, 13);
+    let e_r = 13 + n_inc;
+    let ne = 13 + n_inc + n_rate;
+    let ny = 6 + n_inc;
+    let tau_d = tau + w.delay;
+    // Aileron weights referred to the roll authority (see `aileron_authority`).
+    let k_ail = w
+        .aileron_authority
+        .map_or(1.0, |l| l / bv[(4, 4)].abs().max(f64::MIN_POSITIVE));
+    let ch_scale = |i: usize| if i == 4 { k_ail } else { 1.0 };
     let rm = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&w.r_max));
-    let rmi = rm.clone().try_inverse().expect("r_max > 0");
+    let es = w.e_scale.unwrap_or(w.r_max);
+    let emi = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+        3,
+        es.iter().map(|e| 1.0 / e),
+    ));
     // omega = (p, q, r) = x_p[4], x_p[1], x_p[3].
     let mut s = DMatrix::zeros(3, n);
     s[(0, 4)] = 1.0;
     s[(1, 1)] = 1.0;
     s[(2, 3)] = 1.0;
-    let (eb, m) = (w.wp_eps * w.wp_omega_b, w.wp_m);
-    let kw = w.wp_omega_b * (1.0 - w.wp_eps / m);
+    // The error before W_p: eps = E^-1 (x_T - omega) with the ideal model, else
+    // E^-1 (R r_hat - omega); as (state row, r_hat row).
+    let mut eps_x = -(&emi * &s);
+    let mut eps_r = DMatrix::zeros(3, nd);
+    match tid {
+        Some(_) => {
+            for i in 0..3 {
+                eps_x[(i, xt + i)] += emi[(i, i)];
+            }
+        }
+        None => eps_r.view_mut((0, d_r), (3, 3)).copy_from(&(&emi * &rm)),
+    }
+    let m = |i: usize| w.wp_m.axis(i);
+    let eb = |i: usize| w.wp_eps * w.wp_omega_b.axis(i);
+    let kw = |i: usize| w.wp_omega_b.axis(i) * (1.0 - w.wp_eps / m(i));
     let mut a = DMatrix::zeros(n, n);
-    a.view_mut((0, 0), (5, 5)).copy_from(ap);
-    a.view_mut((0, 5), (5, 5)).copy_from(bv);
-    for i in 0..5 {
-        a[(5 + i, 5 + i)] = -1.0 / tau;
-    }
-    let ws = -(&rmi * &s);
-    for i in 0..3 {
-        a[(10 + i, 10 + i)] = -eb;
-    }
-    let mut rows = a.view_mut((10, 0), (3, n));
-    rows += &ws;
     let mut b1 = DMatrix::zeros(n, nd);
-    // w_Delta in units of delta_scale (rad of deflection per channel), z_Delta = a / delta_scale.
-    let ds = w.delta_scale.unwrap_or([1.0; 5]);
-    let dsm = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&ds));
-    b1.view_mut((0, 6), (5, 5))
-        .copy_from(&(bv * &dsm * w.w_delta));
-    for i in 0..3 {
-        b1[(10 + i, i)] = 1.0;
-    }
     let mut b2 = DMatrix::zeros(n, nu);
+    a.view_mut((0, 0), (5, 5)).copy_from(ap);
+    a.view_mut((0, xa), (5, 5)).copy_from(bv);
+    // Actuator input per channel: u_i, or the Pade output 2 x_d - u_i.
+    let tau_ch = |i: usize| if pade[i] > 0.0 { tau } else { tau_d };
     for i in 0..5 {
-        b2[(5 + i, i)] = 1.0 / tau;
+        a[(xa + i, xa + i)] = -1.0 / tau_ch(i);
+        b2[(xa + i, i)] = 1.0 / tau_ch(i);
+    }
+    for &(i, xd) in &pade_states {
+        let t = pade[i];
+        a[(xd, xd)] = -2.0 / t;
+        b2[(xd, i)] = 2.0 / t;
+        a[(xa + i, xd)] = 2.0 / tau;
+        b2[(xa + i, i)] = -1.0 / tau;
+    }
+    if let Some(c) = coupling {
+        a.view_mut((0, xc), (5, n_c)).copy_from(&c.u);
+        for k in 0..n_c {
+            a[(xc + k, xc + k)] = -1.0 / c.lag;
+            for j in 0..5 {
+                a[(xc + k, j)] = c.w[(k, j)] / c.lag;
+            }
+        }
+    }
+    if let Some(om) = tid {
+        for i in 0..3 {
+            a[(xt + i, xt + i)] = -om[i];
+            b1[(xt + i, d_r + i)] = om[i] * w.r_max[i];
+        }
+    }
+    for i in 0..3 {
+        a[(xw + i, xw + i)] = -eb(i);
+    }
+    {
+        let mut rows = a.view_mut((xw, 0), (3, n));
+        rows += &eps_x;
+        let mut rows = b1.view_mut((xw, 0), (3, nd));
+        rows += &eps_r;
+    }
+    // w_Delta in units of delta_scale (rad of deflection per channel), z_Delta = a / delta_scale.
+    let ds: [f64; 5] = {
+        let d = w.delta_scale.unwrap_or([1.0; 5]);
+        std::array::from_fn(|i| d[i] * ch_scale(i))
+    };
+    let dsm = DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&ds));
+    b1.view_mut((0, d_w), (5, 5))
+        .copy_from(&(bv * &dsm * w.w_delta));
+    if let Some(sh) = &w.w_delta_shape {
+        // W = K (s + w0) / (s + wp): x' = -wp x + w_Delta, out = K (w0 - wp) x + K w_Delta.
+        for &(i, xs) in &delta_states {
+            let k = sh.hf[i];
+            let (w0, wp) = (sh.omega_zero, sh.omega_zero * sh.hf[i] / w.w_delta);
+            let col = bv.column(i) * ds[i];
+            for r in 0..5 {
+                b1[(r, d_w + i)] = col[r] * k;
+                a[(r, xs)] = col[r] * k * (w0 - wp);
+            }
+            a[(xs, xs)] = -wp;
+            b1[(xs, d_w + i)] = 1.0;
+        }
     }
     let mut c1 = DMatrix::zeros(ne, n);
-    c1.view_mut((0, 0), (3, n)).copy_from(&(&ws / m));
-    for i in 0..3 {
-        c1[(i, 10 + i)] = kw;
-    }
-    for i in 0..5 {
-        c1[(8 + i, 5 + i)] = 1.0 / ds[i];
-    }
     let mut d11 = DMatrix::zeros(ne, nd);
     for i in 0..3 {
-        d11[(i, i)] = 1.0 / m;
+        c1.row_mut(e_p + i).copy_from(&(eps_x.row(i) / m(i)));
+        d11.row_mut(e_p + i).copy_from(&(eps_r.row(i) / m(i)));
+    }
+    for i in 0..3 {
+        c1[(e_p + i, xw + i)] = kw(i);
+    }
+    for i in 0..5 {
+        c1[(e_z + i, xa + i)] = 1.0 / ds[i];
     }
     let mut d12 = DMatrix::zeros(ne, nu);
     for i in 0..5 {
-        d12[(3 + i, i)] = 1.0 / w.u_max;
+        d12[(e_u + i, i)] = 1.0 / (w.u_max.channel(i) * ch_scale(i));
+    }
+    if let Some(rm) = w.rate_max {
+        for i in 0..5 {
+            let k = 1.0 / (tau_ch(i) * rm[i] * ch_scale(i));
+            d12[(e_r + i, i)] = k;
+            c1[(e_r + i, xa + i)] = -k;
+        }
+        for &(i, xd) in &pade_states {
+            let k = 1.0 / (tau * rm[i] * ch_scale(i));
+            d12[(e_r + i, i)] = -k;
+            c1[(e_r + i, xd)] = 2.0 * k;
+        }
     }
     let mut c2 = DMatrix::zeros(ny, n);
     c2.view_mut((3, 0), (3, n)).copy_from(&s);
     let mut d21 = DMatrix::zeros(ny, nd);
-    d21.view_mut((0, 0), (3, 3)).copy_from(&rm);
-    for i in 0..3 {
-        d21[(3 + i, 3 + i)] = w.sigma_n;
+    d21.view_mut((0, d_r), (3, 3)).copy_from(&rm);
+    match &w.gyro_noise_shape {
+        None => {
+            for i in 0..3 {
+                d21[(3 + i, d_n + i)] = w.sigma_n;
+            }
+        }
+        Some(ns) => {
+            for i in 0..3 {
+                let hf = ns.sigma_hf.axis(i);
+                a[(xn + i, xn + i)] = -ns.omega;
+                b1[(xn + i, d_n + i)] = 1.0;
+                c2[(3 + i, xn + i)] = (w.sigma_n - hf) * ns.omega;
+                d21[(3 + i, d_n + i)] = hf;
+            }
+        }
+    }
+    if let Some(iw) = inc {
+        for i in 0..2 {
+            for j in 0..5 {
+                c1[(e_i + i, j)] = c_inc[(i, j)] / iw.max[i];
+                c2[(6 + i, j)] = c_inc[(i, j)];
+            }
+            d21[(6 + i, d_ni + i)] = iw.sigma_n;
+        }
     }
     GenPlant::from_parts(
         a,
@@ -399,6 +690,55 @@ pub fn generalized_plant(
         &d21,
         &DMatrix::zeros(ny, nu),
     )
+}
+
+/// The controller inputs a design with these weights measures ([`MEASURED_INPUTS`] with
+/// incidence, else [`CONTROLLER_INPUTS`]).
+pub fn controller_inputs(w: &WeightsConfig) -> Vec<String> {
+    let names: &[&str] = if w.incidence.is_some() {
+        &MEASURED_INPUTS
+    } else {
+        &CONTROLLER_INPUTS
+    };
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// The cavity-memory coupling of the design model ([`WeightsConfig::memory_coupling`]):
+/// `A_qs - A_f = u w` on the rate-loop states, reached through a first-order lag `lag = L/V`.
+#[derive(Debug, Clone)]
+pub struct MemoryCoupling {
+    /// 5 x k: where the coupling acts (singular vectors times singular values).
+    pub u: DMatrix<f64>,
+    /// k x 5: what drives it.
+    pub w: DMatrix<f64>,
+    /// The lag \[s\].
+    pub lag: f64,
+}
+
+impl MemoryCoupling {
+    /// The low-rank factorization of `a_qs - a_f` (singular values above 1e-9 of the largest
+    /// entry of `a_f` kept) with the lag `lag`; `None` when the difference vanishes.
+    pub fn new(a_f: &DMatrix<f64>, a_qs: &DMatrix<f64>, lag: f64) -> Option<MemoryCoupling> {
+        let d = a_qs - a_f;
+        let svd = d.clone().svd(true, true);
+        let (u, vt) = (svd.u?, svd.v_t?);
+        let tol = 1e-9 * a_f.amax().max(1.0);
+        let keep: Vec<usize> = (0..svd.singular_values.len())
+            .filter(|&k| svd.singular_values[k] > tol)
+            .collect();
+        if keep.is_empty() {
+            return None;
+        }
+        let uu = DMatrix::from_fn(5, keep.len(), |i, k| {
+            u[(i, keep[k])] * svd.singular_values[keep[k]]
+        });
+        let ww = DMatrix::from_fn(keep.len(), 5, |k, j| vt[(keep[k], j)]);
+        Some(MemoryCoupling {
+            u: uu,
+            w: ww,
+            lag,
+        })
+    }
 }
 
 /// One linearized scheduling point.
@@ -435,10 +775,19 @@ pub fn plant_point(
         ));
     }
     let (ap, bv) = rate_loop(&lin)?;
+    let c_inc = incidence_rows(&lin)?;
     let tau = w.tau_act.unwrap_or(params.tau_act);
+    let coupling = if w.memory_coupling {
+        let qs = sixdof::linearize_with_cavity(params, v, sigma, sixdof::LinearCavity::QuasiSteady)
+            .map_err(|e| e.to_string())?;
+        let (aq, _) = rate_loop(&qs)?;
+        MemoryCoupling::new(&ap, &aq, params.length / v)
+    } else {
+        None
+    };
     Ok(PlantPoint {
         rho: vec![v, sigma],
-        gp: generalized_plant(&ap, &bv, w, tau),
+        gp: generalized_plant(&ap, &bv, &c_inc, coupling.as_ref(), w, tau),
         cavity_radius_transom: out.cavity_radius_transom,
         fin_immersion: tr.fin_immersion,
         lin,
@@ -904,7 +1253,7 @@ pub fn design(
             interpolation: "multilinear".into(),
         },
         rate_bounds: cfg.scheduling.rate_bounds.clone(),
-        inputs: CONTROLLER_INPUTS.iter().map(|s| s.to_string()).collect(),
+        inputs: controller_inputs(&cfg.weights),
         virtual_controls: VIRTUAL_CONTROLS.iter().map(|s| s.to_string()).collect(),
         physical_channels: PHYSICAL_CHANNELS.iter().map(|s| s.to_string()).collect(),
         points,

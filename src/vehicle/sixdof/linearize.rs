@@ -175,15 +175,35 @@ pub fn perturbation_scale(speed: f64, inputs: &PlantInputs) -> ([f64; 12], [f64;
     (xs, us)
 }
 
-/// Derivatives and outputs with the memory frozen: `(x_dot[12], y[27])`.
+/// The cavity a linearization sees.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinearCavity {
+    /// The memory frozen: offset `d = 0` at every station (interfaces.md 4, the normative
+    /// linearization).
+    Frozen,
+    /// Quasi-steady: the cavity is the straight tube along the cavitator's present velocity
+    /// ([`CavityMode::Tube`]), the cavity the memory model settles to under a slow motion. Its
+    /// first-order effect is the immersion asymmetry of the fins under sideslip and yaw rate: with
+    /// the elevator trimmed, a lateral cavity offset rolls the vehicle (`dp_dot/dv`,
+    /// `dp_dot/dr`, several hundred 1/(m s) and 1/s at sigma = 0.02). The frozen model has none of
+    /// it; the memory model has it with the cavity's age `L/V` as a delay.
+    QuasiSteady,
+}
+
+/// Derivatives and outputs for the given cavity: `(x_dot[12], y[27])`.
 fn frozen_eval(
     v: &Vehicle,
     x: &[f64; 12],
     u: &[f64; 8],
+    cavity: LinearCavity,
 ) -> Result<([f64; 12], [f64; 27]), PlantError> {
     let inp = PlantInputs::from_array(u);
     let q = transom_query(v, 0.0, x, 0.0, inp.sigma);
-    let section = cavity::section(v.params(), CavityMode::Frozen, &q)?;
+    let mode = match cavity {
+        LinearCavity::Frozen => CavityMode::Frozen,
+        LinearCavity::QuasiSteady => CavityMode::Tube,
+    };
+    let section = cavity::section(v.params(), mode, &q)?;
     let defl = inp.deflections();
     let e = rigid_rhs(v, x, &defl, inp.thrust, inp.sigma, &section)?;
     let named = PlantOutputs::from_evaluation(x, &defl, &e).named();
@@ -199,6 +219,7 @@ fn frozen_eval(
 }
 
 /// Central difference of `(x_dot, y)` along one direction, optionally with one Richardson step.
+#[allow(clippy::too_many_arguments)] // the evaluation point, the direction and the method, each named
 fn column(
     v: &Vehicle,
     x: &[f64; 12],
@@ -207,6 +228,7 @@ fn column(
     dir_input: Option<usize>,
     h: f64,
     richardson: bool,
+    cavity: LinearCavity,
 ) -> Result<([f64; 12], [f64; 27]), PlantError> {
     let diff = |h: f64| -> Result<([f64; 12], [f64; 27]), PlantError> {
         let (mut xp, mut xm, mut up, mut um) = (*x, *x, *u, *u);
@@ -218,8 +240,8 @@ fn column(
             up[j] += h;
             um[j] -= h;
         }
-        let (fp, yp) = frozen_eval(v, &xp, &up)?;
-        let (fm, ym) = frozen_eval(v, &xm, &um)?;
+        let (fp, yp) = frozen_eval(v, &xp, &up, cavity)?;
+        let (fm, ym) = frozen_eval(v, &xm, &um, cavity)?;
         let mut f = [0.0; 12];
         let mut y = [0.0; 27];
         for i in 0..12 {
@@ -257,6 +279,28 @@ pub fn linearize_with_step(
     rel_step: f64,
     richardson: bool,
 ) -> Result<Linearization, PlantError> {
+    linearize_general(params, speed, sigma, rel_step, richardson, LinearCavity::Frozen)
+}
+
+/// The linearization at the zero-incidence level trim with the given cavity (the trim itself is
+/// always the frozen-memory trim of interfaces.md 4; at zero incidence both cavities coincide).
+pub fn linearize_with_cavity(
+    params: &PlantParams,
+    speed: f64,
+    sigma: f64,
+    cavity: LinearCavity,
+) -> Result<Linearization, PlantError> {
+    linearize_general(params, speed, sigma, FD_STEP, true, cavity)
+}
+
+fn linearize_general(
+    params: &PlantParams,
+    speed: f64,
+    sigma: f64,
+    rel_step: f64,
+    richardson: bool,
+    cavity: LinearCavity,
+) -> Result<Linearization, PlantError> {
     let tr = trim(params, speed, sigma)?;
     let v = Vehicle::new(params.clone())?;
     let x = tr.state;
@@ -267,7 +311,7 @@ pub fn linearize_with_step(
     let mut b = vec![vec![0.0; 8]; 12];
     let mut d = vec![vec![0.0; 8]; 27];
     let col =
-        |ds: Option<usize>, di: Option<usize>, h: f64| column(&v, &x, &u, ds, di, h, richardson);
+        |ds: Option<usize>, di: Option<usize>, h: f64| column(&v, &x, &u, ds, di, h, richardson, cavity);
     for j in 0..12 {
         let (f, y) = col(Some(j), None, rel_step * xs[j])?;
         for i in 0..12 {

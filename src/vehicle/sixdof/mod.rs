@@ -24,7 +24,7 @@ pub mod trim;
 #[cfg(test)]
 mod tests;
 
-pub use linearize::{Linearization, linearize, linearize_grid};
+pub use linearize::{LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity};
 pub use params::{CavitatorModel, CavityVariant, Derived, PlantParams};
 pub use plant::{Plant, PlantInputs, PlantOutputs, Vehicle};
 pub use trim::{Trim, trim};
