@@ -115,6 +115,7 @@ pub fn data_on(vb: &[f64], sb: &[f64], nk: usize, stiff: bool) -> ControllerData
         limits: vec![0.35; 6],
         gamma: 1.5,
         plant_digest: "test".into(),
+        envelope: None,
         content_sha256: String::new(),
     }
 }

@@ -66,6 +66,9 @@ pub struct HssvLpvController {
     /// The commands at the current point (rad).
     out: [f64; NU],
     time: f64,
+    /// Whether the "outside the flyable envelope" warning has been logged (once per instance).
+    #[serde(default)]
+    envelope_warned: bool,
 }
 
 /// Reads, checks and loads `resources/controller.json`. Every error names the file and what is
@@ -119,6 +122,7 @@ impl HssvLpvController {
             sched_dot: [0.0; 2],
             out: [0.0; NU],
             time: 0.0,
+            envelope_warned: false,
         };
         m.refresh();
         Ok(m)
@@ -151,6 +155,34 @@ impl HssvLpvController {
     /// The commands at the current point, [`PHYSICAL_CHANNELS`] order (rad).
     pub fn outputs(&self) -> [f64; NU] {
         self.out
+    }
+
+    /// Logs once when (V, sigma) leaves the flyable envelope recorded in the data file.
+    fn check_envelope(&mut self, t: f64, log: &mut dyn Log) {
+        if self.envelope_warned {
+            return;
+        }
+        let Some(env) = &self.ctrl.tables().data().envelope else {
+            return;
+        };
+        let [v, sigma] = self.sched;
+        if !env.contains(v, sigma) {
+            self.envelope_warned = true;
+            let bound = env
+                .sigma_min_at(v)
+                .map_or("no flyable sigma at this speed".to_string(), |s| {
+                    format!("flyable for sigma in [{s:.5}, {}]", env.sigma_max)
+                });
+            log.log(
+                LogCategory::Warning,
+                &format!(
+                    "at t = {t} s the controller is scheduled outside the flyable envelope of its data \
+                     file: V = {v} m/s, sigma = {sigma} ({bound}; trim deflections above {} of \
+                     delta_max); tracking is not specified there (logged once)",
+                    env.trim_authority_fraction
+                ),
+            );
+        }
     }
 
     fn refresh(&mut self) {
@@ -380,6 +412,8 @@ impl FmuModel for HssvLpvController {
         }
         self.ctrl.reset();
         self.time = start_time;
+        self.envelope_warned = false;
+        self.check_envelope(start_time, log);
         let cmd = self.ctrl.command(&self.inputs());
         for (i, name) in PHYSICAL_CHANNELS.iter().enumerate() {
             if cmd.saturated[i] {
@@ -397,6 +431,7 @@ impl FmuModel for HssvLpvController {
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError> {
+        self.check_envelope(t, log);
         let inp = self.inputs();
         self.ctrl
             .step(&inp, h, &mut |m| log.log(LogCategory::Warning, m))

@@ -122,6 +122,11 @@ pub struct ControllerData {
     pub gamma: f64,
     /// SHA-256 of the plant parameter set, the model version and the grid.
     pub plant_digest: String,
+    /// The flyable envelope the design was made for (trim authority, see
+    /// [`crate::vehicle::sixdof::envelope`]); absent in files written before it was recorded. The
+    /// controller FMU warns once when it is scheduled outside it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<crate::vehicle::sixdof::Envelope>,
     /// SHA-256 of the file with these 64 hex digits replaced by zeros.
     pub content_sha256: String,
 }

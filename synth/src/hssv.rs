@@ -1261,6 +1261,7 @@ pub fn design(
         limits: vec![params.delta_max; 6],
         gamma: syn.gamma,
         plant_digest: digest.clone(),
+        envelope: Some(flyable_envelope(params, vb, sb)?),
         content_sha256: String::new(),
     };
     data.validate()?;
@@ -1296,6 +1297,33 @@ pub fn design(
         total_time: t0.elapsed().as_secs_f64(),
     };
     Ok((data, report))
+}
+
+/// The flyable envelope over the design box (trim authority at most
+/// [`sixdof::TRIM_AUTHORITY_FRACTION`], `hssv::vehicle::sixdof::envelope`), tabulated every 5 m/s
+/// and at every V breakpoint; for a single-point design, at that point.
+pub fn flyable_envelope(
+    params: &PlantParams,
+    vb: &[f64],
+    sb: &[f64],
+) -> Result<sixdof::Envelope, String> {
+    let (v0, v1) = (vb[0], vb[vb.len() - 1]);
+    let mut speeds: Vec<f64> = vb.to_vec();
+    let mut v = (v0 / 5.0).ceil() * 5.0;
+    while v < v1 {
+        speeds.push(v);
+        v += 5.0;
+    }
+    speeds.sort_by(f64::total_cmp);
+    speeds.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+    sixdof::Envelope::compute(
+        params,
+        &speeds,
+        sb[0],
+        sb[sb.len() - 1],
+        sixdof::TRIM_AUTHORITY_FRACTION,
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// The single-point baseline on the LPV design's dense grid (issue 4 item 9).

@@ -15,6 +15,7 @@
 
 pub mod cavity;
 pub mod forces;
+pub mod envelope;
 pub mod linearize;
 pub mod params;
 pub mod plant;
@@ -24,6 +25,7 @@ pub mod trim;
 #[cfg(test)]
 mod tests;
 
+pub use envelope::{Envelope, TRIM_AUTHORITY_FRACTION, trim_authority};
 pub use linearize::{LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity};
 pub use params::{CavitatorModel, CavityVariant, Derived, PlantParams};
 pub use plant::{Plant, PlantInputs, PlantOutputs, Vehicle};
