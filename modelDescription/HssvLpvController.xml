@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{2264e0ec-ed2f-8e5e-a42b-1ea2930e59f8}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{9486c0be-45ca-8e75-9885-aa8a931a9d06}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -104,20 +104,20 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="12" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="13" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="14" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="15" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="16" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="17" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="12" dependencies="2 3 4 8 9"/>
+      <Unknown index="13" dependencies="2 3 4 8 9"/>
+      <Unknown index="14" dependencies="2 3 4 8 9"/>
+      <Unknown index="15" dependencies="2 3 4 8 9"/>
+      <Unknown index="16" dependencies="2 3 4 8 9"/>
+      <Unknown index="17" dependencies="2 3 4 8 9"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
+      <Unknown index="12" dependencies="2 3 4 8 9"/>
+      <Unknown index="13" dependencies="2 3 4 8 9"/>
+      <Unknown index="14" dependencies="2 3 4 8 9"/>
+      <Unknown index="15" dependencies="2 3 4 8 9"/>
+      <Unknown index="16" dependencies="2 3 4 8 9"/>
+      <Unknown index="17" dependencies="2 3 4 8 9"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -11,6 +11,10 @@
 //! `--update-references` regenerates the checked-in files first (`modelDescription/<id>.xml` and
 //! `tests/reference/<id>_out.csv`) from a native run; tests fail when those drift from the code.
 //!
+//! `HssvManeuver.fmu` ships `resources/scenario.toml`, a copy of [`MANEUVER_SCENARIO`]; its
+//! reference result is checked in like the plant's. `HssvClosedLoop.ssp` holds plant, controller
+//! and maneuver (see `ssp.rs`) with the scenario's start values as its default parameter set.
+//!
 //! `HssvLpvController.fmu` also ships `resources/controller.json`, copied from `data/controller.json`
 //! (written by `hssv synth`) after its hash, schema version and dimensions are checked. While that
 //! file does not exist the controller FMU is skipped with a message (never shipped with stand-in
@@ -59,7 +63,15 @@ const PRODUCTS: &[Product] = &[
         library: "libhssv_controller_fmu.so",
         build: package_controller,
     },
+    Product {
+        package: "hssv-maneuver-fmu",
+        library: "libhssv_maneuver_fmu.so",
+        build: package_maneuver,
+    },
 ];
+
+/// The scenario `HssvManeuver.fmu` and the SSP carry: the reference maneuver (interfaces.md 6).
+const MANEUVER_SCENARIO: &str = "examples/scenarios/reference.toml";
 
 /// The committed controller data file, relative to the workspace root (interfaces.md 5).
 const CONTROLLER_DATA: &str = "data/controller.json";
@@ -204,34 +216,127 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, Strin
     write_fmu::<HssvLpvController>(ctx, so, &description, &reference, &resources).map(Some)
 }
 
-/// Writes `target/fmu/HssvClosedLoop.ssp` when both the plant and the controller FMU were written.
-fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
-    use hssv::fmus::{controller::HssvLpvController, plant::HssvPlant};
-    let find = |id: &str| {
-        written
+/// Packages `HssvManeuver.fmu` with `resources/scenario.toml` from [`MANEUVER_SCENARIO`] and its
+/// checked-in reference result (regenerated from a native run with `--update-references`).
+fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+    use hssv::fmus::maneuver::{self, HssvManeuver};
+    let id = "HssvManeuver";
+    let description = description::<HssvManeuver>(ctx)?;
+    let scenario_path = ctx.root.join(MANEUVER_SCENARIO);
+    let scenario = hssv::scenario::Scenario::load(&scenario_path)?;
+    if scenario.inputs.csv.is_some() {
+        return Err(format!(
+            "{MANEUVER_SCENARIO}: the maneuver FMU ships the scenario file alone; inline its CSV inputs"
+        ));
+    }
+    let bytes = read(&scenario_path)?;
+    let staged = ctx.out_dir.join(format!("{id}.resources"));
+    std::fs::create_dir_all(&staged).map_err(|e| format!("{}: {e}", staged.display()))?;
+    let staged_file = staged.join(maneuver::SCENARIO_FILE);
+    std::fs::write(&staged_file, &bytes).map_err(|e| format!("{}: {e}", staged_file.display()))?;
+    let ref_path = ctx
+        .root
+        .join("tests/reference")
+        .join(format!("{id}_out.csv"));
+    if ctx.update {
+        maneuver::simulate(&staged, None, None)?.write_csv(&ref_path)?;
+        eprintln!("fmu-build: updated {}", ref_path.display());
+    }
+    let reference = Table::read_csv(&ref_path)
+        .map_err(|e| format!("{e} (generate it with --update-references)"))?;
+    let resources = [(format!("resources/{}", maneuver::SCENARIO_FILE), bytes)];
+    write_fmu::<HssvManeuver>(ctx, so, &description, &reference, &resources).map(Some)
+}
+
+/// The SSP's components with their default parameter set: the start values of
+/// [`MANEUVER_SCENARIO`] (interfaces.md 6). A start value for a parameter goes to that parameter;
+/// `thrust` and `sigma` of the plant become the maneuver's `thrust0` and `sigma0` (the signals
+/// it holds while the scenario has no schedule for them); start values of inputs that a
+/// connection feeds are dropped (the connection sets them).
+fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
+    use hssv::fmus::{
+        controller::HssvLpvController, maneuver::HssvManeuver, plant::HssvPlant,
+    };
+    use ssp::{Component, Value};
+    let scenario = hssv::scenario::Scenario::load(&root.join(MANEUVER_SCENARIO))?;
+    let mut plant = Component::of::<HssvPlant>("plant");
+    let mut controller = Component::of::<HssvLpvController>("controller");
+    let mut maneuver = Component::of::<HssvManeuver>("maneuver");
+    for (m, p) in [("thrust0", "thrust"), ("sigma0", "sigma")] {
+        let v = ssp::start_of::<HssvPlant>(p).ok_or(format!("plant.{p} has no start value"))?;
+        maneuver.set(m, v)?;
+    }
+    let value = |c: &Component, name: &str, v: &toml::Value| -> Result<Value, String> {
+        let ty = c
+            .parameters
             .iter()
-            .find(|p| p.file_stem().is_some_and(|s| s == id))
+            .chain(&c.inputs)
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t);
+        match (v, ty) {
+            (toml::Value::Float(x), _) => Ok(Value::Real(*x)),
+            (toml::Value::Integer(x), Some(hssv::fmi2::BaseType::Real)) => Ok(Value::Real(*x as f64)),
+            (toml::Value::Integer(x), _) => i32::try_from(*x)
+                .map(Value::Integer)
+                .map_err(|e| format!("{}.{name}: {e}", c.name)),
+            (toml::Value::Boolean(b), _) => Ok(Value::Boolean(*b)),
+            (other, _) => Err(format!("{}.{name}: unsupported start value {other}", c.name)),
+        }
     };
-    let (Some(plant), Some(controller)) = (find("HssvPlant"), find("HssvLpvController")) else {
-        eprintln!(
-            "fmu-build: skipping HssvClosedLoop.ssp: it needs both HssvPlant.fmu and HssvLpvController.fmu"
-        );
-        return Ok(());
-    };
-    // The default parameter set: the reference maneuver's operating point (interfaces.md 6); sigma
-    // and thrust are start values here, never connectors (interfaces.md 7).
-    let trim =
-        hssv::vehicle::sixdof::trim(&Default::default(), 75.0, 0.03).map_err(|e| e.to_string())?;
-    let parameters = [
-        ("plant.V0", 75.0),
-        ("plant.sigma", 0.03),
-        ("plant.thrust", trim.inputs.thrust),
-        ("controller.V", 75.0),
-        ("controller.sigma", 0.03),
-    ];
-    let ssd = ssp::system_structure::<HssvPlant, HssvLpvController>(&parameters, 2.5);
+    for (name, v) in &scenario.start.plant {
+        let x = value(&plant, name, v)?;
+        match name.as_str() {
+            "thrust" => maneuver.set("thrust0", x)?,
+            "sigma" => maneuver.set("sigma0", x)?,
+            _ if plant.parameters.iter().any(|(n, _)| n == name) => plant.set(name, x)?,
+            _ => {
+                return Err(format!(
+                    "{MANEUVER_SCENARIO}: start value plant.{name} is for an input a connection feeds"
+                ));
+            }
+        }
+    }
+    for (name, v) in &scenario.start.controller {
+        let x = value(&controller, name, v)?;
+        if controller.parameters.iter().any(|(n, _)| n == name) {
+            controller.set(name, x)?;
+        }
+        // Otherwise an input (V, sigma): fed by plant.V and maneuver.sigma.
+    }
+    Ok(vec![plant, controller, maneuver])
+}
+
+/// Writes `target/fmu/HssvClosedLoop.ssp` when the plant, controller and maneuver FMUs were all
+/// written.
+fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
+    let components = closed_loop_components(&ctx.root)?;
+    let mut fmus = Vec::new();
+    for c in &components {
+        match written
+            .iter()
+            .find(|p| p.file_stem().is_some_and(|s| s == c.id))
+        {
+            Some(p) => fmus.push(p.as_path()),
+            None => {
+                eprintln!(
+                    "fmu-build: skipping HssvClosedLoop.ssp: it needs {}.fmu, which was not written",
+                    c.id
+                );
+                return Ok(());
+            }
+        }
+    }
+    let scenario = hssv::scenario::Scenario::load(&ctx.root.join(MANEUVER_SCENARIO))?;
+    let ssd = ssp::system_structure(
+        "HssvClosedLoop",
+        "HssvPlant flown by HssvLpvController through the reference maneuver of HssvManeuver: \
+         angle-rate (p, q, r) tracking",
+        &components,
+        scenario.run.step,
+        scenario.run.stop_time,
+    )?;
     let path = ctx.out_dir.join("HssvClosedLoop.ssp");
-    ssp::write(&path, &ssd, &[plant.as_path(), controller.as_path()])?;
+    ssp::write(&path, &ssd, &fmus)?;
     eprintln!("fmu-build: wrote {}", path.display());
     Ok(())
 }

@@ -1,123 +1,293 @@
 //! `target/fmu/HssvClosedLoop.ssp`: the closed loop as an SSP 1.0 system (System Structure and
-//! Parameterization), so SSP-capable tools load plant and controller as one system.
+//! Parameterization), portable to fmpy, libcosim, Ecos and OMSimulator (interfaces.md 2, 7).
 //!
-//! The archive holds `SystemStructure.ssd` and both FMUs under `resources/`. The system connects
-//! every controller output to the plant input of the same name and every plant output the
-//! controller reads to the controller input of the same name (instance names `plant` and
-//! `controller`, interfaces.md 3). The references `p_ref`, `q_ref`, `r_ref` are inputs of the
-//! system, connected to the controller. Cavitation number and thrust are not connectors: they are
-//! start values in the default parameter set (interfaces.md 7), with the default initial speed.
+//! The archive holds `SystemStructure.ssd` and the FMUs under `resources/`. Portability rules,
+//! each learnt from one importer:
+//!
+//! - **Every connection joins two components**: no system-level connectors (libcosim and Ecos
+//!   look up `startElement` on every connection and refuse a connection without it). The
+//!   references and the thrust and sigma schedules come from the maneuver FMU.
+//! - The connections are generated from the model descriptions: every input of a component is
+//!   connected to the output **of the same name** of the one other component that has it (two
+//!   candidates are an error), so a new controller input that the plant provides under the same
+//!   name is connected without touching this file.
+//! - The default parameter set sits **on each component** (`ssd:ParameterBindings` with inline
+//!   `ssd:ParameterValues`, names without the instance prefix): libcosim and Ecos read bindings
+//!   only there. Each bound parameter is also declared as a `kind="parameter"` connector.
+//! - The system carries the `org.openmodelica` annotation with a fixed-step master
+//!   (`oms:FixedStepMaster`): OMSimulator's import aborts without a solver annotation on the
+//!   system; the other tools ignore annotations of other types.
+//! - Components are listed plant, controller, maneuver: a tool that steps them one after the other
+//!   in document order (Gauss-Seidel) then reproduces `hssv fly` exactly.
 
-use hssv::fmi2::{Access, Causality, FmuModel, Variable};
+use hssv::fmi2::{Access, BaseType, Causality, FmuModel};
 use std::path::Path;
 
-/// The system-level inputs (references), connected to the controller inputs of the same names.
-pub const SYSTEM_INPUTS: [&str; 3] = ["p_ref", "q_ref", "r_ref"];
-
-fn names<M>(vars: &[Variable<M>], c: Causality) -> Vec<&'static str> {
-    vars.iter()
-        .filter(|v| v.causality == c && matches!(v.access, Access::Real { .. }))
-        .map(|v| v.name)
-        .collect()
+/// A value of the default parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// `ssv:Real`.
+    Real(f64),
+    /// `ssv:Integer`.
+    Integer(i32),
+    /// `ssv:Boolean`.
+    Boolean(bool),
 }
 
-fn connectors(out: &mut String, inputs: &[&str], outputs: &[&str], indent: &str) {
-    out.push_str(&format!("{indent}<ssd:Connectors>\n"));
-    for (kind, list) in [("input", inputs), ("output", outputs)] {
-        for n in list {
-            out.push_str(&format!(
-                "{indent}  <ssd:Connector name=\"{n}\" kind=\"{kind}\"><ssc:Real/></ssd:Connector>\n"
-            ));
+/// One component of the system: its instance name, its FMU and its variables.
+#[derive(Debug, Clone)]
+pub struct Component {
+    /// Instance name (`plant`, `controller`, `maneuver`; interfaces.md 3).
+    pub name: String,
+    /// Model identifier: the FMU is `resources/<id>.fmu`.
+    pub id: &'static str,
+    /// Non-String inputs, in model-description order.
+    pub inputs: Vec<(&'static str, BaseType)>,
+    /// Non-String outputs, in model-description order.
+    pub outputs: Vec<(&'static str, BaseType)>,
+    /// Parameters (name, type), for the parameter set.
+    pub parameters: Vec<(&'static str, BaseType)>,
+    /// The default parameter set of this component: (variable name, value).
+    pub values: Vec<(String, Value)>,
+}
+
+impl Component {
+    /// The component `name` of model `M`, with an empty parameter set.
+    pub fn of<M: FmuModel>(name: &str) -> Component {
+        let vars = M::variables();
+        let pick = |c: Causality| {
+            vars.iter()
+                .filter(|v| v.causality == c)
+                .map(|v| (v.name, v.access.base_type()))
+                .collect::<Vec<_>>()
+        };
+        Component {
+            name: name.to_string(),
+            id: M::info().model_identifier,
+            inputs: pick(Causality::Input),
+            outputs: pick(Causality::Output),
+            parameters: pick(Causality::Parameter),
+            values: Vec::new(),
         }
     }
-    out.push_str(&format!("{indent}</ssd:Connectors>\n"));
+
+    /// Adds `variable = value` to the default parameter set; the variable must be a parameter or
+    /// an input of the component, of the value's type.
+    pub fn set(&mut self, variable: &str, value: Value) -> Result<(), String> {
+        let ty = self
+            .parameters
+            .iter()
+            .chain(&self.inputs)
+            .find(|(n, _)| *n == variable)
+            .map(|(_, t)| *t)
+            .ok_or_else(|| {
+                format!(
+                    "{}: {variable} is neither a parameter nor an input",
+                    self.name
+                )
+            })?;
+        let ok = matches!(
+            (&value, ty),
+            (Value::Real(_), BaseType::Real)
+                | (Value::Integer(_), BaseType::Integer)
+                | (Value::Boolean(_), BaseType::Boolean)
+        );
+        if !ok {
+            return Err(format!(
+                "{}.{variable} is {ty:?}, the value {value:?} is not",
+                self.name
+            ));
+        }
+        self.values.retain(|(n, _)| n != variable);
+        self.values.push((variable.to_string(), value));
+        Ok(())
+    }
 }
 
-/// The `SystemStructure.ssd` of plant `P` and controller `C`, with the default parameter set
-/// `parameters` (`instance.variable`, value).
-pub fn system_structure<P: FmuModel, C: FmuModel>(
-    parameters: &[(&str, f64)],
+/// A connection `from.output -> to.input` (component indices, variable name on both ends).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Connection {
+    /// Index of the source component.
+    pub from: usize,
+    /// Index of the sink component.
+    pub to: usize,
+    /// The variable name (equal at both ends).
+    pub name: &'static str,
+    /// Its type.
+    pub ty: BaseType,
+}
+
+/// Connects every input to the output of the same name and type of the one other component that
+/// has it; an input offered by several components is an error, an input nobody offers stays open.
+pub fn connect_by_name(components: &[Component]) -> Result<Vec<Connection>, String> {
+    let mut links = Vec::new();
+    for (to, sink) in components.iter().enumerate() {
+        for &(name, ty) in &sink.inputs {
+            let sources: Vec<usize> = components
+                .iter()
+                .enumerate()
+                .filter(|(i, c)| *i != to && c.outputs.contains(&(name, ty)))
+                .map(|(i, _)| i)
+                .collect();
+            match sources.as_slice() {
+                [] => {}
+                [from] => links.push(Connection {
+                    from: *from,
+                    to,
+                    name,
+                    ty,
+                }),
+                several => {
+                    return Err(format!(
+                        "input {}.{name} is offered by several components ({})",
+                        sink.name,
+                        several
+                            .iter()
+                            .map(|&i| components[i].name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ));
+                }
+            }
+        }
+    }
+    Ok(links)
+}
+
+fn type_tag(ty: BaseType) -> &'static str {
+    match ty {
+        BaseType::Real => "ssc:Real",
+        BaseType::Integer => "ssc:Integer",
+        BaseType::Boolean => "ssc:Boolean",
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The `SystemStructure.ssd` of `components` with the connections of [`connect_by_name`], the
+/// components' parameter sets, the OMSimulator fixed-step annotation (`step`) and the default
+/// experiment to `stop_time`.
+pub fn system_structure(
+    name: &str,
+    description: &str,
+    components: &[Component],
+    step: f64,
     stop_time: f64,
-) -> String {
-    let (pv, cv) = (P::variables(), C::variables());
-    let (p_in, p_out) = (names(&pv, Causality::Input), names(&pv, Causality::Output));
-    let (c_in, c_out) = (names(&cv, Causality::Input), names(&cv, Causality::Output));
-    // Only the links the loop needs: controller -> plant, plant -> controller, references.
-    let to_plant: Vec<&str> = c_out.iter().copied().filter(|n| p_in.contains(n)).collect();
-    let to_ctrl: Vec<&str> = p_out.iter().copied().filter(|n| c_in.contains(n)).collect();
+) -> Result<String, String> {
+    let links = connect_by_name(components)?;
     let mut s = String::new();
     s.push_str(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
          <ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
          xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
          xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-         version=\"1.0\" name=\"HssvClosedLoop\" generationTool=\"hssv fmu-build\">\n",
+         xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\" ",
     );
-    s.push_str("  <ssd:System name=\"HssvClosedLoop\" description=\"HssvPlant flown by HssvLpvController: angle-rate (p, q, r) tracking\">\n");
-    connectors(&mut s, &SYSTEM_INPUTS, &[], "    ");
-    s.push_str("    <ssd:ParameterBindings>\n      <ssd:ParameterBinding>\n        <ssd:ParameterValues>\n");
-    s.push_str("          <ssv:ParameterSet version=\"1.0\" name=\"default\">\n            <ssv:Parameters>\n");
-    for (name, value) in parameters {
+    s.push_str(&format!(
+        "version=\"1.0\" name=\"{}\" generationTool=\"hssv fmu-build\">\n",
+        escape(name)
+    ));
+    s.push_str(&format!(
+        "  <ssd:System name=\"{}\" description=\"{}\">\n    <ssd:Elements>\n",
+        escape(name),
+        escape(description)
+    ));
+    for (i, c) in components.iter().enumerate() {
         s.push_str(&format!(
-            "              <ssv:Parameter name=\"{name}\"><ssv:Real value=\"{value:?}\"/></ssv:Parameter>\n"
+            "      <ssd:Component name=\"{}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{}.fmu\">\n",
+            escape(&c.name),
+            c.id
         ));
-    }
-    s.push_str("            </ssv:Parameters>\n          </ssv:ParameterSet>\n");
-    s.push_str("        </ssd:ParameterValues>\n      </ssd:ParameterBinding>\n    </ssd:ParameterBindings>\n");
-    s.push_str("    <ssd:Elements>\n");
-    let ctrl_inputs: Vec<&str> = to_ctrl
-        .iter()
-        .chain(SYSTEM_INPUTS.iter())
-        .copied()
-        .collect();
-    for (name, id, inputs, outputs) in [
-        (
-            "plant",
-            P::info().model_identifier,
-            to_plant.clone(),
-            to_ctrl.clone(),
-        ),
-        (
-            "controller",
-            C::info().model_identifier,
-            ctrl_inputs,
-            to_plant.clone(),
-        ),
-    ] {
-        s.push_str(&format!(
-            "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" source=\"resources/{id}.fmu\">\n"
-        ));
-        connectors(&mut s, &inputs, &outputs, "        ");
+        s.push_str("        <ssd:Connectors>\n");
+        let connected_inputs = c
+            .inputs
+            .iter()
+            .filter(|(n, _)| links.iter().any(|l| l.to == i && l.name == *n));
+        let mut connector = |n: &str, kind: &str, ty: BaseType| {
+            s.push_str(&format!(
+                "          <ssd:Connector name=\"{}\" kind=\"{kind}\"><{}/></ssd:Connector>\n",
+                escape(n),
+                type_tag(ty)
+            ));
+        };
+        for &(n, ty) in connected_inputs {
+            connector(n, "input", ty);
+        }
+        for &(n, ty) in &c.outputs {
+            connector(n, "output", ty);
+        }
+        for (n, _) in &c.values {
+            if let Some(&(n, ty)) = c.parameters.iter().find(|(p, _)| p == n) {
+                connector(n, "parameter", ty);
+            }
+        }
+        s.push_str("        </ssd:Connectors>\n");
+        if !c.values.is_empty() {
+            s.push_str(
+                "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n",
+            );
+            s.push_str(&format!(
+                "              <ssv:ParameterSet version=\"1.0\" name=\"default\">\n                <ssv:Parameters>\n"
+            ));
+            for (n, v) in &c.values {
+                let value = match v {
+                    Value::Real(x) => format!("<ssv:Real value=\"{x:?}\"/>"),
+                    Value::Integer(x) => format!("<ssv:Integer value=\"{x}\"/>"),
+                    Value::Boolean(x) => format!("<ssv:Boolean value=\"{x}\"/>"),
+                };
+                s.push_str(&format!(
+                    "                  <ssv:Parameter name=\"{}\">{value}</ssv:Parameter>\n",
+                    escape(n)
+                ));
+            }
+            s.push_str(
+                "                </ssv:Parameters>\n              </ssv:ParameterSet>\n            </ssd:ParameterValues>\n          </ssd:ParameterBinding>\n        </ssd:ParameterBindings>\n",
+            );
+        }
         s.push_str("      </ssd:Component>\n");
     }
     s.push_str("    </ssd:Elements>\n    <ssd:Connections>\n");
-    let link = |s: &mut String, a: &str, ac: &str, b: &str, bc: &str| {
-        let start = if a.is_empty() {
-            String::new()
-        } else {
-            format!(" startElement=\"{a}\"")
-        };
+    for l in &links {
         s.push_str(&format!(
-            "      <ssd:Connection{start} startConnector=\"{ac}\" endElement=\"{b}\" endConnector=\"{bc}\"/>\n"
+            "      <ssd:Connection startElement=\"{}\" startConnector=\"{}\" endElement=\"{}\" endConnector=\"{}\"/>\n",
+            escape(&components[l.from].name),
+            escape(l.name),
+            escape(&components[l.to].name),
+            escape(l.name)
         ));
-    };
-    for n in &to_plant {
-        link(&mut s, "controller", n, "plant", n);
     }
-    for n in &to_ctrl {
-        link(&mut s, "plant", n, "controller", n);
-    }
-    for n in SYSTEM_INPUTS {
-        link(&mut s, "", n, "controller", n);
-    }
-    s.push_str("    </ssd:Connections>\n  </ssd:System>\n");
+    s.push_str("    </ssd:Connections>\n");
+    s.push_str(&format!(
+        "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        <oms:Annotations>\n          \
+         <oms:SimulationInformation>\n            <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{step:?}\" \
+         absoluteTolerance=\"0.0001\" relativeTolerance=\"0.0001\"/>\n          </oms:SimulationInformation>\n        \
+         </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>\n"
+    ));
+    s.push_str("  </ssd:System>\n");
     s.push_str(&format!(
         "  <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"{stop_time:?}\"/>\n</ssd:SystemStructureDescription>\n"
     ));
-    s
+    Ok(s)
 }
 
-/// Writes the SSP archive: `SystemStructure.ssd` and the two FMUs under `resources/`.
+/// The start value of variable `name` of `M`, as a parameter-set value.
+pub fn start_of<M: FmuModel>(name: &str) -> Option<Value> {
+    M::variables()
+        .into_iter()
+        .find(|v| v.name == name)
+        .and_then(|v| match v.access {
+            Access::Real { start, .. } => start.map(Value::Real),
+            Access::Integer { start, .. } => start.map(Value::Integer),
+            Access::Boolean { start, .. } => start.map(Value::Boolean),
+        })
+}
+
+/// Writes the SSP archive: `SystemStructure.ssd` and the FMUs under `resources/`.
 pub fn write(path: &Path, ssd: &str, fmus: &[&Path]) -> Result<(), String> {
     let mut entries = vec![("SystemStructure.ssd".to_string(), ssd.as_bytes().to_vec())];
     for fmu in fmus {

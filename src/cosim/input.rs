@@ -10,8 +10,8 @@ use std::path::Path;
 
 use super::error::{CosimError, Result};
 
-/// Signals sampled at common times.
-#[derive(Debug, Clone, PartialEq)]
+/// Signals sampled at common times (serde: the FMU state of the maneuver FMU carries one).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InputTable {
     names: Vec<String>,
     times: Vec<f64>,
@@ -117,6 +117,11 @@ impl InputTable {
             CosimError::Config(message) => err(message),
             other => other,
         })
+    }
+
+    /// The breakpoint times, non-decreasing (a time given twice is a jump).
+    pub fn times(&self) -> &[f64] {
+        &self.times
     }
 
     /// The signal names (header without the time column).

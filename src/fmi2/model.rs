@@ -208,6 +208,11 @@ pub struct Variable<M> {
     /// For outputs: the names of the inputs with direct feedthrough to this output (ModelStructure
     /// `dependencies`). Empty means the output depends on no input at the same instant.
     pub depends_on: &'static [&'static str],
+    /// For InitialUnknowns: the inputs whose values set in initialization mode this variable's
+    /// initial value depends on; `None` means the same inputs as [`Variable::depends_on`]. Every
+    /// parameter is always counted as a dependency of every InitialUnknown (parameters are never
+    /// connected, so that conservative choice cannot create an algebraic loop).
+    pub initial_depends_on: Option<&'static [&'static str]>,
 }
 
 impl<M> Variable<M> {
@@ -235,6 +240,7 @@ impl<M> Variable<M> {
             min: None,
             max: None,
             depends_on: &[],
+            initial_depends_on: None,
         }
     }
 
@@ -303,6 +309,18 @@ impl<M> Variable<M> {
     pub fn depends_on(mut self, inputs: &'static [&'static str]) -> Self {
         self.depends_on = inputs;
         self
+    }
+
+    /// Declares the inputs this InitialUnknown depends on in initialization mode, when they differ
+    /// from those of [`Variable::depends_on`].
+    pub fn initial_depends_on(mut self, inputs: &'static [&'static str]) -> Self {
+        self.initial_depends_on = Some(inputs);
+        self
+    }
+
+    /// The inputs the initial value depends on (ModelStructure `InitialUnknowns`).
+    pub fn initial_inputs(&self) -> &'static [&'static str] {
+        self.initial_depends_on.unwrap_or(self.depends_on)
     }
 
     /// Makes a Real variable settable, with its start value.

@@ -55,18 +55,50 @@ pub fn model_structure<M>(vars: &[Variable<M>]) -> (Vec<usize>, Vec<usize>) {
     (outputs, initial_unknowns)
 }
 
-/// The `dependencies` attribute of an output: the indices of the inputs it depends on directly.
-fn dependencies<M>(vars: &[Variable<M>], v: &Variable<M>) -> String {
-    v.depends_on
+/// The 1-based indices of the inputs named in `inputs` (declared by variable `of`).
+fn input_indices<M>(vars: &[Variable<M>], of: &str, inputs: &[&str]) -> Vec<usize> {
+    inputs
         .iter()
         .map(|name| {
             vars.iter()
                 .position(|x| x.name == *name && x.causality == Causality::Input)
-                .map(|i| (i + 1).to_string())
-                .unwrap_or_else(|| panic!("output {} depends on unknown input {name}", v.name))
+                .map(|i| i + 1)
+                .unwrap_or_else(|| panic!("{of} depends on unknown input {name}"))
         })
+        .collect()
+}
+
+fn join(indices: &[usize]) -> String {
+    indices
+        .iter()
+        .map(|i| i.to_string())
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// The `dependencies` attribute of an output: the indices of the inputs it depends on directly at
+/// communication points, ascending.
+pub fn dependencies<M>(vars: &[Variable<M>], v: &Variable<M>) -> Vec<usize> {
+    let mut d = input_indices(vars, v.name, v.depends_on);
+    d.sort_unstable();
+    d.dedup();
+    d
+}
+
+/// The `dependencies` attribute of an InitialUnknown, ascending: every parameter (the knowns of
+/// initialization mode other than inputs; never connected) and the inputs of
+/// [`Variable::initial_inputs`].
+pub fn initial_dependencies<M>(vars: &[Variable<M>], v: &Variable<M>) -> Vec<usize> {
+    let mut d = input_indices(vars, v.name, v.initial_inputs());
+    d.extend(
+        vars.iter()
+            .enumerate()
+            .filter(|(_, x)| x.causality == Causality::Parameter)
+            .map(|(i, _)| i + 1),
+    );
+    d.sort_unstable();
+    d.dedup();
+    d
 }
 
 fn write_variable<M>(w: &mut Writer<Vec<u8>>, v: &Variable<M>) -> io::Result<()> {
@@ -211,7 +243,7 @@ fn write<M: FmuModel>(guid: &str) -> io::Result<String> {
                     if !outputs.is_empty() {
                         w.create_element("Outputs").write_inner_content(|w| {
                             for &i in &outputs {
-                                let deps = dependencies(&vars, &vars[i - 1]);
+                                let deps = join(&dependencies(&vars, &vars[i - 1]));
                                 w.create_element("Unknown")
                                     .with_attribute(("index", i.to_string().as_str()))
                                     .with_attribute(("dependencies", deps.as_str()))
@@ -224,8 +256,10 @@ fn write<M: FmuModel>(guid: &str) -> io::Result<String> {
                         w.create_element("InitialUnknowns")
                             .write_inner_content(|w| {
                                 for &i in &initial_unknowns {
+                                    let deps = join(&initial_dependencies(&vars, &vars[i - 1]));
                                     w.create_element("Unknown")
                                         .with_attribute(("index", i.to_string().as_str()))
+                                        .with_attribute(("dependencies", deps.as_str()))
                                         .write_empty()?;
                                 }
                                 Ok(())
@@ -330,6 +364,28 @@ pub fn check_table<M>(vars: &[Variable<M>]) -> Vec<String> {
         }
         if v.causality == Causality::Independent {
             independent += 1;
+        }
+        if v.initial_depends_on.is_some()
+            && !matches!(
+                v.causality,
+                Causality::Output | Causality::CalculatedParameter
+            )
+        {
+            problems.push(format!(
+                "{} is not an InitialUnknown but declares initial dependencies",
+                v.name
+            ));
+        }
+        for dep in v.initial_depends_on.unwrap_or(&[]) {
+            if !vars
+                .iter()
+                .any(|x| x.name == *dep && x.causality == Causality::Input)
+            {
+                problems.push(format!(
+                    "{}'s initial value depends on {dep}, which is not an input",
+                    v.name
+                ));
+            }
         }
         for dep in v.depends_on {
             if v.causality != Causality::Output {

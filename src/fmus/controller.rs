@@ -14,7 +14,8 @@
 //! Timing (fmi2-cs 1.7): doStep(t, h) advances the controller state over [t, t + h] with the inputs
 //! set before the call held (zero-order hold); afterwards the outputs are
 //! `clamp(u_trim(ρ) + mixer·(CK x_K(t+h) + DK y))` with y and ρ the inputs currently set, and they
-//! follow every later fmi2SetReal of an input (direct feedthrough, declared in ModelStructure).
+//! follow every later fmi2SetReal of a reference, of V or of sigma (direct feedthrough, declared in
+//! ModelStructure); the measured rates act only through the state ([`FEEDTHROUGH`]).
 
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
@@ -40,9 +41,63 @@ pub const DEFAULT_STEP: f64 = 1e-3;
 const VR_OUT0: u32 = 20;
 /// The scheduling inputs the FMU offers, in value-reference order 7, 8 (rates 9, 10).
 const SCHEDULING_INPUTS: [&str; 2] = ["V", "sigma"];
-/// The inputs every output depends on at the same instant (the references and rates through
-/// mixer·DK, V and sigma through the interpolation). V_dot and sigma_dot act only on the state.
-const FEEDTHROUGH: &[&str] = &["p_ref", "q_ref", "r_ref", "p", "q", "r", "V", "sigma"];
+/// The inputs every output depends on at the same instant (ModelStructure `dependencies`, fixed
+/// so that the description and the GUID never depend on the data file, interfaces.md 5): the
+/// references through mixer·DK, and V and sigma through the interpolation of u_trim, CK and DK.
+///
+/// The rule: **the controller is strictly proper from the measured rates** p, q, r, so the loop
+/// plant → controller → plant has no algebraic loop. A data file whose |mixer·DK| entry from a
+/// measured rate exceeds [`RATE_FEEDTHROUGH_THRESHOLD`] at any grid point is refused by
+/// [`load`] (and so by the packager and by a test on `data/controller.json`). DK from the
+/// references may be anything (the maneuver source has no inputs). V_dot and sigma_dot act only
+/// on the state.
+pub const FEEDTHROUGH: &[&str] = &["p_ref", "q_ref", "r_ref", "V", "sigma"];
+
+/// Largest |mixer·DK| entry (rad per rad/s) from a measured rate that still counts as no
+/// feedthrough: far above the round-off of a synthesis (about 1e-16) and far below anything
+/// physical (1e-12 rad of command for a rate of 1 rad/s).
+pub const RATE_FEEDTHROUGH_THRESHOLD: f64 = 1e-12;
+
+/// The positions of the measured rates p, q, r in the controller's input vector (interfaces.md 5).
+pub const MEASURED_RATES: [usize; 3] = [3, 4, 5];
+
+/// The largest |mixer·DK| entry of `data` over the whole grid from each controller input
+/// (`CONTROLLER_INPUTS` order), rad per rad/s.
+pub fn feedthrough_by_input(data: &ControllerData) -> [f64; NY] {
+    let mut max = [0.0f64; NY];
+    for p in &data.points {
+        for row in &data.mixer {
+            for (k, m) in max.iter_mut().enumerate() {
+                let d: f64 = row
+                    .iter()
+                    .zip(&p.dk)
+                    .map(|(mix, dk)| mix * dk.get(k).copied().unwrap_or(0.0))
+                    .sum();
+                *m = m.max(d.abs());
+            }
+        }
+    }
+    max
+}
+
+/// Checks the declared structure ([`FEEDTHROUGH`]) against the data: no feedthrough from the
+/// measured rates beyond [`RATE_FEEDTHROUGH_THRESHOLD`].
+pub fn check_structure(data: &ControllerData) -> Result<(), String> {
+    let max = feedthrough_by_input(data);
+    for k in MEASURED_RATES {
+        if max[k].is_nan() || max[k] > RATE_FEEDTHROUGH_THRESHOLD {
+            return Err(format!(
+                "max |mixer * DK| from the measured rate {} is {:e} rad per rad/s over the grid, above {:e}: \
+                 the FMU declares its outputs independent of the measured rates (strictly proper), \
+                 so a data file with feedthrough from them is refused",
+                crate::lpv::data::CONTROLLER_INPUTS[k],
+                max[k],
+                RATE_FEEDTHROUGH_THRESHOLD
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// The controller FMU model: the controller with its state, the inputs and the outputs.
 ///
@@ -79,6 +134,7 @@ pub fn load(resources: &Path) -> Result<(LpvController, [usize; MAX_PARAMS], Str
     })?;
     let data = ControllerData::from_json(&text)
         .map_err(|e| format!("controller data file {source}: {e}"))?;
+    check_structure(&data).map_err(|e| format!("controller data file {source}: {e}"))?;
     let mut map = [0; MAX_PARAMS];
     for (j, name) in data.scheduling.names.iter().enumerate() {
         map[j.min(MAX_PARAMS - 1)] =

@@ -3,6 +3,7 @@
 //! each other; these files are the only place where both are named.
 pub mod controller;
 pub mod longitudinal;
+pub mod maneuver;
 pub mod plant;
 
 use crate::fmi2::FmuModel;

@@ -40,7 +40,7 @@ pub struct HssvPlant {
 }
 
 /// The trim inputs at the default `V0` and sigma: the inputs' start values.
-fn default_trim_inputs() -> PlantInputs {
+pub fn default_trim_inputs() -> PlantInputs {
     trim(&PlantParams::default(), DEFAULT_V0, DEFAULT_SIGMA)
         .map(|t| t.inputs)
         .unwrap_or(PlantInputs {
@@ -105,6 +105,17 @@ fn derived(m: &M, f: fn(&crate::vehicle::sixdof::Derived) -> f64) -> f64 {
 
 const SIGMA_DEP: &[&str] = &["sigma"];
 const VDOT_DEP: &[&str] = &["thrust", "sigma"];
+/// What V_dot depends on at initialization: the actuator states start at the commands.
+const INITIAL_VDOT_DEP: &[&str] = &[
+    "delta_c_pitch",
+    "delta_c_yaw",
+    "delta_f1",
+    "delta_f2",
+    "delta_f3",
+    "delta_f4",
+    "thrust",
+    "sigma",
+];
 
 impl HssvPlant {
     fn refresh_outputs(&mut self) -> Result<(), String> {
@@ -741,6 +752,25 @@ impl FmuModel for HssvPlant {
         v.push(Variable::boolean("buoyant_drift", 4, Causality::Parameter, Variability::Fixed, |m: &M| m.params.buoyant_drift)
             .boolean_setter(|m, x| m.params.buoyant_drift = x, false)
             .describe("Optional buoyant rise g tau^2/2 of the cavity sections; RECONSTRUCTED, default off"));
+        // InitialUnknowns (fmi2-cs 2.5): at initialization the actuator states start at the clamped
+        // commanded deflections, so each applied deflection depends on its command and V_dot (from
+        // the state derivatives, with the fin and cavitator forces) on all of them, thrust and
+        // sigma; with start_trimmed the rigid-body state is the trim at the t0 value of sigma.
+        for var in &mut v {
+            if var.causality != Causality::Output {
+                continue;
+            }
+            var.initial_depends_on = Some(match var.name {
+                "delta_c_pitch_act" => &["delta_c_pitch"],
+                "delta_c_yaw_act" => &["delta_c_yaw"],
+                "delta_f1_act" => &["delta_f1"],
+                "delta_f2_act" => &["delta_f2"],
+                "delta_f3_act" => &["delta_f3"],
+                "delta_f4_act" => &["delta_f4"],
+                "V_dot" => INITIAL_VDOT_DEP,
+                _ => SIGMA_DEP,
+            });
+        }
         v
     }
 
