@@ -12,9 +12,10 @@ step() { printf '\n==> %s\n' "$*"; }
 
 step "system packages"
 # fonts-dejavu-core: plot labels; libopenblas-dev + libgfortran-12-dev: the SDP solver of the offline
-# synthesis crate (never linked by a shipped FMU, interfaces.md 1).
+# synthesis crate (never linked by a shipped FMU, interfaces.md 1); libtbb12: Ecos (ecospy), one of
+# the independent importers of the SSP tests.
 missing=()
-for pkg in fonts-dejavu-core libopenblas-dev libgfortran-12-dev; do
+for pkg in fonts-dejavu-core libopenblas-dev libgfortran-12-dev libtbb12; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")
 done
 if [ ${#missing[@]} -gt 0 ]; then
@@ -22,8 +23,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo_cmd apt-get update -qq && $sudo_cmd apt-get install -y -qq "${missing[@]}"
 fi
 
-step "python venv with pinned fmpy"
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, scipy, pytest' 2>/dev/null; then
+step "python venv with pinned fmpy, libcosimpy and ecospy"
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, scipy, pytest, libcosimpy, ecospy' 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
@@ -44,7 +45,7 @@ cargo build --release -q --bin hssv
 step "Rust tests (optimised)"
 cargo test --workspace --release
 
-step "fmpy tests"
+step "fmpy, libcosim and Ecos tests"
 .venv/bin/python -m pytest -q tests/python
 
 step "all tests passed"

@@ -327,15 +327,62 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
         }
     }
     let scenario = hssv::scenario::Scenario::load(&ctx.root.join(MANEUVER_SCENARIO))?;
+    let description = "HssvPlant flown by HssvLpvController through the reference maneuver of HssvManeuver: \
+                       angle-rate (p, q, r) tracking";
     let ssd = ssp::system_structure(
         "HssvClosedLoop",
-        "HssvPlant flown by HssvLpvController through the reference maneuver of HssvManeuver: \
-         angle-rate (p, q, r) tracking",
+        description,
         &components,
+        &[],
         scenario.run.step,
         scenario.run.stop_time,
     )?;
     let path = ctx.out_dir.join("HssvClosedLoop.ssp");
+    ssp::write(&path, &ssd, &fmus)?;
+    eprintln!("fmu-build: wrote {}", path.display());
+
+    // The variant for masters that write 0 into every connected input at the first step (fmpy's
+    // simulate_ssp, interfaces.md 7): the plant refuses sigma = 0 (and thrust = 0 would brake the
+    // vehicle for a step), so thrust and sigma are start values there, not connections. Exact
+    // only for a scenario without thrust and sigma schedules.
+    let scheduled = |n: &str| {
+        scenario.inputs.steps.contains_key(n) || scenario.inputs.ramps.contains_key(n)
+    };
+    if scheduled("thrust") || scheduled("sigma") {
+        eprintln!(
+            "fmu-build: skipping HssvClosedLoop_fmpy.ssp: {MANEUVER_SCENARIO} schedules thrust or sigma, \
+             which that variant cannot carry"
+        );
+        return Ok(());
+    }
+    let mut held = components.clone();
+    let value = |m: &str| {
+        held.iter()
+            .find(|c| c.name == "maneuver")
+            .and_then(|c| c.values.iter().find(|(n, _)| n == m))
+            .map(|(_, v)| v.clone())
+            .ok_or(format!("maneuver.{m} has no value"))
+    };
+    let (thrust, sigma) = (value("thrust0")?, value("sigma0")?);
+    for c in &mut held {
+        match c.name.as_str() {
+            "plant" => {
+                c.set("thrust", thrust.clone())?;
+                c.set("sigma", sigma.clone())?;
+            }
+            "controller" => c.set("sigma", sigma.clone())?,
+            _ => {}
+        }
+    }
+    let ssd = ssp::system_structure(
+        "HssvClosedLoop",
+        &format!("{description} (variant for masters that start connected inputs at 0: thrust and sigma held)"),
+        &held,
+        &["thrust", "sigma"],
+        scenario.run.step,
+        scenario.run.stop_time,
+    )?;
+    let path = ctx.out_dir.join("HssvClosedLoop_fmpy.ssp");
     ssp::write(&path, &ssd, &fmus)?;
     eprintln!("fmu-build: wrote {}", path.display());
     Ok(())

@@ -17,6 +17,8 @@
 //! - The system carries the `org.openmodelica` annotation with a fixed-step master
 //!   (`oms:FixedStepMaster`): OMSimulator's import aborts without a solver annotation on the
 //!   system; the other tools ignore annotations of other types.
+//! - libcosim's `com.opensimulationplatform` fixed-step algorithm annotation on the default
+//!   experiment gives the step to tools that read it.
 //! - Components are listed plant, controller, maneuver: a tool that steps them one after the other
 //!   in document order (Gauss-Seidel) then reproduces `hssv fly` exactly.
 
@@ -117,12 +119,16 @@ pub struct Connection {
     pub ty: BaseType,
 }
 
-/// Connects every input to the output of the same name and type of the one other component that
-/// has it; an input offered by several components is an error, an input nobody offers stays open.
-pub fn connect_by_name(components: &[Component]) -> Result<Vec<Connection>, String> {
+/// Connects every input (except those named in `open`) to the output of the same name and type of
+/// the one other component that has it; an input offered by several components is an error, an
+/// input nobody offers stays open.
+pub fn connect_by_name(components: &[Component], open: &[&str]) -> Result<Vec<Connection>, String> {
     let mut links = Vec::new();
     for (to, sink) in components.iter().enumerate() {
         for &(name, ty) in &sink.inputs {
+            if open.contains(&name) {
+                continue;
+            }
             let sources: Vec<usize> = components
                 .iter()
                 .enumerate()
@@ -169,24 +175,27 @@ fn escape(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// The `SystemStructure.ssd` of `components` with the connections of [`connect_by_name`], the
-/// components' parameter sets, the OMSimulator fixed-step annotation (`step`) and the default
-/// experiment to `stop_time`.
+/// The `SystemStructure.ssd` of `components` with the connections of [`connect_by_name`] (inputs
+/// named in `open` left unconnected), the components' parameter sets, the OMSimulator fixed-step
+/// annotation and libcosim's fixed-step algorithm (`step`) and the default experiment to
+/// `stop_time`.
 pub fn system_structure(
     name: &str,
     description: &str,
     components: &[Component],
+    open: &[&str],
     step: f64,
     stop_time: f64,
 ) -> Result<String, String> {
-    let links = connect_by_name(components)?;
+    let links = connect_by_name(components, open)?;
     let mut s = String::new();
     s.push_str(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n\
          <ssd:SystemStructureDescription xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
          xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
          xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-         xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\" ",
+         xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\" \
+         xmlns:osp=\"http://opensimulationplatform.com/SSP/OSPAnnotations\" ",
     );
     s.push_str(&format!(
         "version=\"1.0\" name=\"{}\" generationTool=\"hssv fmu-build\">\n",
@@ -269,8 +278,12 @@ pub fn system_structure(
          </oms:Annotations>\n      </ssc:Annotation>\n    </ssd:Annotations>\n"
     ));
     s.push_str("  </ssd:System>\n");
+    // libcosim takes its step from this annotation when the caller gives none.
     s.push_str(&format!(
-        "  <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"{stop_time:?}\"/>\n</ssd:SystemStructureDescription>\n"
+        "  <ssd:DefaultExperiment startTime=\"0.0\" stopTime=\"{stop_time:?}\">\n    <ssd:Annotations>\n      \
+         <ssc:Annotation type=\"com.opensimulationplatform\">\n        <osp:Algorithm>\n          \
+         <osp:FixedStepAlgorithm baseStepSize=\"{step:?}\"/>\n        </osp:Algorithm>\n      </ssc:Annotation>\n    \
+         </ssd:Annotations>\n  </ssd:DefaultExperiment>\n</ssd:SystemStructureDescription>\n"
     ));
     Ok(s)
 }

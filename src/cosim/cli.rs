@@ -62,7 +62,8 @@ pub struct CosimArgs {
     /// Stepping order: `gauss-seidel` steps the FMUs one after another in the order given, each
     /// seeing the outputs its predecessors just computed; `jacobi` steps all from the previous
     /// step's values, so every connection is one step late and connected inputs are 0 during
-    /// the first step (like fmpy's SSP master).
+    /// the first step (like fmpy's SSP master); `jacobi-init` is Jacobi with the connected inputs
+    /// set from the initial outputs instead (like libcosim and Ecos).
     #[arg(long, value_enum, default_value_t = Order::GaussSeidel)]
     pub order: Order,
 

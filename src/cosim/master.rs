@@ -10,6 +10,9 @@
 //! - **Jacobi**: all instances step from the same values, then all links are copied: every link
 //!   is one step late, and connected inputs are 0 (false) during the first step, as in fmpy's SSP
 //!   master (interfaces.md 7).
+//! - **Jacobi from initialization** (`jacobi-init`): as Jacobi, but the connected inputs get their
+//!   sources' initial outputs at initialization (as in Gauss-Seidel) and keep them for the first
+//!   step instead of 0: the order libcosim and Ecos use (measured on `HssvClosedLoop.ssp`).
 //!
 //! External inputs (an [`InputTable`]) are set before each step at the step's start time and
 //! held during the step, as fmpy's `simulate_fmu` does. Every output (Real, Integer, Boolean) is
@@ -33,6 +36,9 @@ pub enum Order {
     GaussSeidel,
     /// All instances step in parallel from the previous step's values; links one step late.
     Jacobi,
+    /// Jacobi, but the links are set from the initial outputs during initialization and hold
+    /// those values in the first step (libcosim's and Ecos's fixed-step order), not 0.
+    JacobiInit,
 }
 
 /// One end of a connection: `instance.variable`.
@@ -852,7 +858,7 @@ impl Master {
                 // Connected inputs keep their start values through initialization and are written
                 // as 0.0 at the first step, as fmpy's SSP master does (interfaces.md 7).
                 Order::Jacobi => {}
-                Order::GaussSeidel => {
+                Order::GaussSeidel | Order::JacobiInit => {
                     let l = &self.links[u];
                     let sources: Vec<usize> = l
                         .real_src
@@ -884,7 +890,7 @@ impl Master {
             let (t, h) = (w[0], w[1] - w[0]);
             for u in 0..self.units.len() {
                 self.set_external(u, t)?;
-                if e.order == Order::GaussSeidel || k > 0 {
+                if e.order != Order::Jacobi || k > 0 {
                     self.set_links(u)?;
                 } else {
                     self.zero_links(u)?;
@@ -898,7 +904,7 @@ impl Master {
                     self.units[u].refresh_outputs()?;
                 }
             }
-            if e.order == Order::Jacobi {
+            if e.order != Order::GaussSeidel {
                 for u in 0..self.units.len() {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {
