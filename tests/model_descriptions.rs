@@ -4,7 +4,10 @@
 //! starts where required, dependencies naming inputs).
 
 use hssv::fmi2::{FmuModel, xml};
-use hssv::fmus::{controller::HssvLpvController, longitudinal::HssvLongitudinal, plant::HssvPlant};
+use hssv::fmus::{
+    controller::HssvLpvController, longitudinal::HssvLongitudinal, maneuver::HssvManeuver,
+    plant::HssvPlant,
+};
 use std::path::Path;
 
 fn check<M: FmuModel>() {
@@ -44,11 +47,18 @@ fn hssv_lpv_controller() {
 }
 
 #[test]
+fn hssv_maneuver() {
+    check::<HssvManeuver>();
+}
+
+#[test]
 fn guids_differ_between_models() {
     let g = [
         xml::guid::<HssvLongitudinal>(),
         xml::guid::<HssvPlant>(),
         xml::guid::<HssvLpvController>(),
+        xml::guid::<HssvManeuver>(),
     ];
-    assert!(g[0] != g[1] && g[1] != g[2] && g[0] != g[2]);
+    let distinct: std::collections::BTreeSet<&String> = g.iter().collect();
+    assert_eq!(distinct.len(), g.len());
 }

@@ -254,9 +254,7 @@ fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String>
 /// it holds while the scenario has no schedule for them); start values of inputs that a
 /// connection feeds are dropped (the connection sets them).
 fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
-    use hssv::fmus::{
-        controller::HssvLpvController, maneuver::HssvManeuver, plant::HssvPlant,
-    };
+    use hssv::fmus::{controller::HssvLpvController, maneuver::HssvManeuver, plant::HssvPlant};
     use ssp::{Component, Value};
     let scenario = hssv::scenario::Scenario::load(&root.join(MANEUVER_SCENARIO))?;
     let mut plant = Component::of::<HssvPlant>("plant");
@@ -275,12 +273,17 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
             .map(|(_, t)| *t);
         match (v, ty) {
             (toml::Value::Float(x), _) => Ok(Value::Real(*x)),
-            (toml::Value::Integer(x), Some(hssv::fmi2::BaseType::Real)) => Ok(Value::Real(*x as f64)),
+            (toml::Value::Integer(x), Some(hssv::fmi2::BaseType::Real)) => {
+                Ok(Value::Real(*x as f64))
+            }
             (toml::Value::Integer(x), _) => i32::try_from(*x)
                 .map(Value::Integer)
                 .map_err(|e| format!("{}.{name}: {e}", c.name)),
             (toml::Value::Boolean(b), _) => Ok(Value::Boolean(*b)),
-            (other, _) => Err(format!("{}.{name}: unsupported start value {other}", c.name)),
+            (other, _) => Err(format!(
+                "{}.{name}: unsupported start value {other}",
+                c.name
+            )),
         }
     };
     for (name, v) in &scenario.start.plant {
@@ -345,9 +348,8 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
     // simulate_ssp, interfaces.md 7): the plant refuses sigma = 0 (and thrust = 0 would brake the
     // vehicle for a step), so thrust and sigma are start values there, not connections. Exact
     // only for a scenario without thrust and sigma schedules.
-    let scheduled = |n: &str| {
-        scenario.inputs.steps.contains_key(n) || scenario.inputs.ramps.contains_key(n)
-    };
+    let scheduled =
+        |n: &str| scenario.inputs.steps.contains_key(n) || scenario.inputs.ramps.contains_key(n);
     if scheduled("thrust") || scheduled("sigma") {
         eprintln!(
             "fmu-build: skipping HssvClosedLoop_fmpy.ssp: {MANEUVER_SCENARIO} schedules thrust or sigma, \
@@ -376,7 +378,9 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
     }
     let ssd = ssp::system_structure(
         "HssvClosedLoop",
-        &format!("{description} (variant for masters that start connected inputs at 0: thrust and sigma held)"),
+        &format!(
+            "{description} (variant for masters that start connected inputs at 0: thrust and sigma held)"
+        ),
         &held,
         &["thrust", "sigma"],
         scenario.run.step,

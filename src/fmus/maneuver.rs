@@ -138,7 +138,12 @@ impl HssvManeuver {
     }
 }
 
-fn output(name: &'static str, k: usize, unit: &'static str, d: &'static str) -> Variable<HssvManeuver> {
+fn output(
+    name: &'static str,
+    k: usize,
+    unit: &'static str,
+    d: &'static str,
+) -> Variable<HssvManeuver> {
     // A non-capturing closure per output keeps the accessor a plain fn pointer.
     const GET: [fn(&HssvManeuver) -> f64; 5] = [
         |m| m.out[0],
@@ -340,7 +345,10 @@ mod tests {
         assert_eq!(m.outputs(), [0.0, 0.0, 0.0, 100.0, m.sigma0]);
         m.time = 0.1 - 1e-12;
         m.evaluate();
-        assert_eq!(m.out[1], 0.1, "just before the breakpoint counts as the breakpoint");
+        assert_eq!(
+            m.out[1], 0.1,
+            "just before the breakpoint counts as the breakpoint"
+        );
         m.time = 0.35;
         m.evaluate();
         assert_eq!(m.out[1], 0.1);
