@@ -240,9 +240,9 @@ pub fn system_structure(
             s.push_str(
                 "        <ssd:ParameterBindings>\n          <ssd:ParameterBinding>\n            <ssd:ParameterValues>\n",
             );
-            s.push_str(&format!(
-                "              <ssv:ParameterSet version=\"1.0\" name=\"default\">\n                <ssv:Parameters>\n"
-            ));
+            s.push_str(
+                "              <ssv:ParameterSet version=\"1.0\" name=\"default\">\n                <ssv:Parameters>\n",
+            );
             for (n, v) in &c.values {
                 let value = match v {
                     Value::Real(x) => format!("<ssv:Real value=\"{x:?}\"/>"),
