@@ -8,9 +8,15 @@ Coupling orders, measured on these FMUs (README, "Other tools"):
   It flies HssvClosedLoop_fmpy.ssp (thrust and sigma held: the plant refuses sigma = 0).
 - libcosim and Ecos: Jacobi with the connected inputs set from the initial outputs at
   initialization -> `hssv cosim --order jacobi-init`, same rows.
-- Ecos reads values after it has copied the connections for the next step, so the controller's
-  outputs it reports include the direct feedthrough of the next V and sigma; they are compared
-  with a looser bound (the plant's signals, which the commands drive, are compared exactly).
+- Ecos copies the connections right after each step, before its values can be read (measured:
+  after a step its controller.V already equals plant.V at the step's end), so the controller's
+  outputs it reports include the direct feedthrough of the next step's V and sigma (about 1e-6
+  rad); they are compared with a looser bound, while the plant's signals, which the commands
+  drive, match exactly.
+- OMSimulator is not run: its PyPI package (omsimulator 3.0.0.post198) is an sdist whose build
+  downloads a prebuilt binary from build.openmodelica.org (unreachable here) and Debian has no
+  package; the test checks that the SSD carries the `org.openmodelica` fixed-step annotation in
+  the format OMSimulator writes.
 
 The in-repo runs use exactly the SSD's components (in its order), connections and parameter sets.
 Run after `cargo run --release -p fmu-build` and `cargo build --release`.
@@ -112,6 +118,8 @@ def test_the_ssp_connects_components_only_and_carries_the_annotations():
     ann = root.find("ssd:System/ssd:Annotations/ssc:Annotation", NS)
     assert ann is not None and ann.get("type") == "org.openmodelica"
     assert "FixedStepMaster" in ET.tostring(ann).decode()
+    from fmpy.ssp.ssd import read_ssd
+    read_ssd(str(SSP), validate=True)  # the SSP 1.0 schema (annotations are lax)
     # The fmpy variant holds thrust and sigma instead of connecting them.
     _, fconn, fparams = system(SSP_FMPY)
     assert not any(y in ("thrust", "sigma") for _, _, _, y in fconn)
