@@ -276,3 +276,29 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
         "{e}"
     );
 }
+
+#[test]
+fn the_maneuver_library_exports_the_34_functions_and_links_no_solver() {
+    let f = Fmu::load(fmu("HssvManeuver")).unwrap();
+    let so = f.library_path();
+    let nm = std::process::Command::new("nm")
+        .args(["-D", "--defined-only"])
+        .arg(so)
+        .output()
+        .expect("cannot run nm");
+    let text = String::from_utf8_lossy(&nm.stdout);
+    let fmi: BTreeSet<&str> = text
+        .lines()
+        .filter_map(|l| l.split_whitespace().last())
+        .filter(|s| s.starts_with("fmi2"))
+        .collect();
+    assert_eq!(fmi.len(), 34, "{fmi:?}");
+    let ldd = std::process::Command::new("ldd")
+        .arg(so)
+        .output()
+        .expect("cannot run ldd");
+    let libs = String::from_utf8_lossy(&ldd.stdout).to_lowercase();
+    for bad in ["openblas", "gfortran"] {
+        assert!(!libs.contains(bad), "HssvManeuver links {bad}:\n{libs}");
+    }
+}

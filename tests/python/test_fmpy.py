@@ -64,7 +64,7 @@ def assert_agree(result, ref, what):
     print(f"{what}: max |d| = {worst:e}")
 
 
-@pytest.mark.parametrize("name", FMUS + ["HssvLpvController"])
+@pytest.mark.parametrize("name", FMUS + ["HssvLpvController", "HssvManeuver"])
 def test_validates_with_no_problems(name):
     if name == "HssvLpvController" and not (ROOT / "data" / "controller.json").exists():
         pytest.skip("no synthesized controller (data/controller.json) in this checkout")
@@ -80,6 +80,17 @@ def test_default_experiment_matches_the_reference(name):
     result = simulate_fmu(str(fmu_path(name)), fmi_type="CoSimulation", output=outputs)
     assert_agree(result, ref, f"fmpy vs reference ({name})")
     assert validate_result(result, ref) == 0.0
+
+
+def test_maneuver_default_experiment_matches_the_reference():
+    """fmpy accumulates its time by repeated addition; the maneuver snaps to its breakpoints, so the
+    steps of the reference maneuver land on the same communication points."""
+    ref = reference("HssvManeuver")
+    md = read_model_description(str(fmu_path("HssvManeuver")))
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    result = simulate_fmu(str(fmu_path("HssvManeuver")), fmi_type="CoSimulation", output=outputs,
+                          output_interval=float(md.defaultExperiment.stepSize))
+    assert_agree(result, ref, "fmpy vs reference (HssvManeuver)")
 
 
 @pytest.mark.parametrize("name", FMUS)
