@@ -12,7 +12,21 @@ use hssv::fmus::controller::{self, HssvLpvController};
 use hssv::lpv::runtime::{LpvController, MAX_PARAMS};
 use std::cell::RefCell;
 use std::rc::Rc;
-use support::{Resources, data};
+use support::Resources;
+
+/// The synthetic data file of `support::data`, made strictly proper from the measured rates: the
+/// structural rule the FMU declares and enforces (`controller::check_structure`, issue 12).
+fn data(nk: usize, stiff: bool) -> hssv::lpv::data::ControllerData {
+    let mut d = support::data(nk, stiff);
+    for p in &mut d.points {
+        for row in &mut p.dk {
+            for k in controller::MEASURED_RATES {
+                row[k] = 0.0;
+            }
+        }
+    }
+    d
+}
 
 type Log = Rc<RefCell<Vec<String>>>;
 

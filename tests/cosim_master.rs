@@ -170,6 +170,22 @@ fn two_fmu_loop_gauss_seidel_and_jacobi_match_their_analytic_recurrences() {
     // The extra delay of Jacobi is visible (1.4e-5 at t = 1 for h = 0.01).
     let gs_end = gs.recording.column("a.x").unwrap()[100];
     assert!((x[100] - gs_end).abs() > 1e-5, "{} vs {gs_end}", x[100]);
+
+    // Jacobi from initialization (libcosim's and Ecos's order): the links are set from the
+    // initial outputs, so in step 0 a sees b.y = k·x_0 instead of 0; afterwards as Jacobi.
+    let ji = run(Order::JacobiInit);
+    let x = ji.recording.column("a.x").unwrap();
+    let y = ji.recording.column("b.y").unwrap();
+    let mut xr = vec![1.0];
+    for n in 0..100 {
+        let v = if n >= 1 { k * xr[n - 1] } else { k * xr[0] };
+        xr.push(a * xr[n] + (1.0 - a) * v);
+    }
+    for n in 0..=100 {
+        assert!(close(x[n], xr[n]), "Jacobi-init x_{n} = {} vs {}", x[n], xr[n]);
+        let yr = if n >= 1 { k * xr[n - 1] } else { k * xr[0] };
+        assert!(close(y[n], yr), "Jacobi-init y_{n} = {} vs {yr}", y[n]);
+    }
 }
 
 #[test]
