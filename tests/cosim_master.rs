@@ -182,7 +182,12 @@ fn two_fmu_loop_gauss_seidel_and_jacobi_match_their_analytic_recurrences() {
         xr.push(a * xr[n] + (1.0 - a) * v);
     }
     for n in 0..=100 {
-        assert!(close(x[n], xr[n]), "Jacobi-init x_{n} = {} vs {}", x[n], xr[n]);
+        assert!(
+            close(x[n], xr[n]),
+            "Jacobi-init x_{n} = {} vs {}",
+            x[n],
+            xr[n]
+        );
         let yr = if n >= 1 { k * xr[n - 1] } else { k * xr[0] };
         assert!(close(y[n], yr), "Jacobi-init y_{n} = {} vs {yr}", y[n]);
     }
