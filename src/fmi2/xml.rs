@@ -3,7 +3,11 @@
 //! Elements are written in the order the FMI 2.0 schema's `xs:sequence` requires (CoSimulation,
 //! UnitDefinitions, LogCategories, DefaultExperiment, ModelVariables, ModelStructure). Only the units
 //! the variables use are defined. ModelStructure's Outputs and InitialUnknowns are computed from the
-//! causality/variability/initial of each variable. No generation date is written, so the file
+//! causality/variability/initial of each variable, each with its `dependencies`: an output's inputs
+//! with direct feedthrough ([`Variable::depends_on`](super::model::Variable::depends_on)), and for an
+//! InitialUnknown every parameter plus the inputs of
+//! [`Variable::initial_inputs`](super::model::Variable::initial_inputs), so that importers see no
+//! algebraic loop where there is none. No generation date is written, so the file
 //! regenerates byte for byte and can be checked in (`modelDescription/`).
 //!
 //! The GUID is a hash of the description written with an empty GUID, so any change of the variable
