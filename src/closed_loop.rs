@@ -35,13 +35,26 @@ pub fn fly(
     controller: &Path,
     log_level: LogLevel,
 ) -> Result<Flight, String> {
+    let e = |x: crate::cosim::CosimError| x.to_string();
+    let plant_fmu = Fmu::load(plant).map_err(e)?;
+    let ctrl_fmu = Fmu::load(controller).map_err(e)?;
+    fly_loaded(scenario, &plant_fmu, &ctrl_fmu, log_level)
+}
+
+/// Flies `scenario` with FMUs already loaded (a campaign worker loads them once and flies many
+/// scenarios): fresh `plant` and `controller` instances, connected by name, every flight. This
+/// is the one flight code; [`fly`] loads the FMUs and calls it.
+pub fn fly_loaded(
+    scenario: &Scenario,
+    plant_fmu: &Fmu,
+    ctrl_fmu: &Fmu,
+    log_level: LogLevel,
+) -> Result<Flight, String> {
     let opts = InstanceOptions {
         log_level,
         ..Default::default()
     };
     let e = |x: crate::cosim::CosimError| x.to_string();
-    let plant_fmu = Fmu::load(plant).map_err(e)?;
-    let ctrl_fmu = Fmu::load(controller).map_err(e)?;
     let instances = vec![
         plant_fmu.instantiate("plant", &opts).map_err(e)?,
         ctrl_fmu.instantiate("controller", &opts).map_err(e)?,
@@ -104,8 +117,13 @@ pub struct StepMetrics {
     pub overshoot: f64,
     /// Mean error over the last 20 % of the step, relative to the amplitude (-).
     pub steady_state_error: f64,
-    /// Largest |other body rate| during the step, relative to the amplitude (-).
+    /// Largest |other body rate| during the step, relative to the amplitude (-): the peak rate
+    /// on the other axes (the larger of the two).
     pub cross_coupling: f64,
+    /// |error| at the end of the hold: `|1 - y/amplitude|` at the step's last sample (-).
+    pub end_error: f64,
+    /// Largest |other body rate| at the step's last sample, relative to the amplitude (-).
+    pub cross_end: f64,
 }
 
 /// Metrics of a whole flight.
@@ -117,14 +135,39 @@ pub struct FlightMetrics {
     pub peak_actuator: Vec<(String, f64)>,
     /// Time with the transom planing on the cavity wall (s).
     pub time_in_planing: f64,
+    /// The longest contiguous time any applied deflection (`plant.delta_*_act`) sat at its
+    /// position limit, |delta| >= delta_max (1 - 1e-9) (s); 0 when the plant's applied
+    /// deflections are not in the table.
+    pub longest_at_limit: f64,
+    /// The channel of [`FlightMetrics::longest_at_limit`] (`None` if none reached its limit).
+    pub longest_at_limit_channel: Option<String>,
+    /// The flight's judgement "stable": every rate finite and bounded (|p|, |q|, |r| at most
+    /// [`STABLE_RATE_FACTOR`] times the largest |reference|, or 1 rad/s without references) and
+    /// the tracking error not growing at the end (its peak over the last 10 % of the flight is at
+    /// most its peak over the 10 % before, or below 5 % of the largest |reference|).
+    pub stable: bool,
 }
+
+/// The bound on |body rate| relative to the largest |reference| above which a flight counts
+/// as diverged (see [`FlightMetrics::stable`]).
+pub const STABLE_RATE_FACTOR: f64 = 10.0;
+
+/// The actuator position limit of the plant by default (`delta_max`, interfaces.md 3) (rad).
+pub const DEFAULT_DELTA_MAX: f64 = 0.35;
 
 const RATES: [&str; 3] = ["plant.p", "plant.q", "plant.r"];
 /// The physical channels, in the data file's normative order.
 const CHANNELS: [&str; 6] = crate::lpv::data::PHYSICAL_CHANNELS;
 
-/// Computes the tracking metrics of a flight's table.
+/// Computes the tracking metrics of a flight's table, with the plant's default position limit
+/// [`DEFAULT_DELTA_MAX`] for the time at the limit.
 pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
+    metrics_with_limit(table, DEFAULT_DELTA_MAX)
+}
+
+/// Computes the tracking metrics of a flight's table; `delta_max` (rad) is the plant's position
+/// limit, against which the applied deflections are judged.
+pub fn metrics_with_limit(table: &Table, delta_max: f64) -> Result<FlightMetrics, String> {
     let col = |n: &str| {
         table
             .column(n)
@@ -175,6 +218,11 @@ pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
                         .max(0.0),
                     steady_state_error: sse,
                     cross_coupling: coupling,
+                    end_error: (1.0 - rel[rel.len() - 1]).abs(),
+                    cross_end: (0..3)
+                        .filter(|&k| k != axis)
+                        .fold(0.0f64, |m, k| m.max(rates[k][j].abs()))
+                        / amp.abs(),
                 });
             }
             i = j + 1;
@@ -193,10 +241,59 @@ pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
         .filter(|(_, f)| **f != 0.0)
         .map(|(w, _)| w[1] - w[0])
         .fold(0.0, |a, b| a + b);
+    // The longest run of samples at the limit, each sample counting the interval that ends at it
+    // (the convention of time_in_planing).
+    let at = delta_max * (1.0 - 1e-9);
+    let (mut longest_at_limit, mut longest_at_limit_channel) = (0.0f64, None);
+    for ch in CHANNELS {
+        let Some(d) = table.column(&format!("plant.{ch}_act")) else {
+            continue;
+        };
+        let mut run = 0.0;
+        for k in 1..d.len() {
+            if d[k].abs() >= at {
+                run += t[k] - t[k - 1];
+                if run > longest_at_limit {
+                    longest_at_limit = run;
+                    longest_at_limit_channel = Some(ch.to_string());
+                }
+            } else {
+                run = 0.0;
+            }
+        }
+    }
+    let refs: Vec<Vec<f64>> = REFERENCES
+        .iter()
+        .map(|n| col(n))
+        .collect::<Result<_, _>>()?;
+    let scale = refs
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = if scale > 0.0 { scale } else { 1.0 };
+    let n = t.len();
+    let err = |k: usize| {
+        (0..3).fold(0.0f64, |m, a| {
+            let e = (refs[a][k] - rates[a][k]).abs();
+            if e.is_nan() { f64::INFINITY } else { m.max(e) }
+        })
+    };
+    let tenth = (n / 10).max(1);
+    let peak = |r: std::ops::Range<usize>| r.map(err).fold(0.0f64, f64::max);
+    let last = peak(n.saturating_sub(tenth)..n);
+    let before = peak(n.saturating_sub(2 * tenth)..n.saturating_sub(tenth));
+    let bounded = rates
+        .iter()
+        .flatten()
+        .all(|v| v.is_finite() && v.abs() <= STABLE_RATE_FACTOR * scale);
+    let stable = bounded && last.is_finite() && (last <= before || last <= 0.05 * scale);
     Ok(FlightMetrics {
         steps,
         peak_actuator,
         time_in_planing,
+        longest_at_limit,
+        longest_at_limit_channel,
+        stable,
     })
 }
 

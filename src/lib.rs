@@ -12,8 +12,10 @@
 //! - [`scenario`] and [`closed_loop`]: closed-loop scenario files, flying them through the master,
 //!   tracking metrics.
 //! - [`cosim`]: an ordinary FMI 2.0 importer and fixed-step co-simulation master (libloading).
+//! - [`campaign`]: flight campaigns over the envelope and Monte Carlo plants (`hssv campaign`).
 //! - [`results`]: result tables and their CSV form; [`plot`]: PNG plots of them.
 
+pub mod campaign;
 pub mod closed_loop;
 pub mod cosim;
 pub mod fmi2;

@@ -27,6 +27,9 @@ enum Command {
     /// Fly a closed-loop scenario (plant + LPV controller FMUs through the in-repo master); writes
     /// results.csv, plot.png and metrics.json.
     Fly(FlyArgs),
+    /// Fly a campaign (grid over V x sigma, Monte Carlo plants, maneuvers) on all cores; writes
+    /// out/<name>/table.csv, schema.json, summary.json and plots. Shards, merge and replay too.
+    Campaign(hssv::campaign::cli::CampaignArgs),
     /// Print the zero-incidence level trim of the 6-DOF plant at (V, sigma).
     Trim(PointArgs),
     /// Linearize the 6-DOF plant about its trim (memory frozen) and write the matrices as JSON.
@@ -140,6 +143,7 @@ fn main() {
         }),
         Command::OpenLoop(args) => open_loop(args),
         Command::Fly(args) => fly(args),
+        Command::Campaign(args) => hssv::campaign::cli::run(args),
         Command::Trim(args) => trim(args),
         Command::Linearize(args) => linearize(args),
         Command::Synth { args } => synth(&args),

@@ -23,7 +23,7 @@ const FONT_PATHS: &[&str] = &[
 
 /// Registers a system sans-serif font once (plotters' ab_glyph backend draws text only with a
 /// registered font). Returns whether one was found; without it the plot is drawn without text.
-fn font_available() -> bool {
+pub(crate) fn font_available() -> bool {
     static FOUND: OnceLock<bool> = OnceLock::new();
     *FOUND.get_or_init(|| {
         FONT_PATHS.iter().any(|p| {
@@ -43,6 +43,59 @@ const COLORS: [RGBColor; 6] = [
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
 ];
+
+/// The number of tick labels asked of plotters per axis (it picks a 1, 2 or 5 times 10^k spacing
+/// with at most this many labels).
+pub(crate) const TICKS: usize = 10;
+
+/// The drawn range of a signal spanning `[lo, hi]`: 8 % margins, and a span of at least 1e-3 of
+/// the signal's magnitude (1 for a signal that is identically zero), so that a constant or
+/// nearly constant signal (a speed held at 75 m/s, a planing force that stays 0) gets an axis
+/// whose ticks differ, rather than ticks that all read `75.0` or `-0.0`.
+pub fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || hi < lo {
+        return (-1.0, 1.0);
+    }
+    let magnitude = lo.abs().max(hi.abs());
+    let min_span = if magnitude > 0.0 { magnitude * 1e-3 } else { 1.0 };
+    let span = (hi - lo).max(min_span);
+    let mid = 0.5 * (lo + hi);
+    (mid - 0.58 * span, mid + 0.58 * span)
+}
+
+/// A tick-label formatter for an axis over `[lo, hi]` with [`TICKS`] labels: as many decimals as
+/// the tick spacing needs (plotters' spacing is a 1, 2 or 5 times 10^k of at least
+/// `(hi - lo) / TICKS`), scientific notation for spacings below 1e-6, and never a negative zero.
+pub fn tick_format(lo: f64, hi: f64) -> impl Fn(f64) -> String {
+    // The smallest 1, 2 or 5 times 10^k at least (hi - lo) / TICKS: plotters' spacing is never
+    // finer, and a 2 or 5 needs no more decimals than the 1 of its decade.
+    let raw = ((hi - lo) / TICKS as f64).abs();
+    let step = if raw > 0.0 && raw.is_finite() {
+        let decade = 10f64.powf(raw.log10().floor());
+        [1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .map(|m| m * decade)
+            .find(|s| *s >= raw * (1.0 - 1e-12))
+            .unwrap_or(10.0 * decade)
+    } else {
+        1.0
+    };
+    let decimals = (-(step.log10() + 1e-9).floor()).max(0.0) as usize;
+    // Significant digits of the scientific form: enough for the spacing at the axis' magnitude.
+    let magnitude = lo.abs().max(hi.abs());
+    let digits = ((magnitude / step).log10().ceil().max(1.0) as usize).min(12);
+    move |v: f64| {
+        if decimals > 6 {
+            return format!("{v:.digits$e}");
+        }
+        let s = format!("{v:.decimals$}");
+        if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+            s[1..].to_string()
+        } else {
+            s
+        }
+    }
+}
 
 /// Draws `panels` of `table` against its `time` column into a PNG at `path`.
 pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result<(), String> {
@@ -100,7 +153,7 @@ pub fn plot_against(
         if !lo.is_finite() || !hi.is_finite() {
             (lo, hi) = (-1.0, 1.0);
         }
-        let pad = ((hi - lo) * 0.08).max(1e-9 * hi.abs().max(1.0));
+        let (y0, y1) = padded_range(lo, hi);
         let mut builder = ChartBuilder::on(area);
         builder.margin(8);
         if text {
@@ -110,11 +163,16 @@ pub fn plot_against(
                 .y_label_area_size(70);
         }
         let mut chart = builder
-            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .build_cartesian_2d(t0..t1, y0..y1)
             .map_err(|e| err(&e))?;
         if text {
+            let (fx, fy) = (tick_format(t0, t1), tick_format(y0, y1));
             chart
                 .configure_mesh()
+                .x_labels(TICKS)
+                .y_labels(TICKS)
+                .x_label_formatter(&|v| fx(*v))
+                .y_label_formatter(&|v| fy(*v))
                 .x_desc(x_label)
                 .label_style(("sans-serif", 13))
                 .draw()
