@@ -266,10 +266,7 @@ pub fn metrics_with_limit(table: &Table, delta_max: f64) -> Result<FlightMetrics
         .iter()
         .map(|n| col(n))
         .collect::<Result<_, _>>()?;
-    let scale = refs
-        .iter()
-        .flatten()
-        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = refs.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
     let scale = if scale > 0.0 { scale } else { 1.0 };
     let n = t.len();
     let err = |k: usize| {

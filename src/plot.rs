@@ -57,7 +57,11 @@ pub fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
         return (-1.0, 1.0);
     }
     let magnitude = lo.abs().max(hi.abs());
-    let min_span = if magnitude > 0.0 { magnitude * 1e-3 } else { 1.0 };
+    let min_span = if magnitude > 0.0 {
+        magnitude * 1e-3
+    } else {
+        1.0
+    };
     let span = (hi - lo).max(min_span);
     let mid = 0.5 * (lo + hi);
     (mid - 0.58 * span, mid + 0.58 * span)

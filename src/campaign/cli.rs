@@ -116,14 +116,21 @@ pub fn run(args: CampaignArgs) -> Result<(), String> {
                 vec![p.clone()]
             };
             for f in files {
-                texts.push(std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?);
+                texts.push(
+                    std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?,
+                );
             }
         }
         if texts.is_empty() {
             return Err("--merge: no shard tables found".into());
         }
         let table = super::merge(&c, &texts)?;
-        println!("{}: merged {} shard tables, {} flights", c.name, texts.len(), c.len());
+        println!(
+            "{}: merged {} shard tables, {} flights",
+            c.name,
+            texts.len(),
+            c.len()
+        );
         return finish(&c, &args, &out, &table, true);
     }
     let shard = args.shard.as_deref().map(parse_shard).transpose()?;
@@ -174,7 +181,10 @@ pub fn run(args: CampaignArgs) -> Result<(), String> {
         )?;
         println!("  wrote {}", path.display());
         if outcome.stopped {
-            return Err("stopped before the shard was complete (its table holds the flights that finished)".into());
+            return Err(
+                "stopped before the shard was complete (its table holds the flights that finished)"
+                    .into(),
+            );
         }
         return Ok(());
     }
@@ -189,7 +199,13 @@ pub fn run(args: CampaignArgs) -> Result<(), String> {
 }
 
 /// Writes the table, schema, summary and plots of a full (or merged, or stopped) table.
-fn finish(c: &Campaign, args: &CampaignArgs, out: &Path, table: &str, complete: bool) -> Result<(), String> {
+fn finish(
+    c: &Campaign,
+    args: &CampaignArgs,
+    out: &Path,
+    table: &str,
+    complete: bool,
+) -> Result<(), String> {
     let path = out.join("table.csv");
     write(&path, table)?;
     write(&out.join("schema.json"), &super::schema_json(c))?;
@@ -214,7 +230,9 @@ fn finish(c: &Campaign, args: &CampaignArgs, out: &Path, table: &str, complete: 
         let Some(f) = m.get("flight") else { continue };
         println!(
             "  worst {name}: {} {unit} (flight {}, V {}, sigma {}, {}), bound {}, {} flights over",
-            m["worst"].as_f64().map_or("not reached".into(), |x| format!("{x:.4}")),
+            m["worst"]
+                .as_f64()
+                .map_or("not reached".into(), |x| format!("{x:.4}")),
             f["flight"],
             f["V"],
             f["sigma"],
@@ -250,7 +268,11 @@ fn finish(c: &Campaign, args: &CampaignArgs, out: &Path, table: &str, complete: 
                 }
             }
         }
-        println!("  wrote {}, schema.json, summary.json and plots in {}", path.display(), out.display());
+        println!(
+            "  wrote {}, schema.json, summary.json and plots in {}",
+            path.display(),
+            out.display()
+        );
     } else {
         println!("  wrote {}, schema.json and summary.json", path.display());
     }
@@ -264,7 +286,11 @@ fn replay(c: &Campaign, args: &CampaignArgs, out: &Path, row: usize) -> Result<(
     let dir = out.join("replay").join(format!("flight-{row}"));
     let (r, flight, p) = c.replay(row, &plant, &ctrl, crate::cosim::LogLevel::Warning)?;
     flight.table.write_csv(&dir.join("results.csv"))?;
-    crate::closed_loop::plot(&flight.table, &p.scenario.description, &dir.join("plot.png"))?;
+    crate::closed_loop::plot(
+        &flight.table,
+        &p.scenario.description,
+        &dir.join("plot.png"),
+    )?;
     let m = crate::closed_loop::metrics_with_limit(&flight.table, p.delta_max)?;
     write(
         &dir.join("metrics.json"),

@@ -289,20 +289,35 @@ impl Distribution {
     pub fn map(&self, u: f64) -> f64 {
         match *self {
             Distribution::Uniform { low, high } => low + (high - low) * u,
-            Distribution::Normal { mean, sd, low, high } => {
+            Distribution::Normal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
                 let a = low.map_or(0.0, |l| sampling::normal_cdf((l - mean) / sd));
                 let b = high.map_or(1.0, |h| sampling::normal_cdf((h - mean) / sd));
                 let p = (a + (b - a) * u).clamp(1e-12, 1.0 - 1e-12);
                 let x = mean + sd * sampling::normal_quantile(p);
-                x.clamp(low.unwrap_or(f64::NEG_INFINITY), high.unwrap_or(f64::INFINITY))
+                x.clamp(
+                    low.unwrap_or(f64::NEG_INFINITY),
+                    high.unwrap_or(f64::INFINITY),
+                )
             }
         }
     }
 
     fn check(&self, name: &str) -> Result<(), String> {
         let ok = match *self {
-            Distribution::Uniform { low, high } => low.is_finite() && high.is_finite() && low <= high,
-            Distribution::Normal { mean, sd, low, high } => {
+            Distribution::Uniform { low, high } => {
+                low.is_finite() && high.is_finite() && low <= high
+            }
+            Distribution::Normal {
+                mean,
+                sd,
+                low,
+                high,
+            } => {
                 mean.is_finite()
                     && sd.is_finite()
                     && sd > 0.0
@@ -314,7 +329,9 @@ impl Distribution {
         if ok {
             Ok(())
         } else {
-            Err(format!("monte_carlo.parameters.{name}: {self:?} is not a valid distribution"))
+            Err(format!(
+                "monte_carlo.parameters.{name}: {self:?} is not a valid distribution"
+            ))
         }
     }
 }
@@ -552,7 +569,11 @@ fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(),
             p.memory_effect = *b;
             return Ok(());
         }
-        other => return Err(format!("plant parameter {name} = {other}: expected a number")),
+        other => {
+            return Err(format!(
+                "plant parameter {name} = {other}: expected a number"
+            ));
+        }
     };
     let field = match name {
         "rho" => &mut p.rho,
@@ -616,7 +637,10 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
     use sha2::Digest;
     let file: CampaignFile = toml::from_str(text).map_err(|e| e.to_string())?;
     let digest = format!("{:x}", sha2::Sha256::digest(text.as_bytes()));
-    let name = file.name.clone().unwrap_or_else(|| default_name.to_string());
+    let name = file
+        .name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
     if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
         return Err(format!("name '{name}' must be a plain folder name"));
     }
@@ -695,7 +719,9 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
             let names: Vec<String> = mc.parameters.keys().cloned().collect();
             for (n, d) in &mc.parameters {
                 if RESERVED_PLANT.contains(&n.as_str()) || n == "memory_effect" {
-                    return Err(format!("monte_carlo.parameters.{n}: not a sampled parameter"));
+                    return Err(format!(
+                        "monte_carlo.parameters.{n}: not a sampled parameter"
+                    ));
                 }
                 set_param(&mut PlantParams::default(), n, &toml::Value::Float(1.0))?;
                 d.check(n)?;
@@ -783,7 +809,10 @@ impl Campaign {
     }
 
     /// The plant parameters of flight `id` (start values by FMU name, and the trim's params).
-    fn plant_params(&self, id: FlightId) -> Result<(PlantParams, Vec<(String, toml::Value)>), String> {
+    fn plant_params(
+        &self,
+        id: FlightId,
+    ) -> Result<(PlantParams, Vec<(String, toml::Value)>), String> {
         let mut params = PlantParams::default();
         let mut starts = Vec::new();
         for (k, v) in &self.file.plant {
@@ -806,8 +835,11 @@ impl Campaign {
         let id = self.flight(index);
         let (speed, sigma) = self.points[id.point];
         let (params, plant_starts) = self.plant_params(id)?;
-        params.validate().map_err(|e| format!("{}: {}", e.quantity, e.message))?;
-        let tr = trim(&params, speed, sigma).map_err(|e| format!("trim: {}: {}", e.quantity, e.message))?;
+        params
+            .validate()
+            .map_err(|e| format!("{}: {}", e.quantity, e.message))?;
+        let tr = trim(&params, speed, sigma)
+            .map_err(|e| format!("trim: {}: {}", e.quantity, e.message))?;
         let defl = tr.inputs.deflections();
         let trim_authority = defl.iter().fold(0.0f64, |m, d| m.max(d.abs())) / params.delta_max;
         let mut scenario = match &self.maneuvers[id.maneuver] {
@@ -920,7 +952,10 @@ impl Campaign {
         log_level: LogLevel,
     ) -> Result<(Row, closed_loop::Flight, Prepared), String> {
         if index >= self.len() {
-            return Err(format!("flight {index} does not exist (the campaign has {})", self.len()));
+            return Err(format!(
+                "flight {index} does not exist (the campaign has {})",
+                self.len()
+            ));
         }
         let p = self.prepare(index)?;
         let flight = closed_loop::fly_loaded(&p.scenario, plant, controller, log_level)?;
@@ -959,7 +994,8 @@ impl Campaign {
             Maneuver::Scenario { .. } => cells.extend([String::new(), String::new()]),
         }
         let clean = |s: &str| s.replace(['\n', '\r'], " ");
-        let blank_metrics = 13;
+        // trim_authority .. peak_deflection; then stable, within_bounds, violations.
+        let blank_metrics = 11;
         let (prepared, flight) = match outcome {
             Err(reason) => {
                 cells.extend(["failed_start".to_string(), clean(&reason)]);
@@ -997,7 +1033,13 @@ impl Campaign {
         let violations = self.violations(&m, flight.discarded.is_some());
         let worst = |f: &dyn Fn(&StepMetrics) -> f64| {
             m.steps.iter().map(f).fold(None, |a: Option<f64>, x| {
-                Some(a.map_or(x, |a| if x.is_nan() || a.is_nan() { f64::NAN } else { a.max(x) }))
+                Some(a.map_or(x, |a| {
+                    if x.is_nan() || a.is_nan() {
+                        f64::NAN
+                    } else {
+                        a.max(x)
+                    }
+                }))
             })
         };
         let opt = |x: Option<f64>| x.map_or(String::new(), fmt_f);
@@ -1028,7 +1070,12 @@ impl Campaign {
         if discarded {
             v.push("validity".to_string());
         }
-        let axis = |s: &StepMetrics| REFS_AXIS.iter().position(|r| *r == s.reference).unwrap_or(0);
+        let axis = |s: &StepMetrics| {
+            REFS_AXIS
+                .iter()
+                .position(|r| *r == s.reference)
+                .unwrap_or(0)
+        };
         let mut check = |name: &str, over: bool| {
             if over && !v.iter().any(|x| x == name) {
                 v.push(name.to_string());
@@ -1036,7 +1083,10 @@ impl Campaign {
         };
         for s in &m.steps {
             if let Some(r) = b.rise_time {
-                check("rise_time", s.rise_time.is_none_or(|t| !(t <= r.get(axis(s)))));
+                check(
+                    "rise_time",
+                    s.rise_time.is_none_or(|t| !(t <= r.get(axis(s)))),
+                );
             }
             let over = |x: f64, bound: Option<f64>| bound.is_some_and(|bd| !(x <= bd));
             check("overshoot", over(s.overshoot, b.overshoot));
@@ -1189,8 +1239,17 @@ pub fn table_text(c: &Campaign, rows: &[Row]) -> Result<String, String> {
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
-    w.write_record(c.columns()).map_err(|e| e.to_string())?;
+    let columns = c.columns();
+    w.write_record(&columns).map_err(|e| e.to_string())?;
     for r in rows {
+        if r.cells.len() != columns.len() {
+            return Err(format!(
+                "flight {}: {} cells for {} columns",
+                r.index,
+                r.cells.len(),
+                columns.len()
+            ));
+        }
         w.write_record(&r.cells).map_err(|e| e.to_string())?;
     }
     let bytes = w.into_inner().map_err(|e| e.to_string())?;
@@ -1347,7 +1406,11 @@ pub fn summary(c: &Campaign, t: &TableData, complete: bool) -> serde_json::Value
         *counts.entry(r[status].clone()).or_default() += 1;
     }
     let stable = t.rows.iter().filter(|r| r[col("stable")] == "true").count();
-    let within = t.rows.iter().filter(|r| r[col("within_bounds")] == "true").count();
+    let within = t
+        .rows
+        .iter()
+        .filter(|r| r[col("within_bounds")] == "true")
+        .count();
     let describe = |k: usize| {
         let r = &t.rows[k];
         serde_json::json!({

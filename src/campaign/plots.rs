@@ -18,7 +18,11 @@ fn colour(u: f64) -> RGBColor {
         (94.0, 201.0, 98.0),
         (253.0, 231.0, 37.0),
     ];
-    let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 1.0 };
+    let u = if u.is_finite() {
+        u.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
     let x = u * 4.0;
     let k = (x.floor() as usize).min(3);
     let f = x - k as f64;
@@ -56,7 +60,10 @@ fn sorted_unique(mut v: Vec<f64>) -> Vec<f64> {
 /// Heat map of `metric` over V x sigma into `path`.
 pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let col = |n: &str| t.col(n).ok_or_else(|| format!("the table has no column {n}"));
+    let col = |n: &str| {
+        t.col(n)
+            .ok_or_else(|| format!("the table has no column {n}"))
+    };
     let (cv, cs, cm, cst, cvi) = (
         col("V")?,
         col("sigma")?,
@@ -97,34 +104,71 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
         .collect();
     let (lo, hi) = finite
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
-    let (lo, hi) = if lo.is_finite() {
-        (lo.min(0.0), if hi > lo.min(0.0) { hi } else { lo.min(0.0) + 1.0 })
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
+    let (lo, mut hi) = if lo.is_finite() {
+        (
+            lo.min(0.0),
+            if hi > lo.min(0.0) {
+                hi
+            } else {
+                lo.min(0.0) + 1.0
+            },
+        )
     } else {
         (0.0, 1.0)
     };
+    // With a bound, the colours resolve 0 to 10 times the bound; larger values saturate (their
+    // numbers are printed in the cells), so one wild point does not flatten the rest.
+    let top_bound = c
+        .file
+        .bounds
+        .lines(metric)
+        .iter()
+        .fold(0.0f64, |m, b| m.max(*b))
+        * scale;
+    let clipped = top_bound > 0.0 && hi > 10.0 * top_bound;
+    if clipped {
+        hi = 10.0 * top_bound;
+    }
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
     }
     let text = font_available();
     let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let bounds: Vec<f64> = c.file.bounds.lines(metric).iter().map(|b| b * scale).collect();
+    let bounds: Vec<f64> = c
+        .file
+        .bounds
+        .lines(metric)
+        .iter()
+        .map(|b| b * scale)
+        .collect();
     let title = format!(
         "{}: {metric} [{unit}], worst over maneuvers{} at each point{}",
         c.name,
-        if c.plants.len() > 1 { " and plants" } else { "" },
+        if c.plants.len() > 1 {
+            " and plants"
+        } else {
+            ""
+        },
         match c.file.bounds.text(metric) {
             Some(b) if scale == 1.0 => format!("; bound {b} {unit}: red frame = beyond it"),
             Some(_) => format!(
                 "; bound {} {unit}: red frame = beyond it",
-                bounds.iter().map(|b| fmt_value(*b)).collect::<Vec<_>>().join(", ")
+                bounds
+                    .iter()
+                    .map(|b| fmt_value(*b))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             None => String::new(),
         }
     );
     let root = if text {
-        root.titled(&title, ("sans-serif", 18)).map_err(|e| err(&e))?
+        root.titled(&title, ("sans-serif", 18))
+            .map_err(|e| err(&e))?
     } else {
         root
     };
@@ -155,13 +199,19 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
         let label = ("sans-serif", 13).into_font();
         for (i, v) in vs.iter().enumerate() {
             let p = chart.backend_coord(&(i as f64 + 0.5, 0.0));
-            let style = label.clone().color(&BLACK).pos(Pos::new(HPos::Center, VPos::Top));
+            let style = label
+                .clone()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top));
             left.draw_text(&v.to_string(), &style, (p.0 - base.0, p.1 - base.1 + 6))
                 .map_err(|e| err(&e))?;
         }
         for (j, sg) in ss.iter().enumerate() {
             let p = chart.backend_coord(&(0.0, j as f64 + 0.5));
-            let style = label.clone().color(&BLACK).pos(Pos::new(HPos::Right, VPos::Center));
+            let style = label
+                .clone()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Right, VPos::Center));
             left.draw_text(&sg.to_string(), &style, (p.0 - base.0 - 6, p.1 - base.1))
                 .map_err(|e| err(&e))?;
         }
@@ -206,10 +256,10 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
             if text {
                 let lum = 0.299 * fill.0 as f64 + 0.587 * fill.1 as f64 + 0.114 * fill.2 as f64;
                 let ink = if lum > 140.0 { BLACK } else { WHITE };
-                let style = ("sans-serif", cell_font).into_font().color(&ink).pos(Pos::new(
-                    HPos::Center,
-                    VPos::Center,
-                ));
+                let style = ("sans-serif", cell_font)
+                    .into_font()
+                    .color(&ink)
+                    .pos(Pos::new(HPos::Center, VPos::Center));
                 chart
                     .draw_series(std::iter::once(
                         EmptyElement::at(top_left) + Text::new(label, (w / 2, h / 2), style),
@@ -218,7 +268,7 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
             }
         }
     }
-    colour_bar(&right, lo, hi, &bounds, unit, text).map_err(|e| err(&e))?;
+    colour_bar(&right, lo, hi, &bounds, unit, clipped, text).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -239,17 +289,19 @@ fn colour_bar(
     hi: f64,
     bounds: &[f64],
     unit: &str,
+    clipped: bool,
     text: bool,
 ) -> Result<(), String> {
     let e = |x: &dyn std::fmt::Display| x.to_string();
     let mut b = ChartBuilder::on(area);
-    b.margin_top(20).margin_bottom(50).margin_left(10).margin_right(20);
+    b.margin_top(20)
+        .margin_bottom(50)
+        .margin_left(10)
+        .margin_right(20);
     if text {
         b.y_label_area_size(70);
     }
-    let mut chart = b
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(|x| e(&x))?;
+    let mut chart = b.build_cartesian_2d(0.0..1.0, lo..hi).map_err(|x| e(&x))?;
     let n = 200;
     chart
         .draw_series((0..n).map(|k| {
@@ -260,7 +312,11 @@ fn colour_bar(
             )
         }))
         .map_err(|x| e(&x))?;
-    let shown: Vec<f64> = bounds.iter().copied().filter(|b| *b >= lo && *b <= hi).collect();
+    let shown: Vec<f64> = bounds
+        .iter()
+        .copied()
+        .filter(|b| *b >= lo && *b <= hi)
+        .collect();
     for bd in shown.iter().copied() {
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -278,9 +334,14 @@ fn colour_bar(
             .y_labels(crate::plot::TICKS)
             .y_label_formatter(&|v| f(*v))
             .y_desc(format!(
-                "[{unit}]{}",
+                "[{unit}]{}{}",
                 if !shown.is_empty() {
                     ", red line: bound"
+                } else {
+                    ""
+                },
+                if clipped {
+                    ", top colour: this or more"
                 } else {
                     ""
                 }
@@ -295,7 +356,10 @@ fn colour_bar(
 /// Histogram of `metric` over the flown flights of the table into `path`, the bound marked.
 pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let col = |n: &str| t.col(n).ok_or_else(|| format!("the table has no column {n}"));
+    let col = |n: &str| {
+        t.col(n)
+            .ok_or_else(|| format!("the table has no column {n}"))
+    };
     let (cm, cst) = (col(metric)?, col("status")?);
     let (scale, unit) = display(metric);
     let mut values = Vec::new();
@@ -311,10 +375,18 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
             None => not_reached += 1,
         }
     }
-    let bounds: Vec<f64> = c.file.bounds.lines(metric).iter().map(|b| b * scale).collect();
+    let bounds: Vec<f64> = c
+        .file
+        .bounds
+        .lines(metric)
+        .iter()
+        .map(|b| b * scale)
+        .collect();
     let (mut lo, mut hi) = values
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+            (l.min(x), h.max(x))
+        });
     for &b in &bounds {
         lo = lo.min(b);
         hi = hi.max(b);
@@ -355,12 +427,17 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
         } else {
             format!(
                 "; red line: bound {}",
-                bounds.iter().map(|b| fmt_value(*b)).collect::<Vec<_>>().join(", ")
+                bounds
+                    .iter()
+                    .map(|b| fmt_value(*b))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         }
     );
     let root = if text {
-        root.titled(&title, ("sans-serif", 18)).map_err(|e| err(&e))?
+        root.titled(&title, ("sans-serif", 18))
+            .map_err(|e| err(&e))?
     } else {
         root
     };
@@ -386,13 +463,19 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
             .map_err(|e| err(&e))?;
     }
     chart
-        .draw_series(counts.iter().enumerate().filter(|(_, n)| **n > 0).map(|(k, n)| {
-            let x0 = lo + k as f64 * width;
-            Rectangle::new(
-                [(x0, 0.0), (x0 + width, *n as f64)],
-                RGBColor(31, 119, 180).filled(),
-            )
-        }))
+        .draw_series(
+            counts
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| **n > 0)
+                .map(|(k, n)| {
+                    let x0 = lo + k as f64 * width;
+                    Rectangle::new(
+                        [(x0, 0.0), (x0 + width, *n as f64)],
+                        RGBColor(31, 119, 180).filled(),
+                    )
+                }),
+        )
         .map_err(|e| err(&e))?;
     for &bd in &bounds {
         chart

@@ -113,7 +113,11 @@ pub fn sobol(n: usize, dim: usize) -> Result<Vec<Vec<f64>>, String> {
     let mut x = vec![0u32; dim];
     let mut out = Vec::with_capacity(n);
     for i in 0..n {
-        out.push(x.iter().map(|&b| b as f64 / 2f64.powi(BITS as i32)).collect());
+        out.push(
+            x.iter()
+                .map(|&b| b as f64 / 2f64.powi(BITS as i32))
+                .collect(),
+        );
         // Gray code: the next point flips the direction number of the lowest zero bit of i.
         let c = (!i).trailing_zeros() as usize;
         if c < BITS {
@@ -132,9 +136,14 @@ pub fn normal_cdf(x: f64) -> f64 {
     let t = 1.0 / (1.0 + 0.327_591_1 * z);
     let poly = t
         * (0.254_829_592
-            + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
     let erfc = poly * (-z * z).exp();
-    if x >= 0.0 { 1.0 - 0.5 * erfc } else { 0.5 * erfc }
+    if x >= 0.0 {
+        1.0 - 0.5 * erfc
+    } else {
+        0.5 * erfc
+    }
 }
 
 /// The standard normal quantile (inverse of [`normal_cdf`]) by P. J. Acklam's rational
