@@ -89,8 +89,14 @@ pub fn tick_format(lo: f64, hi: f64) -> impl Fn(f64) -> String {
     let magnitude = lo.abs().max(hi.abs());
     let digits = ((magnitude / step).log10().ceil().max(1.0) as usize).min(12);
     move |v: f64| {
+        // A tick at zero computed as a round-off residue (-6.6e-24) reads 0.
+        let v = if v.abs() < step * 1e-6 { 0.0 } else { v };
         if decimals > 6 {
-            return format!("{v:.digits$e}");
+            return if v == 0.0 {
+                "0".to_string()
+            } else {
+                format!("{v:.digits$e}")
+            };
         }
         let s = format!("{v:.decimals$}");
         if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
