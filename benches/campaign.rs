@@ -96,7 +96,10 @@ fn main() {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!(
             "  load average (1, 5, 15 min): {}",
-            load.split_whitespace().take(3).collect::<Vec<_>>().join(", ")
+            load.split_whitespace()
+                .take(3)
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     if std::env::args().any(|a| a == "--dask") {

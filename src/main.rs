@@ -242,7 +242,7 @@ fn fly(args: FlyArgs) -> Result<(), String> {
     );
     for s in &m.steps {
         println!(
-            "  {} step {:+.3} rad/s at {:.2}-{:.2} s: rise {}, overshoot {:.1} %, steady-state error {:.1} %, cross-coupling {:.1} %",
+            "  {} step {:+.3} rad/s at {:.2}-{:.2} s: rise {}, overshoot {:.1} %, steady-state error {:.1} %, end error {:.1} %, cross-coupling {:.1} % (at the end {:.1} %)",
             s.reference,
             s.amplitude,
             s.t_start,
@@ -251,7 +251,9 @@ fn fly(args: FlyArgs) -> Result<(), String> {
                 .map_or("not reached".to_string(), |r| format!("{:.3} s", r)),
             100.0 * s.overshoot,
             100.0 * s.steady_state_error,
-            100.0 * s.cross_coupling
+            100.0 * s.end_error,
+            100.0 * s.cross_coupling,
+            100.0 * s.cross_end
         );
     }
     let peak = m
@@ -262,6 +264,18 @@ fn fly(args: FlyArgs) -> Result<(), String> {
         .join(", ");
     println!("  peak actuator use [rad]: {peak}");
     println!("  time in planing: {:.3} s", m.time_in_planing);
+    println!(
+        "  longest at a deflection limit: {:.3} s{}; {}",
+        m.longest_at_limit,
+        m.longest_at_limit_channel
+            .as_ref()
+            .map_or(String::new(), |c| format!(" ({c})")),
+        if m.stable {
+            "stable"
+        } else {
+            "not stable (rates unbounded or error growing)"
+        }
+    );
     println!(
         "  wrote {}, {} and metrics.json",
         results.display(),

@@ -46,7 +46,7 @@ const COLORS: [RGBColor; 6] = [
 
 /// The number of tick labels asked of plotters per axis (it picks a 1, 2 or 5 times 10^k spacing
 /// with at most this many labels).
-pub(crate) const TICKS: usize = 10;
+pub const TICKS: usize = 10;
 
 /// The drawn range of a signal spanning `[lo, hi]`: 8 % margins, and a span of at least 1e-3 of
 /// the signal's magnitude (1 for a signal that is identically zero), so that a constant or

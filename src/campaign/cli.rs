@@ -16,7 +16,7 @@ pub struct CampaignArgs {
     #[arg(long, short)]
     pub jobs: Option<usize>,
     /// Fly only shard I of N (1-based: the flights with number % N == I - 1) and write its
-    /// table to <out>/shards/; merge the shards with --merge.
+    /// table to OUT/shards/; merge the shards with --merge.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
     /// Merge shard tables (files, or folders holding table.shard-*.csv) into the full table,
@@ -24,10 +24,10 @@ pub struct CampaignArgs {
     #[arg(long, num_args = 1.., value_name = "SHARD")]
     pub merge: Vec<PathBuf>,
     /// Re-fly one flight (its number, the table's `flight` column) and write its results, plot
-    /// and metrics to <out>/replay/flight-ROW/.
+    /// and metrics to OUT/replay/flight-ROW/.
     #[arg(long, value_name = "ROW")]
     pub replay: Option<usize>,
-    /// Output folder [default: out/<campaign name>].
+    /// Output folder OUT [default: out/NAME, NAME the campaign's name].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The plant FMU.
@@ -243,9 +243,12 @@ fn finish(
     }
     if !args.no_plots && c.file.outputs.plots {
         let plots = out.join("plots");
-        for (name, _, _) in METRICS {
+        // The trim authority too: where the trim alone uses most of delta_max (issue 10's
+        // flyable-envelope criterion).
+        let mapped = METRICS.iter().map(|m| m.0).chain(["trim_authority"]);
+        for name in mapped {
             super::plots::heatmap(c, &t, name, &plots.join(format!("heatmap_{name}.png")))?;
-            if c.file.monte_carlo.is_some() {
+            if c.file.monte_carlo.is_some() && name != "trim_authority" {
                 super::plots::histogram(c, &t, name, &plots.join(format!("histogram_{name}.png")))?;
             }
         }

@@ -38,7 +38,7 @@
 //!
 //! Flight `k` is maneuver `k % M` of plant `(k / M) % S` at point `k / (M S)` (M maneuvers, S
 //! plants, 1 nominal plant without Monte Carlo). Every flight starts from the zero-incidence
-//! trim at its point computed with its own plant parameters ([`crate::vehicle::sixdof::trim`]):
+//! trim at its point computed with its own plant parameters ([`crate::vehicle::sixdof::trim()`]):
 //! plant `V0`, `sigma`, `thrust` and deflections, controller `V` and `sigma` as start values, as
 //! `examples/scenarios/steps_60.toml` does by hand. A flight that cannot start, is discarded or
 //! fails is a row with its status and reason. The table is sorted by flight, formatted without
@@ -1085,17 +1085,17 @@ impl Campaign {
             if let Some(r) = b.rise_time {
                 check(
                     "rise_time",
-                    s.rise_time.is_none_or(|t| !(t <= r.get(axis(s)))),
+                    s.rise_time.is_none_or(|t| beyond(t, r.get(axis(s)))),
                 );
             }
-            let over = |x: f64, bound: Option<f64>| bound.is_some_and(|bd| !(x <= bd));
+            let over = |x: f64, bound: Option<f64>| bound.is_some_and(|bd| beyond(x, bd));
             check("overshoot", over(s.overshoot, b.overshoot));
             check("end_error", over(s.end_error, b.end_error));
             check("cross_peak", over(s.cross_coupling, b.cross_peak));
             check("cross_end", over(s.cross_end, b.cross_end));
         }
         if let Some(l) = b.longest_at_limit
-            && !(m.longest_at_limit <= l)
+            && beyond(m.longest_at_limit, l)
         {
             check("longest_at_limit", true);
         }
@@ -1107,6 +1107,11 @@ impl Campaign {
 }
 
 const REFS_AXIS: [&str; 3] = closed_loop::REFERENCES;
+
+/// Whether `x` is beyond `bound` (a NaN metric counts as beyond).
+fn beyond(x: f64, bound: f64) -> bool {
+    x.is_nan() || x > bound
+}
 
 fn discard_reason(d: &str) -> String {
     // The master's Debug form of Discarded; keep it short but complete enough to act on.
