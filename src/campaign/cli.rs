@@ -228,16 +228,24 @@ fn finish(
     for (name, unit, _) in METRICS {
         let m = &summary["metrics"][name];
         let Some(f) = m.get("flight") else { continue };
+        let show = |x: f64| {
+            if unit == "1" {
+                format!("{:.1} %", 100.0 * x)
+            } else {
+                format!("{x:.3} {unit}")
+            }
+        };
+        let bound = match c.file.bounds.text(name) {
+            None => "none".to_string(),
+            Some(b) => b.parse::<f64>().map_or(format!("{b} {unit}"), show),
+        };
         println!(
-            "  worst {name}: {} {unit} (flight {}, V {}, sigma {}, {}), bound {}, {} flights over",
-            m["worst"]
-                .as_f64()
-                .map_or("not reached".into(), |x| format!("{x:.4}")),
+            "  worst {name}: {} (flight {}, V {}, sigma {}, {}); bound {bound}, {} flights beyond",
+            m["worst"].as_f64().map_or("not reached".into(), show),
             f["flight"],
             f["V"],
             f["sigma"],
             f["maneuver"].as_str().unwrap_or(""),
-            m["bound"],
             m["flights_over_bound"],
         );
     }

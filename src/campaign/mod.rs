@@ -1170,9 +1170,16 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
         let b = indicatif::ProgressBar::new(todo.len() as u64);
         b.set_style(
             indicatif::ProgressStyle::with_template(
-                "{msg} [{bar:30}] {pos}/{len} flights, {per_sec}, {elapsed} elapsed, ETA {eta}",
+                "{msg} [{bar:30}] {pos}/{len} flights, {rate}, {elapsed} elapsed, ETA {eta}",
             )
             .map_err(|e| e.to_string())?
+            .with_key(
+                "rate",
+                |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ =
+                        std::fmt::Write::write_fmt(w, format_args!("{:.1} flights/s", s.per_sec()));
+                },
+            )
             .progress_chars("=> "),
         );
         b.set_message(c.name.clone());
