@@ -386,3 +386,89 @@ fn cli_quick_campaign_shards_merge_and_replay() {
     assert_eq!(replayed.rows[0], t.rows[4]);
     assert!(full.join("replay/flight-4/plot.png").exists());
 }
+
+/// The metrics of issue 10's table on a made-up flight whose answers are known: a q step of 0.1
+/// rad/s from 0.1 s to 0.6 s answered by a first-order response (time constant 0.05 s) that ends
+/// 2 % short, 3 % of the step in r at the end, 5 % peak in p, and fin 2 at the limit for 60 ms.
+#[test]
+fn step_metrics_on_a_known_flight() {
+    use hssv::closed_loop::{DEFAULT_DELTA_MAX, metrics};
+    use hssv::results::Table;
+    let channels = hssv::lpv::data::PHYSICAL_CHANNELS;
+    let mut names: Vec<String> = [
+        "time", "plant.p", "plant.q", "plant.r", "p_ref", "q_ref", "r_ref",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    names.extend(channels.iter().map(|c| format!("controller.{c}")));
+    names.extend(channels.iter().map(|c| format!("plant.{c}_act")));
+    names.push("plant.planing_force".into());
+    let (amp, tau) = (0.1, 0.05);
+    let rows: Vec<Vec<f64>> = (0..=800)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            let on = (0.1..0.5995).contains(&t);
+            let s = if on { t - 0.1 } else { 0.0 };
+            let q = if on {
+                0.98 * amp * (1.0 - (-s / tau).exp())
+            } else {
+                0.0
+            };
+            let r = if on { 0.03 * amp * s / 0.499 } else { 0.0 };
+            let p = if on {
+                0.05 * amp * (std::f64::consts::PI * s / 0.499).sin()
+            } else {
+                0.0
+            };
+            let fin2 = if (0.2..0.26).contains(&(t - 1e-9)) {
+                -DEFAULT_DELTA_MAX
+            } else {
+                0.1
+            };
+            let mut row = vec![t, p, q, r, 0.0, if on { amp } else { 0.0 }, 0.0];
+            row.extend([0.0; 6]);
+            row.extend([0.0, 0.0, 0.0, fin2, 0.0, 0.0]);
+            row.push(0.0);
+            row
+        })
+        .collect();
+    let table = Table { names, rows };
+    let m = metrics(&table).unwrap();
+    // The same flight with roll diverging after the step: not stable.
+    let mut diverging = table.clone();
+    for row in &mut diverging.rows {
+        if row[0] > 0.6 {
+            row[1] = 0.01 * (20.0 * (row[0] - 0.6)).exp();
+        }
+    }
+    assert!(!metrics(&diverging).unwrap().stable);
+    assert_eq!(m.steps.len(), 1);
+    let s = &m.steps[0];
+    assert_eq!(s.reference, "q_ref");
+    // The response reaches 0.98 of the step, rel(t) = 0.98 (1 - exp(-t/tau)):
+    // t10 = -tau ln(1 - 0.1/0.98), t90 = -tau ln(1 - 0.9/0.98).
+    let expect = tau * ((1.0f64 - 0.1 / 0.98) / (1.0 - 0.9 / 0.98)).ln();
+    assert!(
+        (s.rise_time.unwrap() - expect).abs() <= 1.5e-3,
+        "{:?} vs {expect}",
+        s.rise_time
+    );
+    // The last sample of the hold is at 0.599 s, 0.499 s into the step.
+    let end = 1.0 - 0.98 * (1.0 - (-0.499f64 / tau).exp());
+    assert!((s.end_error - end).abs() < 1e-9, "{} vs {end}", s.end_error);
+    assert!((s.cross_end - 0.03).abs() < 1e-3, "{}", s.cross_end);
+    assert!(
+        (s.cross_coupling - 0.05).abs() < 1e-3,
+        "{}",
+        s.cross_coupling
+    );
+    assert_eq!(s.overshoot, 0.0);
+    assert!(
+        (m.longest_at_limit - 0.06).abs() < 1.5e-3,
+        "{}",
+        m.longest_at_limit
+    );
+    assert_eq!(m.longest_at_limit_channel.as_deref(), Some("delta_f2"));
+    assert!(m.stable);
+}
