@@ -191,6 +191,26 @@ fn sobol_first_points_and_projections() {
 }
 
 #[test]
+fn a_sobol_campaign_maps_the_sequence_from_its_second_point() {
+    let c = parse(
+        "points = [[75.0, 0.03]]\n[[steps]]\naxis = \"q\"\nsize = [0.1]\n[monte_carlo]\nsamples = 3\n\
+         design = \"sobol\"\nparameters.mass_scale = { distribution = \"uniform\", low = 0.8, high = 1.2 }\n\
+         parameters.tau_act = { distribution = \"uniform\", low = 0.008, high = 0.012 }\n",
+    )
+    .unwrap();
+    assert_eq!(c.parameters, ["mass_scale", "tau_act"]);
+    // Sobol points 1..3: (0.5, 0.5), (0.75, 0.25), (0.25, 0.75).
+    let plants: Vec<Vec<f64>> = c.plants.iter().map(|p| p.clone().unwrap()).collect();
+    assert_eq!(
+        plants,
+        [vec![1.0, 0.01], vec![1.1, 0.009], vec![0.9, 0.011]]
+    );
+    let p = c.prepare(2).unwrap();
+    assert_eq!(p.scenario.start.plant["mass_scale"].as_float(), Some(0.9));
+    assert_eq!(p.scenario.start.plant["tau_act"].as_float(), Some(0.011));
+}
+
+#[test]
 fn normal_distribution_is_truncated_and_centred() {
     let d = campaign::Distribution::Normal {
         mean: 1.0,

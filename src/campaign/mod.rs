@@ -1394,6 +1394,13 @@ pub fn schema_json(c: &Campaign) -> String {
             if !unit.is_empty() {
                 f["unit"] = unit.into();
             }
+            if n == "status" {
+                f["constraints"] =
+                    serde_json::json!({"enum": ["ok", "discarded", "failed_start", "failed"]});
+            }
+            if n == "flight" {
+                f["constraints"] = serde_json::json!({"required": true, "unique": true});
+            }
             f
         })
         .collect();
