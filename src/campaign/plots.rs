@@ -391,11 +391,23 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
         lo = lo.min(b);
         hi = hi.max(b);
     }
+    // As the heat maps: with a bound the axis ends at 10 times it, so a long tail does not squash
+    // the bins near the bound; the flights beyond are counted in the title.
+    let top_bound = bounds.iter().fold(0.0f64, |m, b| m.max(*b));
+    let cut = top_bound > 0.0 && hi > 10.0 * top_bound;
+    if cut {
+        hi = 10.0 * top_bound;
+    }
     let (lo, hi) = padded_range(lo, hi);
-    let bins = 30;
+    let bins = 40;
     let width = (hi - lo) / bins as f64;
     let mut counts = vec![0u32; bins];
+    let mut beyond = 0;
     for x in &values {
+        if *x > hi {
+            beyond += 1;
+            continue;
+        }
         let k = (((x - lo) / width).floor() as usize).min(bins - 1);
         counts[k] += 1;
     }
@@ -412,6 +424,12 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
     }
     if not_flown > 0 {
         extra.push(format!("{not_flown} not flown"));
+    }
+    if beyond > 0 {
+        extra.push(format!(
+            "{beyond} beyond {} {unit}, not shown",
+            fmt_value(hi)
+        ));
     }
     let title = format!(
         "{}: {metric} [{unit}] over {} flights{}{}",
