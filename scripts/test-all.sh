@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every test of the project, on a fresh machine (this is what CI runs through .ci/run):
 #   1. what the tests need and a new machine may lack: the DejaVu font for plot labels (apt), and a
-#      Python venv with the pinned fmpy, its checks and dask.distributed (tests/python/requirements.txt);
+#      Python venv with the pinned fmpy and its checks (tests/python/requirements.txt);
 #   2. formatting, clippy with warnings as errors, rustdoc with warnings as errors;
 #   3. the FMUs packaged (cargo run --release -p fmu-build) and the CLI built;
 #   4. the Rust tests, optimised (heavy closed-loop tests need it), then the fmpy tests.
@@ -22,9 +22,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   $sudo_cmd apt-get update -qq && $sudo_cmd apt-get install -y -qq "${missing[@]}"
 fi
 
-step "python venv with pinned fmpy and dask.distributed"
-if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, scipy, pytest, dask.distributed' 2>/dev/null; then
+step "python venv with pinned fmpy"
+if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, scipy, pytest' 2>/dev/null; then
   python3 -m venv .venv
+  .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+fi
+# dask.distributed for the campaign driver (scripts/campaign_dask.py): an older venv gets it too.
+if ! .venv/bin/python -c 'import dask.distributed' 2>/dev/null; then
   .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
 
