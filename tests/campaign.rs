@@ -492,3 +492,19 @@ fn step_metrics_on_a_known_flight() {
     assert_eq!(m.longest_at_limit_channel.as_deref(), Some("delta_f2"));
     assert!(m.stable);
 }
+
+/// A point whose trim needs more than delta_max has no equilibrium to start from: failed start,
+/// with the number (40 m/s, sigma 0.02 needs about 2.1 x delta_max).
+#[test]
+fn a_trim_beyond_the_limits_is_a_failed_start() {
+    let c = parse("points = [[40.0, 0.02], [75.0, 0.03]]\n[[steps]]\naxis = \"q\"\nsize = [0.1]\n")
+        .unwrap();
+    let e = c.prepare(0).unwrap_err();
+    assert!(e.contains("x delta_max"), "{e}");
+    let p = c.prepare(1).unwrap();
+    assert!(
+        p.trim_authority > 0.2 && p.trim_authority < 0.35,
+        "{}",
+        p.trim_authority
+    );
+}

@@ -838,10 +838,23 @@ impl Campaign {
         params
             .validate()
             .map_err(|e| format!("{}: {}", e.quantity, e.message))?;
-        let tr = trim(&params, speed, sigma)
-            .map_err(|e| format!("trim: {}: {}", e.quantity, e.message))?;
+        let tr = trim(&params, speed, sigma).map_err(|e| {
+            if e.message.starts_with(&e.quantity) {
+                format!("no trim: {}", e.message)
+            } else {
+                format!("no trim: {}: {}", e.quantity, e.message)
+            }
+        })?;
         let defl = tr.inputs.deflections();
         let trim_authority = defl.iter().fold(0.0f64, |m, d| m.max(d.abs())) / params.delta_max;
+        // A trim beyond the position limit cannot be held: the plant would clamp it and the
+        // flight would not start in equilibrium.
+        if trim_authority > 1.0 {
+            return Err(format!(
+                "the trim needs {trim_authority:.3} x delta_max (delta_max = {} rad): no equilibrium to start from",
+                params.delta_max
+            ));
+        }
         let mut scenario = match &self.maneuvers[id.maneuver] {
             Maneuver::Step { axis, size, hold } => {
                 let f = &self.file.flight;
@@ -1372,7 +1385,7 @@ pub fn schema_json(c: &Campaign) -> String {
             "maneuver" => ("string", "", "the maneuver: axis and step size, or a scenario name".into()),
             "axis" => ("string", "", "the stepped axis p, q or r (empty for a scenario)".into()),
             "size" => ("number", "rad/s", "step size".into()),
-            "status" => ("string", "", "ok, discarded (fmi2Discard), failed_start (no trim or invalid parameters) or failed".into()),
+            "status" => ("string", "", "ok, discarded (fmi2Discard), failed_start (no trim, a trim beyond delta_max, or invalid parameters) or failed".into()),
             "reason" => ("string", "", "why the flight is not ok".into()),
             "trim_authority" => ("number", "1", "largest |trim deflection| / delta_max at the point".into()),
             "steady_state_error" => ("number", "1", "|mean error| over the last 20 % of the hold, relative to the step size".into()),
