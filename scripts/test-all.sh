@@ -28,6 +28,10 @@ if [ ! -x .venv/bin/python ] || ! .venv/bin/python -c 'import fmpy, scipy, pytes
   python3 -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
 fi
+# dask.distributed for the campaign driver (scripts/campaign_dask.py): an older venv gets it too.
+if ! .venv/bin/python -c 'import dask.distributed' 2>/dev/null; then
+  .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+fi
 
 step "cargo fmt --check"
 cargo fmt --all -- --check
