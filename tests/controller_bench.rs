@@ -16,7 +16,7 @@ fn controller_step_timing() {
     let mut c = LpvController::new(d).unwrap();
     let n = 2000;
     let mut inp = Inputs {
-        y: [0.0, 0.05, 0.0, 0.0, 0.01, 0.0],
+        y: [0.0, 0.05, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0],
         rho: [60.0, 0.03, 0.0, 0.0],
         rho_dot: [0.0; MAX_PARAMS],
     };

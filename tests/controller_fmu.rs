@@ -20,7 +20,8 @@ fn data(nk: usize, stiff: bool) -> hssv::lpv::data::ControllerData {
     let mut d = support::data(nk, stiff);
     for p in &mut d.points {
         for row in &mut p.dk {
-            for k in controller::MEASURED_RATES {
+            let n = row.len();
+            for k in controller::MEASURED_RATES.into_iter().filter(|&k| k < n) {
                 row[k] = 0.0;
             }
         }
@@ -71,7 +72,7 @@ const OUTPUTS: [&str; 6] = [
     "delta_f3",
     "delta_f4",
 ];
-const INPUTS: [&str; 10] = [
+const INPUTS: [&str; 12] = [
     "p_ref",
     "q_ref",
     "r_ref",
@@ -82,6 +83,8 @@ const INPUTS: [&str; 10] = [
     "sigma",
     "V_dot",
     "sigma_dot",
+    "alpha",
+    "beta",
 ];
 
 fn outputs(inst: &mut Instance<HssvLpvController>) -> [f64; 6] {
@@ -272,14 +275,14 @@ fn native_run_commands_the_trim_and_follows_inputs() {
         set(&mut inst, "V", v);
         set(&mut inst, "q", 0.02 * (k as f64 * 0.1).sin());
         let inp = hssv::lpv::runtime::Inputs {
-            y: [0.0, 0.1, 0.0, 0.0, 0.02 * (k as f64 * 0.1).sin(), 0.0],
+            y: [0.0, 0.1, 0.0, 0.0, 0.02 * (k as f64 * 0.1).sin(), 0.0, 0.0, 0.0],
             rho: [v, 0.03, 0.0, 0.0],
             rho_dot: [0.0; MAX_PARAMS],
         };
         if k == 0 {
             // Same state as the instance after its first step (q_ref was 0, V 75 then).
             let first = hssv::lpv::runtime::Inputs {
-                y: [0.0; 6],
+                y: [0.0; hssv::lpv::runtime::NY],
                 rho: [75.0, 0.03, 0.0, 0.0],
                 rho_dot: [0.0; MAX_PARAMS],
             };

@@ -13,7 +13,11 @@ fn rho(v: f64, s: f64) -> [f64; MAX_PARAMS] {
     [v, s, 0.0, 0.0]
 }
 
-fn inputs(y: [f64; 6], v: f64, s: f64) -> Inputs {
+/// Runtime inputs from the six rate-loop inputs (the synthetic data file is rate-only: its alpha
+/// and beta columns are zero).
+fn inputs(y6: [f64; 6], v: f64, s: f64) -> Inputs {
+    let mut y = [0.0; hssv::lpv::runtime::NY];
+    y[..6].copy_from_slice(&y6);
     Inputs {
         y,
         rho: rho(v, s),
@@ -44,9 +48,12 @@ fn interpolation_is_exact_at_grid_points() {
         let (a, b, cm, dm, trim) = at(&t, p.rho[0], p.rho[1]);
         // A and B are copies of the grid values: bit for bit.
         assert_eq!(a, m(&p.ak0), "AK0 at {:?}", p.rho);
-        assert_eq!(b, m(&p.bk), "BK at {:?}", p.rho);
+        // The data file is rate-only: its 6 columns, then zero columns for alpha and beta.
+        assert_eq!(b.columns(0, 6), m(&p.bk), "BK at {:?}", p.rho);
+        assert!(b.columns(6, 2).iter().all(|x| *x == 0.0));
         assert!(close(&cm, &(&mix * m(&p.ck)), 1e-15));
-        assert!(close(&dm, &(&mix * m(&p.dk)), 1e-15));
+        assert!(close(&dm.columns(0, 6).into_owned(), &(&mix * m(&p.dk)), 1e-15));
+        assert!(dm.columns(6, 2).iter().all(|x| *x == 0.0));
         for (x, y) in trim.iter().zip(&p.u_trim) {
             assert!(
                 (x - y).abs() <= 1e-15 * y.abs().max(1e-3),
@@ -271,7 +278,7 @@ fn anti_windup_keeps_the_state_bounded_under_sustained_saturation() {
     let (a, b, ..) = t.matrices(&big.rho, &[0.0; MAX_PARAMS]);
     let (phi, gamma) = Tables::discretize(&a, &b, h).unwrap();
     let mut x = DMatrix::zeros(2, 1);
-    let y = DMatrix::from_row_slice(6, 1, &big.y);
+    let y = DMatrix::from_row_slice(hssv::lpv::runtime::NY, 1, &big.y);
     for _ in 0..20_000 {
         x = &phi * &x + &gamma * &y;
     }
@@ -366,10 +373,10 @@ fn jacobian_rows_of_saturated_channels_are_zero() {
     let (.., dm, _) = c.tables().matrices(&inp.rho, &[0.0; MAX_PARAMS]);
     assert!(cmd.saturated.iter().any(|s| *s));
     for i in 0..6 {
-        let row: [f64; 6] = std::array::from_fn(|k| dm[(i, k)]);
+        let row: [f64; hssv::lpv::runtime::NY] = std::array::from_fn(|k| dm[(i, k)]);
         if cmd.saturated[i] {
-            assert_ne!(row, [0.0; 6], "channel {i} would have a zero row anyway");
-            assert_eq!(jac.dy[i], [0.0; 6]);
+            assert_ne!(row, [0.0; hssv::lpv::runtime::NY], "channel {i} would have a zero row anyway");
+            assert_eq!(jac.dy[i], [0.0; hssv::lpv::runtime::NY]);
             assert_eq!((jac.drho[0][i], jac.drho[1][i]), (0.0, 0.0));
         } else {
             assert_eq!(jac.dy[i], row);

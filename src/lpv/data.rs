@@ -124,8 +124,9 @@ pub struct ControllerData {
     pub plant_digest: String,
     /// The flyable envelope the design was made for (trim authority, see
     /// [`crate::vehicle::sixdof::envelope`]); absent in files written before it was recorded. The
-    /// controller FMU warns once when it is scheduled outside it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// controller FMU warns once when it is scheduled outside it. (Always written, as `null` when
+    /// absent: the FMU state serializes this struct with postcard, which cannot skip fields.)
+    #[serde(default)]
     pub envelope: Option<crate::vehicle::sixdof::Envelope>,
     /// SHA-256 of the file with these 64 hex digits replaced by zeros.
     pub content_sha256: String,
