@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{ef0d3152-e475-8fc2-8100-09a88a2ffcad}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{3a5ee18d-a3dc-86d9-b286-a508fd023eaf}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLongitudinal" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -45,11 +45,11 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="delta_f" valueReference="1" description="Fin deflection at the transom (x = L aft of the nose), body frame; positive like a positive angle of attack (fin force upward, -z). Start value: the level trim at the default parameters (hssv-model 1.7)" causality="input" variability="continuous">
-      <Real unit="rad" start="0.09932647116454141"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.09932647116454141"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="delta_c" valueReference="2" description="Cavitator deflection at the nose, body frame; positive like a positive angle of attack (cavitator force upward, -z). Start value: the level trim at the default parameters (hssv-model 1.7)" causality="input" variability="continuous">
-      <Real unit="rad" start="0.032135034788528104"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.032135034788528104"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="z" valueReference="10" description="Depth of the cavitator (nose), Earth frame, down positive" causality="output" variability="continuous">

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{2264e0ec-ed2f-8e5e-a42b-1ea2930e59f8}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{0eb4012e-a08e-8379-8e5a-971791a07325}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -63,11 +63,11 @@
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="V" valueReference="7" description="Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the gridded envelope of the data file" causality="input" variability="continuous">
-      <Real unit="m/s" start="75.0"/>
+      <Real unit="m/s" min="0.0" max="1500.0" start="75.0"/>
     </ScalarVariable>
     <!-- index 9 -->
     <ScalarVariable name="sigma" valueReference="8" description="Scheduling: cavitation number (the plant&apos;s sigma input); clamped to the gridded envelope" causality="input" variability="continuous">
-      <Real unit="1" start="0.03"/>
+      <Real unit="1" min="0.001" max="0.25" start="0.03"/>
     </ScalarVariable>
     <!-- index 10 -->
     <ScalarVariable name="V_dot" valueReference="9" description="Rate of V (plant output V_dot); used only when the data file has AK_rho_dot, then clamped to the synthesis rate bound" causality="input" variability="continuous">

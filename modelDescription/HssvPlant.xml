@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{ef061a99-e8f7-8dd5-b756-c60515b5c767}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{3a57d0b5-c85f-8173-9aba-be7478481bc2}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvPlant" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -54,35 +54,35 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="delta_c_pitch" valueReference="1" description="Commanded cavitator pitch deflection (positive: cavitator force up, body -z); hssv-model 2.3" causality="input" variability="continuous">
-      <Real unit="rad" start="0.03213503478860452"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.03213503478860452"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="delta_c_yaw" valueReference="2" description="Commanded cavitator yaw deflection (positive: cavitator force toward body -y); hssv-model 2.3" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="delta_f1" valueReference="3" description="Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; hssv-model 2.4" causality="input" variability="continuous">
-      <Real unit="rad" start="0.09932647116477755"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.09932647116477755"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="delta_f2" valueReference="4" description="Commanded deflection of fin 2 (bottom, roll angle 90 deg); hssv-model 2.4" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="delta_f3" valueReference="5" description="Commanded deflection of fin 3 (port, roll angle 180 deg); hssv-model 2.4" causality="input" variability="continuous">
-      <Real unit="rad" start="-0.09932647116477755"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="-0.09932647116477755"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="delta_f4" valueReference="6" description="Commanded deflection of fin 4 (top, roll angle 270 deg); hssv-model 2.4" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
+      <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="thrust" valueReference="7" description="Thrust along body +x through the c.g." causality="input" variability="continuous">
-      <Real unit="N" start="2722.4518998277"/>
+      <Real unit="N" min="0.0" max="100000.0" start="2722.4518998277"/>
     </ScalarVariable>
     <!-- index 9 -->
     <ScalarVariable name="sigma" valueReference="8" description="Cavitation number of the cavity being formed at the cavitator (sections keep their formation sigma)" causality="input" variability="continuous">
-      <Real unit="1" start="0.03"/>
+      <Real unit="1" min="0.001" max="0.25" start="0.03"/>
     </ScalarVariable>
     <!-- index 10 -->
     <ScalarVariable name="u" valueReference="10" description="Velocity of the c.g. relative to the water, body x" causality="output" variability="continuous">

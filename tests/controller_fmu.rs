@@ -298,8 +298,11 @@ fn clamping_is_logged_once() {
     assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
     assert_eq!(inst.enter_initialization_mode(), Status::Ok);
     assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    // The clamp is reported once, by a Warning message, and the step that logs it answers
+    // fmi2Warning (issue 13 item 4: the status agrees with the message); later steps are OK.
     for k in 0..10 {
-        assert_eq!(inst.do_step(k as f64 * 1e-3, 1e-3), Status::Ok);
+        let want = if k == 0 { Status::Warning } else { Status::Ok };
+        assert_eq!(inst.do_step(k as f64 * 1e-3, 1e-3), want, "step {k}");
     }
     let n = log
         .borrow()
@@ -307,6 +310,15 @@ fn clamping_is_logged_once() {
         .filter(|m| m.contains("envelope"))
         .count();
     assert_eq!(n, 1, "{:?}", log.borrow());
+    let msg = log
+        .borrow()
+        .iter()
+        .find(|m| m.contains("envelope"))
+        .cloned();
+    assert!(
+        msg.as_deref().is_some_and(|m| m.contains("V = 150 m/s")),
+        "{msg:?}"
+    );
 }
 
 #[test]
@@ -406,4 +418,50 @@ fn fmu_state_round_trip_continues_bit_for_bit() {
     let restored = inst.deserialize(&bytes).unwrap();
     inst.restore(&restored);
     assert_eq!(run(&mut inst), first);
+}
+
+/// Issue 13 item 4: a dimensionless scheduling parameter prints without a unit ("sigma = 0.036",
+/// not "sigma = 0.036 1"; here 0.046, outside the test grid), a dimensional one with it.
+#[test]
+fn clamping_messages_print_units_properly() {
+    let res = Resources::new(&data(2, false));
+    let (inst, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
+    let mut inst = inst.unwrap();
+    set(&mut inst, "sigma", 0.046);
+    assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    assert_eq!(inst.do_step(0.0, 1e-3), Status::Warning);
+    let log = log.borrow();
+    let msg = log
+        .iter()
+        .find(|m| m.contains("envelope"))
+        .expect("a clamp message");
+    assert!(msg.contains("sigma = 0.046 is outside"), "{msg}");
+}
+
+/// Issue 13 item 3: the scheduling inputs carry their physical domain; a value outside is refused
+/// with fmi2Discard, naming the variable and the domain, and the input keeps its value.
+#[test]
+fn scheduling_inputs_outside_their_physical_domain_are_refused() {
+    let res = Resources::new(&data(2, false));
+    let (inst, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
+    let mut inst = inst.unwrap();
+    let v = inst.table().by_name("V").unwrap().vr;
+    let s = inst.table().by_name("sigma").unwrap().vr;
+    for (vr, x, needle) in [
+        (v, -1.0, "V refused: its domain is [0, 1500] m/s"),
+        (v, 1e308, "V refused: its domain is [0, 1500] m/s"),
+        (s, 0.0, "sigma refused: its domain is [0.001, 0.25]"),
+        (s, f64::INFINITY, "sigma refused"),
+    ] {
+        assert_eq!(inst.set_real(&[vr], &[x]), Status::Discard, "{x}");
+        let last = log.borrow().last().cloned().unwrap_or_default();
+        assert!(last.contains(needle), "{last}");
+    }
+    let mut out = [0.0; 2];
+    assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    assert_eq!(inst.get_real(&[v, s], &mut out), Status::Ok);
+    assert_eq!(out, [75.0, 0.03], "the refused writes changed nothing");
 }

@@ -993,7 +993,7 @@ fn fmu_states_reproduce_the_continuation_bit_for_bit_and_bad_bytes_are_refused()
         bad_version[8] ^= 0xff;
         let cases: [(&str, &[u8], &str); 6] = [
             ("corrupt", &corrupt, "checksum"),
-            ("truncated", &bytes[..bytes.len() - 1], "checksum"),
+            ("truncated", &bytes[..bytes.len() - 1], "recorded length"),
             ("header only", &bytes[..30], "too few"),
             ("empty", &[], "too few"),
             ("other version", &bad_version, "format version"),
@@ -1047,4 +1047,254 @@ fn the_logger_receives_messages_with_percent_signs_intact() {
         let m = inst.log().messages();
         assert!(m.iter().all(|m| m.instance == name), "{id}: {m:?}");
     }
+}
+
+/// Issue 13 item 2: a lying `nvr` (2^40 over one-element arrays) with an unknown value reference
+/// is one logged fmi2Error for every getter and setter of every type, for the derivative
+/// functions, fmi2SetDebugLogging and fmi2DeSerializeFMUstate; nothing is allocated in proportion
+/// to the length (an allocation of 2^40 elements aborts this process, which is what this test
+/// guards against), and the instance recovers with fmi2Reset.
+#[test]
+fn a_lying_nvr_is_an_error_and_allocates_nothing() {
+    const HUGE: usize = 1 << 40;
+    for id in IDS {
+        let fmu = load(id);
+        let f: &Functions = fmu.functions();
+        let unknown = [123_456u32];
+        let vp = unknown.as_ptr();
+        let mut real = [0.0f64];
+        let mut int = [0 as c_int];
+        let mut string = [std::ptr::null::<c_char>()];
+        let order = [1 as c_int];
+        let cat = [c"noSuchCategory".as_ptr()];
+        for case in 0..14 {
+            let inst = fresh(&fmu, "liar");
+            let c = inst.component();
+            let mark = inst.log().mark();
+            // SAFETY: every array holds one valid element; the claimed length is the lie under
+            // test, and the FMU must stop at the first (unknown) element.
+            let (what, raw) = unsafe {
+                match case {
+                    0 => ("GetReal", (f.get_real)(c, vp, HUGE, real.as_mut_ptr())),
+                    1 => ("GetInteger", (f.get_integer)(c, vp, HUGE, int.as_mut_ptr())),
+                    2 => ("GetBoolean", (f.get_boolean)(c, vp, HUGE, int.as_mut_ptr())),
+                    3 => (
+                        "GetString",
+                        (f.get_string)(c, vp, HUGE, string.as_mut_ptr()),
+                    ),
+                    4 => ("SetReal", (f.set_real)(c, vp, HUGE, real.as_ptr())),
+                    5 => ("SetInteger", (f.set_integer)(c, vp, HUGE, int.as_ptr())),
+                    6 => ("SetBoolean", (f.set_boolean)(c, vp, HUGE, int.as_ptr())),
+                    7 => ("SetString", (f.set_string)(c, vp, HUGE, string.as_ptr())),
+                    8 => (
+                        "SetRealInputDerivatives",
+                        (f.set_real_input_derivatives)(c, vp, HUGE, order.as_ptr(), real.as_ptr()),
+                    ),
+                    9 => (
+                        "GetRealOutputDerivatives",
+                        (f.get_real_output_derivatives)(
+                            c,
+                            vp,
+                            HUGE,
+                            order.as_ptr(),
+                            real.as_mut_ptr(),
+                        ),
+                    ),
+                    10 => (
+                        "GetDirectionalDerivative",
+                        (f.get_directional_derivative)(
+                            c,
+                            vp,
+                            HUGE,
+                            vp,
+                            HUGE,
+                            real.as_ptr(),
+                            real.as_mut_ptr(),
+                        ),
+                    ),
+                    11 => (
+                        "SetDebugLogging",
+                        (f.set_debug_logging)(c, FMI2_TRUE, HUGE, cat.as_ptr()),
+                    ),
+                    12 => {
+                        // A serialized state's first bytes with a size that lies.
+                        let st = inst.get_fmu_state().unwrap();
+                        let bytes = inst.serialize_fmu_state(&st).unwrap();
+                        let mut out = std::ptr::null_mut();
+                        (
+                            "DeSerializeFMUstate",
+                            (f.deserialize_fmu_state)(
+                                c,
+                                bytes.as_ptr() as *const c_char,
+                                HUGE,
+                                &mut out,
+                            ),
+                        )
+                    }
+                    _ => {
+                        // SerializeFMUstate into a buffer claimed to be huge.
+                        let mut st = std::ptr::null_mut();
+                        assert_eq!((f.get_fmu_state)(c, &mut st), 0);
+                        let mut buf = [0 as c_char; 8];
+                        let raw = (f.serialize_fmu_state)(c, st, buf.as_mut_ptr(), HUGE);
+                        (f.free_fmu_state)(c, &mut st);
+                        ("SerializeFMUstate", raw)
+                    }
+                }
+            };
+            let msg = logged_since(&inst, mark);
+            assert_eq!(Status::from_raw(raw), Status::Error, "{id}: {what}: {msg}");
+            assert!(!msg.is_empty(), "{id}: {what} logged nothing");
+            inst.reset().unwrap();
+            init(&inst);
+            steps(&inst, 0.0, 2);
+        }
+    }
+}
+
+/// Issue 13 item 4: an fmuType that is neither 0 nor 1 is named as such, not as "Model Exchange".
+#[test]
+fn an_unknown_fmu_type_is_named_in_the_refusal() {
+    for id in IDS {
+        let fmu = load(id);
+        let guid = fmu.model_description().guid.clone();
+        let (c, log, _cb) = raw_instantiate(&fmu, Some("i"), 7, Some(&guid));
+        assert!(c.is_null(), "{id}");
+        assert!(
+            log.contains("fmuType = 7 is not an fmi2Type") && !log.contains("Model Exchange was"),
+            "{id}: {log}"
+        );
+    }
+}
+
+/// Issue 13 item 3: every input declares its physical domain in the model description, and a
+/// value outside it is refused with fmi2Discard naming the variable and the domain (the variable
+/// keeps its value, the instance steps on). The reported case: HssvPlant accepted thrust = 1e308
+/// (and -1e308 during initialization) and then returned V_dot = inf with fmi2OK.
+#[test]
+fn inputs_outside_their_physical_domain_are_refused_and_outputs_stay_finite() {
+    for id in ["HssvLongitudinal", "HssvPlant", "HssvLpvController"] {
+        let xml =
+            std::fs::read_to_string(root().join(format!("modelDescription/{id}.xml"))).unwrap();
+        let mut lines = xml.lines();
+        while let Some(l) = lines.next() {
+            if l.contains("causality=\"input\"") {
+                let real = lines.next().unwrap_or_default();
+                let name = l.split("name=\"").nth(1).and_then(|r| r.split('"').next());
+                let bounded = matches!(
+                    name,
+                    Some("p_ref" | "q_ref" | "r_ref" | "p" | "q" | "r" | "V_dot" | "sigma_dot")
+                );
+                assert!(
+                    bounded || (real.contains(" min=") && real.contains(" max=")),
+                    "{id}: input {name:?} declares no domain: {real}"
+                );
+            }
+        }
+    }
+    let fmu = load("HssvPlant");
+    let thrust = vr(&fmu, "thrust");
+    let sigma = vr(&fmu, "sigma");
+    let defl = vr(&fmu, "delta_f2");
+    // During initialization.
+    let inst = fmu.instantiate("domain", &quiet()).unwrap();
+    inst.setup_experiment(None, 0.0, Some(0.5)).unwrap();
+    inst.enter_initialization_mode().unwrap();
+    refused(
+        "thrust -1e308 in initialization",
+        inst.set_real(&[thrust], &[-1e308]),
+        Status::Discard,
+        "thrust refused: its domain is [0, 100000] N",
+    );
+    inst.exit_initialization_mode().unwrap();
+    let t = steps(&inst, 0.0, 5);
+    for (what, vr, x, needle) in [
+        (
+            "thrust 1e308",
+            thrust,
+            1e308,
+            "thrust refused: its domain is [0, 100000] N",
+        ),
+        ("thrust -1", thrust, -1.0, "thrust refused"),
+        (
+            "sigma 0",
+            sigma,
+            0.0,
+            "sigma refused: its domain is [0.001, 0.25]",
+        ),
+        ("sigma -0.03", sigma, -0.03, "sigma refused"),
+        (
+            "delta_f2 2 rad",
+            defl,
+            2.0,
+            "delta_f2 refused: its domain is [-1.5707963267948966, 1.5707963267948966] rad",
+        ),
+    ] {
+        refused(what, inst.set_real(&[vr], &[x]), Status::Discard, needle);
+    }
+    let vrs = real_outputs(&fmu);
+    let mut out = vec![0.0; vrs.len()];
+    inst.get_real(&vrs, &mut out).unwrap();
+    assert!(out.iter().all(|x| x.is_finite()), "{out:?}");
+    // The instance steps on.
+    steps(&inst, t, 5);
+    inst.get_real(&vrs, &mut out).unwrap();
+    assert!(out.iter().all(|x| x.is_finite()), "{out:?}");
+    // The largest thrust of the domain is accepted; the speed it builds up leaves the model's
+    // validity domain at some point, and that is a Discard naming the real cause, never a
+    // non-finite output with fmi2OK.
+    inst.set_real(&[thrust], &[hssv::fmus::domain::THRUST_MAX])
+        .unwrap();
+    let mut t = t + 5.0 * H;
+    for _ in 0..500 {
+        match inst.do_step(t, H, true) {
+            Ok(_) => {
+                inst.get_real(&vrs, &mut out).unwrap();
+                assert!(out.iter().all(|x| x.is_finite()), "t = {t}: {out:?}");
+                t += H;
+            }
+            Err(e) => {
+                let (s, msg) = failure("max thrust", Err::<(), _>(e));
+                assert_eq!(s, Status::Discard, "{msg}");
+                assert!(!msg.contains("speed is zero"), "{msg}");
+                break;
+            }
+        }
+    }
+}
+
+/// Issue 13 item 5 (foreign handles): a handle of another FMU's library, and a pointer that was
+/// never a handle, are refused with fmi2Error without being used; fmi2FreeInstance ignores them.
+/// (A freed handle is exercised by the fuzzer, in its own process, where no other thread can
+/// reuse the address for a new instance.)
+#[test]
+fn foreign_handles_are_refused() {
+    let plant = load("HssvPlant");
+    let lon = load("HssvLongitudinal");
+    let foreign = fresh(&lon, "foreign");
+    let not_a_handle = [0u64; 64];
+    let f = plant.functions();
+    for (what, c) in [
+        ("another library's instance", foreign.component()),
+        ("a stack buffer", not_a_handle.as_ptr() as Component),
+    ] {
+        let mut x = [0.0];
+        let vrs = [vr(&plant, "V")];
+        // SAFETY: the handle is not one of this library's (what is tested); arrays are valid.
+        let (a, b, d) = unsafe {
+            (
+                (f.do_step)(c, 0.0, H, FMI2_TRUE),
+                (f.get_real)(c, vrs.as_ptr(), 1, x.as_mut_ptr()),
+                (f.reset)(c),
+            )
+        };
+        for (call, raw) in [("DoStep", a), ("GetReal", b), ("Reset", d)] {
+            assert_eq!(Status::from_raw(raw), Status::Error, "{what}: {call}");
+        }
+        // SAFETY: as above; FreeInstance must ignore a handle it did not issue.
+        unsafe { (f.free_instance)(c) };
+    }
+    // The foreign instance was not touched: it steps on in its own library.
+    steps(&foreign, 0.0, 3);
+    assert_eq!(not_a_handle, [0u64; 64]);
 }

@@ -6,13 +6,98 @@
 //! [`Instance`]; each body runs inside `catch_unwind`, so no panic crosses the ABI (a panic makes the
 //! instance fatal and is logged). Pointers are checked for NULL, arrays only read when their length
 //! is non-zero (NULL with `nvr = 0` is legal), `fmi2Boolean` is read as an `int`.
+//!
+//! Lengths are not trusted: arrays are read one element at a time ([`CArray`]), each checked before
+//! the next is touched, and nothing is allocated in proportion to a length the importer gives, so
+//! `nvr = 2^40` with an unknown first reference is one logged fmi2Error.
+//!
+//! Handles are checked against a registry of the live instances of this library (address and
+//! model type), so a handle that was freed, never issued, or issued by another FMU's library is
+//! refused with fmi2Error without being dereferenced. What cannot be detected: a freed handle whose
+//! address was reused by a later instance of the same library (it then names that instance); the
+//! standard makes passing a freed handle undefined behaviour, the registry only makes the common
+//! mistakes harmless.
 
-use super::instance::{Call, Core, Instance, LogFn};
+use super::instance::{Call, Core, Instance, LogFn, STATE_HEADER_LEN};
 use super::model::{FmuModel, LogCategory};
 use super::types::*;
+use std::any::TypeId;
 use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+
+/// The live instances of this library: (address, model type). Locked only to insert, remove or look
+/// up one handle, never across a model call, so calls on different instances stay parallel.
+static LIVE: Mutex<Vec<(usize, TypeId)>> = Mutex::new(Vec::new());
+
+fn live_list() -> std::sync::MutexGuard<'static, Vec<(usize, TypeId)>> {
+    // A panic while the lock was held cannot leave the list inconsistent (push/retain/contains).
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Whether `c` is a live instance of model `M` issued by this library.
+pub fn is_live<M: FmuModel>(c: Fmi2Component) -> bool {
+    let key = (c as usize, TypeId::of::<M>());
+    live_list().contains(&key)
+}
+
+/// A C array passed by the importer: read one element at a time, never as a slice of the claimed
+/// length, so a length that lies is trusted only as far as the elements actually visited.
+pub struct CArray<T> {
+    p: *const T,
+    n: usize,
+}
+
+impl<T: Copy> CArray<T> {
+    /// The array at `p` with `n` claimed elements; `None` when `p` is NULL but `n > 0`.
+    ///
+    /// # Safety
+    /// Every element the caller of [`CArray::at`] visits (index < `n`) is readable at `p`.
+    pub unsafe fn new(p: *const T, n: usize) -> Option<Self> {
+        (n == 0 || !p.is_null()).then_some(CArray { p, n })
+    }
+
+    /// The claimed length.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the claimed length is zero.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Element `k` (< `len`).
+    pub fn at(&self, k: usize) -> T {
+        assert!(k < self.n, "CArray index {k} out of range {}", self.n);
+        // SAFETY: k < n and p is non-NULL (n > 0), readable at k by the constructor's contract.
+        unsafe { self.p.add(k).read_unaligned() }
+    }
+}
+
+/// A writable C array, written one element at a time.
+pub struct CArrayMut<T> {
+    p: *mut T,
+    n: usize,
+}
+
+impl<T> CArrayMut<T> {
+    /// The array at `p` with `n` claimed elements; `None` when `p` is NULL but `n > 0`.
+    ///
+    /// # Safety
+    /// Every element written through [`CArrayMut::put`] (index < `n`) is writable at `p`.
+    pub unsafe fn new(p: *mut T, n: usize) -> Option<Self> {
+        (n == 0 || !p.is_null()).then_some(CArrayMut { p, n })
+    }
+
+    /// Writes element `k` (< the claimed length).
+    pub fn put(&mut self, k: usize, v: T) {
+        assert!(k < self.n, "CArrayMut index {k} out of range {}", self.n);
+        // SAFETY: k < n and p is non-NULL (n > 0), writable at k by the constructor's contract.
+        unsafe { self.p.add(k).write_unaligned(v) }
+    }
+}
 
 /// Cookie at the start of every live instance, cleared on free, so a stale or foreign handle is
 /// refused instead of being used (a best-effort check: reading a wild pointer is still undefined).
@@ -116,10 +201,12 @@ unsafe fn with<M: FmuModel>(
     function: &str,
     f: impl FnOnce(&mut Handle<M>) -> Status,
 ) -> Fmi2Status {
-    if c.is_null() {
+    if c.is_null() || !is_live::<M>(c) {
+        // Not an instance of this library (NULL, freed, foreign): nothing to log through.
         return Status::Error.raw();
     }
-    // SAFETY: by the contract above c points to a live Handle<M>; the cookie catches most misuse.
+    // SAFETY: c is in the registry of live Handle<M>s of this library (inserted by `instantiate`,
+    // removed by `free_instance`).
     let h = unsafe { &mut *(c as *mut Handle<M>) };
     if h.cookie != INSTANCE_COOKIE {
         return Status::Error.raw();
@@ -183,6 +270,19 @@ pub unsafe fn instantiate<M: FmuModel>(
             );
             return std::ptr::null_mut();
         };
+        if fmu_type != FMI2_CO_SIMULATION && fmu_type != FMI2_MODEL_EXCHANGE {
+            let mut l = logger;
+            l(
+                Status::Error,
+                LogCategory::Error,
+                &format!(
+                    "fmi2Instantiate: fmuType = {fmu_type} is not an fmi2Type (0 = fmi2ModelExchange, \
+                     1 = fmi2CoSimulation); {} supports Co-Simulation only",
+                    M::info().model_identifier
+                ),
+            );
+            return std::ptr::null_mut();
+        }
         match Instance::<M>::instantiate(
             &name,
             fmu_type == FMI2_CO_SIMULATION,
@@ -192,11 +292,15 @@ pub unsafe fn instantiate<M: FmuModel>(
             logging_on != FMI2_FALSE,
             logger,
         ) {
-            Ok(instance) => Box::into_raw(Box::new(Handle {
-                cookie: INSTANCE_COOKIE,
-                instance,
-                states: HashSet::new(),
-            })) as Fmi2Component,
+            Ok(instance) => {
+                let c = Box::into_raw(Box::new(Handle {
+                    cookie: INSTANCE_COOKIE,
+                    instance,
+                    states: HashSet::new(),
+                })) as Fmi2Component;
+                live_list().push((c as usize, TypeId::of::<M>()));
+                c
+            }
             Err(_) => std::ptr::null_mut(),
         }
     }));
@@ -212,7 +316,17 @@ pub unsafe fn free_instance<M: FmuModel>(c: Fmi2Component) {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: a live handle by contract; checked by its cookie before it is taken back.
+        {
+            let key = (c as usize, TypeId::of::<M>());
+            let mut live = live_list();
+            let Some(k) = live.iter().position(|x| *x == key) else {
+                // Freed already, never issued, or another library's: nothing to free.
+                return;
+            };
+            live.swap_remove(k);
+        }
+        // SAFETY: c was in the registry of live handles, so it came from `instantiate` and was not
+        // freed; it has just been removed, so no later call can reach it.
         let h = unsafe { &mut *(c as *mut Handle<M>) };
         if h.cookie != INSTANCE_COOKIE {
             return;
@@ -241,19 +355,25 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     // SAFETY: forwarded contract.
     unsafe {
         with::<M>(c, Call::SetDebugLogging, f, |h| {
-            let Some(cats) = slice(categories, n) else {
+            let Some(cats) = CArray::new(categories, n) else {
                 return h
                     .instance
                     .bad_argument(f, "categories is NULL but nCategories > 0");
             };
-            let mut names = Vec::with_capacity(n);
-            for &p in cats {
-                match opt_str(p) {
-                    Some(s) => names.push(s),
-                    None => return h.instance.bad_argument(f, "a category name is NULL"),
+            // Each name is read and checked before the next; at most one entry per declared
+            // category is kept, so nothing grows with nCategories.
+            let mut refs: Vec<&'static str> = Vec::new();
+            for k in 0..n {
+                let Some(name) = opt_str(cats.at(k)) else {
+                    return h.instance.bad_argument(f, "a category name is NULL");
+                };
+                match LogCategory::ALL.iter().find(|c| c.name() == name) {
+                    Some(cat) if !refs.contains(&cat.name()) => refs.push(cat.name()),
+                    Some(_) => {}
+                    // Unknown: the instance refuses it with the list of declared categories.
+                    None => return h.instance.set_debug_logging(on != FMI2_FALSE, &[&name]),
                 }
             }
-            let refs: Vec<&str> = names.iter().map(String::as_str).collect();
             h.instance.set_debug_logging(on != FMI2_FALSE, &refs)
         })
     }
@@ -322,89 +442,123 @@ simple!(
     reset
 );
 
-/// fmi2GetReal.
-///
-/// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn get_real<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut f64,
-) -> Fmi2Status {
-    let f = "fmi2GetReal";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Get, f, |h| {
-            match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(v), Some(out)) => h.instance.get_real(v, out),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
-            }
-        })
-    }
-}
+/// The message for a NULL array with a length above zero.
+const NULL_ARRAY: &str = "vr or value is NULL but nvr > 0";
 
-/// fmi2GetInteger.
-///
-/// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn get_integer<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut c_int,
-) -> Fmi2Status {
-    let f = "fmi2GetInteger";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Get, f, |h| {
-            match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(v), Some(out)) => h.instance.get_integer(v, out),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
-            }
-        })
-    }
-}
-
-/// fmi2GetBoolean (written as `int` 0/1).
-///
-/// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn get_boolean<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *mut Fmi2Boolean,
-) -> Fmi2Status {
-    let f = "fmi2GetBoolean";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Get, f, |h| {
-            match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(v), Some(out)) => {
-                    let mut b = vec![false; nvr];
-                    let s = h.instance.get_boolean(v, &mut b);
-                    for (o, x) in out.iter_mut().zip(b) {
-                        *o = if x { FMI2_TRUE } else { FMI2_FALSE };
+macro_rules! getter {
+    ($(#[$doc:meta])* $name:ident, $fname:literal, $cty:ty, $method:ident, $conv:expr) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// `vr` and `value` are NULL or point to `nvr` elements (only as many as are visited are
+        /// touched: the first unknown reference ends the call).
+        pub unsafe fn $name<M: FmuModel>(
+            c: Fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: *mut $cty,
+        ) -> Fmi2Status {
+            let f = $fname;
+            // SAFETY: forwarded contract.
+            unsafe {
+                with::<M>(c, Call::Get, f, |h| {
+                    match (CArray::new(vr, nvr), CArrayMut::new(value, nvr)) {
+                        (Some(v), Some(mut out)) => h.instance.$method(
+                            nvr,
+                            &|k| v.at(k),
+                            &mut |k, x| out.put(k, $conv(x)),
+                        ),
+                        _ => h.instance.bad_argument(f, NULL_ARRAY),
                     }
-                    s
-                }
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
+                })
             }
-        })
-    }
+        }
+    };
 }
 
-/// fmi2GetString.
+macro_rules! setter {
+    ($(#[$doc:meta])* $name:ident, $fname:literal, $cty:ty, $method:ident, $conv:expr) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// `vr` and `value` are NULL or point to `nvr` elements (each is checked before the next is
+        /// read; the first refused element ends the call).
+        pub unsafe fn $name<M: FmuModel>(
+            c: Fmi2Component,
+            vr: *const u32,
+            nvr: usize,
+            value: *const $cty,
+        ) -> Fmi2Status {
+            let f = $fname;
+            // SAFETY: forwarded contract.
+            unsafe {
+                with::<M>(c, Call::Set, f, |h| {
+                    match (CArray::new(vr, nvr), CArray::new(value, nvr)) {
+                        (Some(v), Some(x)) => {
+                            h.instance
+                                .$method(nvr, &|k| v.at(k), &|k| $conv(x.at(k)))
+                        }
+                        _ => h.instance.bad_argument(f, NULL_ARRAY),
+                    }
+                })
+            }
+        }
+    };
+}
+
+getter!(
+    /// fmi2GetReal.
+    get_real,
+    "fmi2GetReal",
+    f64,
+    get_real_with,
+    |x: f64| x
+);
+getter!(
+    /// fmi2GetInteger.
+    get_integer,
+    "fmi2GetInteger",
+    c_int,
+    get_integer_with,
+    |x: i32| x
+);
+getter!(
+    /// fmi2GetBoolean (written as `int` 0/1).
+    get_boolean,
+    "fmi2GetBoolean",
+    Fmi2Boolean,
+    get_boolean_with,
+    |x: bool| if x { FMI2_TRUE } else { FMI2_FALSE }
+);
+setter!(
+    /// fmi2SetReal.
+    set_real,
+    "fmi2SetReal",
+    f64,
+    set_real_with,
+    |x: f64| x
+);
+setter!(
+    /// fmi2SetInteger.
+    set_integer,
+    "fmi2SetInteger",
+    c_int,
+    set_integer_with,
+    |x: c_int| x
+);
+setter!(
+    /// fmi2SetBoolean (any non-zero `int` is true).
+    set_boolean,
+    "fmi2SetBoolean",
+    Fmi2Boolean,
+    set_boolean_with,
+    |x: Fmi2Boolean| x != FMI2_FALSE
+);
+
+/// fmi2GetString: this FMU has no String variables.
 ///
 /// # Safety
-/// `vr` is NULL or points to `nvr` elements.
+/// `vr` is NULL or points to `nvr` elements (only the first is read).
 pub unsafe fn get_string<M: FmuModel>(
     c: Fmi2Component,
     vr: *const u32,
@@ -415,95 +569,18 @@ pub unsafe fn get_string<M: FmuModel>(
     // SAFETY: forwarded contract.
     unsafe {
         with::<M>(c, Call::Get, f, |h| {
-            match (slice(vr, nvr), slice_mut(value, nvr)) {
-                (Some(v), Some(_)) => h.instance.string_access(f, v),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
+            match (CArray::new(vr, nvr), CArrayMut::new(value, nvr)) {
+                (Some(v), Some(_)) => h.instance.string_access(f, (nvr > 0).then(|| v.at(0))),
+                _ => h.instance.bad_argument(f, NULL_ARRAY),
             }
         })
     }
 }
 
-/// fmi2SetReal.
+/// fmi2SetString: this FMU has no String variables.
 ///
 /// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn set_real<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const f64,
-) -> Fmi2Status {
-    let f = "fmi2SetReal";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Set, f, |h| {
-            match (slice(vr, nvr), slice(value, nvr)) {
-                (Some(v), Some(x)) => h.instance.set_real(v, x),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
-            }
-        })
-    }
-}
-
-/// fmi2SetInteger.
-///
-/// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn set_integer<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const c_int,
-) -> Fmi2Status {
-    let f = "fmi2SetInteger";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Set, f, |h| {
-            match (slice(vr, nvr), slice(value, nvr)) {
-                (Some(v), Some(x)) => h.instance.set_integer(v, x),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
-            }
-        })
-    }
-}
-
-/// fmi2SetBoolean (any non-zero `int` is true).
-///
-/// # Safety
-/// `vr` and `value` are NULL or point to `nvr` elements.
-pub unsafe fn set_boolean<M: FmuModel>(
-    c: Fmi2Component,
-    vr: *const u32,
-    nvr: usize,
-    value: *const Fmi2Boolean,
-) -> Fmi2Status {
-    let f = "fmi2SetBoolean";
-    // SAFETY: forwarded contract.
-    unsafe {
-        with::<M>(c, Call::Set, f, |h| {
-            match (slice(vr, nvr), slice(value, nvr)) {
-                (Some(v), Some(x)) => {
-                    let b: Vec<bool> = x.iter().map(|&i| i != FMI2_FALSE).collect();
-                    h.instance.set_boolean(v, &b)
-                }
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
-            }
-        })
-    }
-}
-
-/// fmi2SetString.
-///
-/// # Safety
-/// `vr` is NULL or points to `nvr` elements.
+/// `vr` is NULL or points to `nvr` elements (only the first is read).
 pub unsafe fn set_string<M: FmuModel>(
     c: Fmi2Component,
     vr: *const u32,
@@ -514,11 +591,9 @@ pub unsafe fn set_string<M: FmuModel>(
     // SAFETY: forwarded contract.
     unsafe {
         with::<M>(c, Call::Set, f, |h| {
-            match (slice(vr, nvr), slice(value, nvr)) {
-                (Some(v), Some(_)) => h.instance.string_access(f, v),
-                _ => h
-                    .instance
-                    .bad_argument(f, "vr or value is NULL but nvr > 0"),
+            match (CArray::new(vr, nvr), CArray::new(value, nvr)) {
+                (Some(v), Some(_)) => h.instance.string_access(f, (nvr > 0).then(|| v.at(0))),
+                _ => h.instance.bad_argument(f, NULL_ARRAY),
             }
         })
     }
@@ -711,6 +786,20 @@ pub unsafe fn deserialize_state<M: FmuModel>(
             if state.is_null() {
                 return h.instance.bad_argument(f, "FMUstate pointer is NULL");
             }
+            let Some(raw) = CArray::new(bytes as *const u8, size) else {
+                return h.instance.bad_argument(f, "serializedState is NULL");
+            };
+            // The header alone first: it records the payload length, so a `size` that lies is
+            // refused before any byte beyond the header is read.
+            let n_head = size.min(STATE_HEADER_LEN);
+            let mut header = [0u8; STATE_HEADER_LEN];
+            for (k, b) in header.iter_mut().enumerate().take(n_head) {
+                *b = raw.at(k);
+            }
+            let s = h.instance.check_state_header(&header[..n_head], size);
+            if s != Status::Ok {
+                return s;
+            }
             let Some(data) = slice(bytes as *const u8, size) else {
                 return h.instance.bad_argument(f, "serializedState is NULL");
             };
@@ -751,6 +840,19 @@ pub unsafe fn directional_derivative<M: FmuModel>(
     // SAFETY: forwarded contract.
     unsafe {
         with::<M>(c, Call::DirectionalDerivative, f, |h| {
+            let (Some(u), Some(k)) = (CArray::new(unknown, n_unknown), CArray::new(known, n_known))
+            else {
+                return h
+                    .instance
+                    .bad_argument(f, "an array is NULL but its length is > 0");
+            };
+            // Every reference is checked, one at a time, before any array is taken whole.
+            let s =
+                h.instance
+                    .check_derivative_references(n_unknown, &|i| u.at(i), n_known, &|i| k.at(i));
+            if s != Status::Ok {
+                return s;
+            }
             match (
                 slice(unknown, n_unknown),
                 slice(known, n_known),

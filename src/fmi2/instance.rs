@@ -257,9 +257,14 @@ pub type LogFn = Box<dyn FnMut(Status, LogCategory, &str)>;
 /// Magic number at the start of a serialized FMU state ("HSSVFMUS").
 pub const STATE_MAGIC: [u8; 8] = *b"HSSVFMUS";
 /// Format version of the serialized FMU state; bump when `Core` or a model's state changes layout.
-pub const STATE_FORMAT_VERSION: u32 = 1;
-const HEADER_LEN: usize = 8 + 4 + 16;
+/// Version 2 records the payload's length in the header, so a `size` that lies is refused from the
+/// header alone, before any byte past it is read.
+pub const STATE_FORMAT_VERSION: u32 = 2;
+/// Magic, format version, GUID tag, payload length (u64, little endian).
+const HEADER_LEN: usize = 8 + 4 + 16 + 8;
 const DIGEST_LEN: usize = 32;
+/// The length of a serialized state's header (see [`Instance::check_state_header`]).
+pub const STATE_HEADER_LEN: usize = HEADER_LEN;
 
 /// An FMU instance.
 pub struct Instance<M: FmuModel> {
@@ -280,6 +285,9 @@ struct ModelLog<'a> {
     logger: &'a mut LogFn,
     logging_on: bool,
     categories: &'a [bool; LogCategory::ALL.len()],
+    /// Whether a message of the Warning category was logged: the call then answers fmi2Warning, so
+    /// that the status and the logged message agree.
+    warned: bool,
 }
 
 fn category_index(c: LogCategory) -> usize {
@@ -298,6 +306,7 @@ fn status_of(c: LogCategory) -> Status {
 impl ModelLog<'_> {
     fn emit(&mut self, category: LogCategory, message: &str) {
         let status = status_of(category);
+        self.warned |= status == Status::Warning;
         // Messages that accompany a non-OK status always reach the importer; debug messages only
         // when debug logging is on and their category is selected.
         if status >= Status::Warning
@@ -469,6 +478,7 @@ impl<M: FmuModel> Instance<M> {
             logger: &mut self.logger,
             logging_on: self.logging_on,
             categories: &self.categories,
+            warned: false,
         }
         .emit(category, message);
     }
@@ -587,11 +597,16 @@ impl<M: FmuModel> Instance<M> {
             logger: &mut self.logger,
             logging_on: self.logging_on,
             categories: &self.categories,
+            warned: false,
         };
         match self.core.model.initialize(t0, &mut log) {
             Ok(()) => {
+                let warned = log.warned;
                 self.core.state = State::StepComplete;
-                Status::Ok
+                if let Some(s) = self.non_finite_output("fmi2ExitInitializationMode") {
+                    return s;
+                }
+                if warned { Status::Warning } else { Status::Ok }
             }
             Err(e) => self.error(format!("fmi2ExitInitializationMode: {e}")),
         }
@@ -625,65 +640,157 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// The shared loop of the getters: looks every value reference up and reads it with `read`.
+    /// The shared loop of the getters. Element `k` of the importer's arrays is touched only after
+    /// element `k - 1` was answered, through `vr_at` and `put`, so a length that lies (`nvr` far
+    /// beyond the array) is never trusted past the first unknown value reference, and nothing is
+    /// allocated in proportion to it. A Real that is not finite is never handed out with fmi2OK: the
+    /// call answers fmi2Error naming the variable (the model's state is then a fault, fmi2-cs 1.7).
     fn get_values<T>(
         &mut self,
         function: &str,
         ty: BaseType,
-        vrs: &[u32],
-        out: &mut [T],
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        put: &mut dyn FnMut(usize, T),
         read: fn(&Access<M>, &M) -> Option<T>,
+        as_f64: fn(&T) -> f64,
     ) -> Status {
-        for (k, &vr) in vrs.iter().enumerate() {
+        for k in 0..n {
+            let vr = vr_at(k);
             let i = match self.lookup(function, ty, vr) {
                 Ok(i) => i,
                 Err(s) => return s,
             };
             if let Some(x) = read(&self.table.vars[i].access, &self.core.model) {
-                out[k] = x;
+                let xf = as_f64(&x);
+                if !xf.is_finite() {
+                    let msg = format!(
+                        "{function}: {} is not finite ({xf}) in state {:?} at t = {} s; the model's state is \
+                         invalid, no value is returned for it",
+                        self.table.vars[i].name, self.core.state, self.core.time
+                    );
+                    return self.error(msg);
+                }
+                put(k, x);
             }
         }
         Status::Ok
     }
 
-    /// fmi2GetReal.
+    /// The first Real output or local variable that is not finite, as fmi2Error with a message; `None`
+    /// when all are finite. Run after every call that computes outputs, so that a non-finite value
+    /// surfaces as a fault of that call and never as an output with fmi2OK.
+    fn non_finite_output(&mut self, function: &str) -> Option<Status> {
+        let bad = self
+            .table
+            .vars
+            .iter()
+            .find_map(|v| match (&v.access, v.causality) {
+                (Access::Real { get, .. }, Causality::Output | Causality::Local) => {
+                    let x = get(&self.core.model);
+                    (!x.is_finite()).then(|| (v.name, x))
+                }
+                _ => None,
+            });
+        let (name, x) = bad?;
+        let msg = format!(
+            "{function}: output {name} became non-finite ({x}) at t = {} s; the instance is unusable \
+             (an input or parameter outside the model's domain?)",
+            self.core.time
+        );
+        Some(self.error(msg))
+    }
+
+    /// fmi2GetReal over value references and an output array of `n` elements read and written one
+    /// at a time (the C layer's form, see [`Self::get_values`]).
+    pub fn get_real_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        put: &mut dyn FnMut(usize, f64),
+    ) -> Status {
+        self.get_values(
+            "fmi2GetReal",
+            BaseType::Real,
+            n,
+            vr_at,
+            put,
+            |a, m| match a {
+                Access::Real { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |x| *x,
+        )
+    }
+
+    /// fmi2GetInteger, element by element.
+    pub fn get_integer_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        put: &mut dyn FnMut(usize, i32),
+    ) -> Status {
+        self.get_values(
+            "fmi2GetInteger",
+            BaseType::Integer,
+            n,
+            vr_at,
+            put,
+            |a, m| match a {
+                Access::Integer { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |_| 0.0,
+        )
+    }
+
+    /// fmi2GetBoolean, element by element.
+    pub fn get_boolean_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        put: &mut dyn FnMut(usize, bool),
+    ) -> Status {
+        self.get_values(
+            "fmi2GetBoolean",
+            BaseType::Boolean,
+            n,
+            vr_at,
+            put,
+            |a, m| match a {
+                Access::Boolean { get, .. } => Some(get(m)),
+                _ => None,
+            },
+            |_| 0.0,
+        )
+    }
+
+    /// fmi2GetReal (`out` at least as long as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_values("fmi2GetReal", BaseType::Real, vrs, out, |a, m| match a {
-            Access::Real { get, .. } => Some(get(m)),
-            _ => None,
+        self.get_real_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
+            out[k] = x
         })
     }
 
     /// fmi2GetInteger.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_values(
-            "fmi2GetInteger",
-            BaseType::Integer,
-            vrs,
-            out,
-            |a, m| match a {
-                Access::Integer { get, .. } => Some(get(m)),
-                _ => None,
-            },
-        )
+        self.get_integer_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
+            out[k] = x
+        })
     }
 
     /// fmi2GetBoolean.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        self.get_values(
-            "fmi2GetBoolean",
-            BaseType::Boolean,
-            vrs,
-            out,
-            |a, m| match a {
-                Access::Boolean { get, .. } => Some(get(m)),
-                _ => None,
-            },
-        )
+        self.get_boolean_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
+            out[k] = x
+        })
     }
 
     /// Checks one write: the variable exists, may be set in this state, and the value is finite and
-    /// within its bounds. Returns the variable's index or the status to answer with.
+    /// within its declared domain (`min`/`max` of the model description). Returns the variable's
+    /// index or the status to answer with: fmi2Error for an unknown reference or a variable that
+    /// cannot be set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
+    /// variable keeps its value, the instance stays usable, fmi2-cs 1.7).
     fn check_write(
         &mut self,
         function: &str,
@@ -705,11 +812,16 @@ impl<M: FmuModel> Instance<M> {
             || v.min.is_some_and(|m| value < m)
             || v.max.is_some_and(|m| value > m);
         if out_of_range {
+            let unit = v.unit.map(super::units::suffix).unwrap_or_default();
+            let domain = match (v.min, v.max) {
+                (Some(lo), Some(hi)) => format!("its domain is [{lo}, {hi}]{unit}"),
+                (Some(lo), None) => format!("its domain is >= {lo}{unit}"),
+                (None, Some(hi)) => format!("its domain is <= {hi}{unit}"),
+                (None, None) => "it must be finite".to_string(),
+            };
             let msg = format!(
-                "{function}: value {value} for {} refused (must be finite{}{}); the variable keeps its value",
+                "{function}: value {value}{unit} for {} refused: {domain}; the variable keeps its value",
                 v.name,
-                v.min.map(|m| format!(", >= {m}")).unwrap_or_default(),
-                v.max.map(|m| format!(", <= {m}")).unwrap_or_default(),
             );
             self.log(LogCategory::Discard, &msg);
             return Err(Status::Discard);
@@ -717,41 +829,56 @@ impl<M: FmuModel> Instance<M> {
         Ok(i)
     }
 
-    /// The shared body of the setters: every value is checked (as `as_f64` of it) before any is
-    /// written, so a refused call changes nothing; then `write` stores them and outputs with direct
-    /// feedthrough are refreshed.
+    /// The shared body of the setters. Every (reference, value) pair is checked, element by element,
+    /// before any is written, so a refused call changes nothing and a lying length is never trusted
+    /// past the first refused element; then a second pass over the same elements stores them (no
+    /// allocation), and outputs with direct feedthrough are refreshed.
     fn set_values<T: Copy>(
         &mut self,
         function: &str,
         ty: BaseType,
-        vrs: &[u32],
-        values: &[T],
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        value_at: &dyn Fn(usize) -> T,
         as_f64: fn(T) -> f64,
         write: fn(&Access<M>, &mut M, T),
     ) -> Status {
-        let mut idx = Vec::with_capacity(vrs.len());
-        for (&vr, &x) in vrs.iter().zip(values) {
-            match self.check_write(function, ty, vr, as_f64(x)) {
-                Ok(i) => idx.push(i),
-                Err(s) => return s,
+        for k in 0..n {
+            if let Err(s) = self.check_write(function, ty, vr_at(k), as_f64(value_at(k))) {
+                return s;
             }
         }
-        for (&i, &x) in idx.iter().zip(values) {
-            write(&self.table.vars[i].access, &mut self.core.model, x);
+        for k in 0..n {
+            if let Some(&i) = self.table.index.get(&(ty, vr_at(k))) {
+                write(
+                    &self.table.vars[i].access,
+                    &mut self.core.model,
+                    value_at(k),
+                );
+            }
         }
         if self.core.state == State::StepComplete {
             self.core.model.inputs_changed();
+            if let Some(s) = self.non_finite_output(function) {
+                return s;
+            }
         }
         Status::Ok
     }
 
-    /// fmi2SetReal.
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+    /// fmi2SetReal, element by element.
+    pub fn set_real_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        value_at: &dyn Fn(usize) -> f64,
+    ) -> Status {
         self.set_values(
             "fmi2SetReal",
             BaseType::Real,
-            vrs,
-            values,
+            n,
+            vr_at,
+            value_at,
             |x| x,
             |a, m, x| {
                 if let Access::Real { set: Some(set), .. } = a {
@@ -761,13 +888,19 @@ impl<M: FmuModel> Instance<M> {
         )
     }
 
-    /// fmi2SetInteger.
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+    /// fmi2SetInteger, element by element.
+    pub fn set_integer_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        value_at: &dyn Fn(usize) -> i32,
+    ) -> Status {
         self.set_values(
             "fmi2SetInteger",
             BaseType::Integer,
-            vrs,
-            values,
+            n,
+            vr_at,
+            value_at,
             f64::from,
             |a, m, x| {
                 if let Access::Integer { set: Some(set), .. } = a {
@@ -777,13 +910,19 @@ impl<M: FmuModel> Instance<M> {
         )
     }
 
-    /// fmi2SetBoolean.
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+    /// fmi2SetBoolean, element by element.
+    pub fn set_boolean_with(
+        &mut self,
+        n: usize,
+        vr_at: &dyn Fn(usize) -> u32,
+        value_at: &dyn Fn(usize) -> bool,
+    ) -> Status {
         self.set_values(
             "fmi2SetBoolean",
             BaseType::Boolean,
-            vrs,
-            values,
+            n,
+            vr_at,
+            value_at,
             |_| 0.0,
             |a, m, x| {
                 if let Access::Boolean { set: Some(set), .. } = a {
@@ -793,10 +932,25 @@ impl<M: FmuModel> Instance<M> {
         )
     }
 
+    /// fmi2SetReal (`values` at least as long as `vrs`).
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.set_real_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+    }
+
+    /// fmi2SetInteger.
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        self.set_integer_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+    }
+
+    /// fmi2SetBoolean.
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
+        self.set_boolean_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+    }
+
     /// fmi2GetString / fmi2SetString: the models have no String variables, so any value reference is
-    /// unknown (nvr = 0 is fine).
-    pub fn string_access(&mut self, function: &str, vrs: &[u32]) -> Status {
-        match vrs.first() {
+    /// unknown (nvr = 0 is fine). Only the first reference is read.
+    pub fn string_access(&mut self, function: &str, first_vr: Option<u32>) -> Status {
+        match first_vr {
             None => Status::Ok,
             Some(vr) => self.error(format!(
                 "{function}: no String variable has value reference {vr} (this FMU has none)"
@@ -834,13 +988,18 @@ impl<M: FmuModel> Instance<M> {
             logger: &mut self.logger,
             logging_on: self.logging_on,
             categories: &self.categories,
+            warned: false,
         };
         // Adopt the master's time: integrate from the internal time to tc + h.
         match self.core.model.do_step(t, t_end - t, &mut log) {
             Ok(()) => {
+                let warned = log.warned;
                 self.core.time = t_end;
                 self.core.last_successful_time = t_end;
-                Status::Ok
+                if let Some(s) = self.non_finite_output("fmi2DoStep") {
+                    return s;
+                }
+                if warned { Status::Warning } else { Status::Ok }
             }
             Err(StepError::Discard { message, time }) => {
                 log.emit(
@@ -895,13 +1054,15 @@ impl<M: FmuModel> Instance<M> {
         Status::Discard
     }
 
-    /// fmi2GetDirectionalDerivative: outputs with respect to inputs.
-    pub fn directional_derivative(
+    /// Checks the value references of fmi2GetDirectionalDerivative one at a time (unknowns must be
+    /// Real outputs, knowns Real inputs), stopping at the first bad one, so a lying length is never
+    /// trusted past it. Returns fmi2OK or the error to answer with.
+    pub fn check_derivative_references(
         &mut self,
-        unknowns: &[u32],
-        knowns: &[u32],
-        dv_known: &[f64],
-        dv_unknown: &mut [f64],
+        n_unknown: usize,
+        unknown_at: &dyn Fn(usize) -> u32,
+        n_known: usize,
+        known_at: &dyn Fn(usize) -> u32,
     ) -> Status {
         let f = "fmi2GetDirectionalDerivative";
         if !M::info().provides_directional_derivative {
@@ -909,11 +1070,10 @@ impl<M: FmuModel> Instance<M> {
                 "{f}: not supported (providesDirectionalDerivative=\"false\")"
             ));
         }
-        for (&vr, want) in unknowns
-            .iter()
-            .map(|v| (v, Causality::Output))
-            .chain(knowns.iter().map(|v| (v, Causality::Input)))
-        {
+        let refs = (0..n_unknown)
+            .map(|k| (unknown_at(k), Causality::Output))
+            .chain((0..n_known).map(|k| (known_at(k), Causality::Input)));
+        for (vr, want) in refs {
             let i = match self.lookup(f, BaseType::Real, vr) {
                 Ok(i) => i,
                 Err(s) => return s,
@@ -926,6 +1086,28 @@ impl<M: FmuModel> Instance<M> {
                 return self.error(msg);
             }
         }
+        Status::Ok
+    }
+
+    /// fmi2GetDirectionalDerivative: outputs with respect to inputs. The result is checked like an
+    /// output: a non-finite entry is fmi2Error, never fmi2OK.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Status {
+        let f = "fmi2GetDirectionalDerivative";
+        let s = self.check_derivative_references(
+            unknowns.len(),
+            &|k| unknowns[k],
+            knowns.len(),
+            &|k| knowns[k],
+        );
+        if s != Status::Ok {
+            return s;
+        }
         if let Some(x) = dv_known.iter().find(|x| !x.is_finite()) {
             return self.error(format!("{f}: seed value {x} is not finite"));
         }
@@ -934,7 +1116,16 @@ impl<M: FmuModel> Instance<M> {
             .model
             .directional_derivative(unknowns, knowns, dv_known, dv_unknown)
         {
-            Ok(()) => Status::Ok,
+            Ok(()) => match dv_unknown.iter().position(|x| !x.is_finite()) {
+                None => Status::Ok,
+                Some(k) => {
+                    let msg = format!(
+                        "{f}: the derivative of value reference {} is not finite ({})",
+                        unknowns[k], dv_unknown[k]
+                    );
+                    self.error(msg)
+                }
+            },
             Err(e) => self.error(format!("{f}: {e}")),
         }
     }
@@ -972,37 +1163,61 @@ impl<M: FmuModel> Instance<M> {
         out.extend_from_slice(&STATE_MAGIC);
         out.extend_from_slice(&STATE_FORMAT_VERSION.to_le_bytes());
         out.extend_from_slice(&self.guid_tag());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
         out.extend_from_slice(&payload);
         let digest = Sha256::digest(&out);
         out.extend_from_slice(&digest);
         Ok(out)
     }
 
+    /// fmi2DeSerializeFMUstate's checks on the header alone (the first [`STATE_HEADER_LEN`]
+    /// bytes) against the `size` the importer claims: magic, format version, GUID tag, and the
+    /// recorded payload length matching `size`. Only when they pass may the rest be read; so a
+    /// `size` far beyond the buffer is refused without reading past the header.
+    pub fn check_state_header(&mut self, header: &[u8], size: usize) -> Status {
+        let f = "fmi2DeSerializeFMUstate";
+        if size < HEADER_LEN + DIGEST_LEN || header.len() < HEADER_LEN {
+            return self.error(format!(
+                "{f}: {size} bytes are too few for a serialized state"
+            ));
+        }
+        if header[..8] != STATE_MAGIC {
+            return self.error(format!(
+                "{f}: not a serialized state of this FMU (bad magic)"
+            ));
+        }
+        let version = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
+        if version != STATE_FORMAT_VERSION {
+            return self.error(format!(
+                "{f}: format version {version}, this FMU reads version {STATE_FORMAT_VERSION}"
+            ));
+        }
+        if header[12..28] != self.guid_tag() {
+            return self.error(format!(
+                "{f}: the state was serialized by an FMU with another GUID"
+            ));
+        }
+        let mut len = [0u8; 8];
+        len.copy_from_slice(&header[28..36]);
+        let payload = u64::from_le_bytes(len);
+        let expected = (HEADER_LEN as u64 + DIGEST_LEN as u64).checked_add(payload);
+        if expected != Some(size as u64) {
+            return self.error(format!(
+                "{f}: size {size} does not match the serialized state's recorded length \
+                 ({payload} payload bytes, {} in all)",
+                payload.saturating_add((HEADER_LEN + DIGEST_LEN) as u64)
+            ));
+        }
+        Status::Ok
+    }
+
     /// fmi2DeSerializeFMUstate: refuses bytes that are truncated, corrupt, of another format version
     /// or of another FMU, naming what is wrong.
     pub fn deserialize(&mut self, bytes: &[u8]) -> Result<Core<M>, Status> {
         let f = "fmi2DeSerializeFMUstate";
-        if bytes.len() < HEADER_LEN + DIGEST_LEN {
-            return Err(self.error(format!(
-                "{f}: {} bytes are too few for a serialized state",
-                bytes.len()
-            )));
-        }
-        if bytes[..8] != STATE_MAGIC {
-            return Err(self.error(format!(
-                "{f}: not a serialized state of this FMU (bad magic)"
-            )));
-        }
-        let version = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
-        if version != STATE_FORMAT_VERSION {
-            return Err(self.error(format!(
-                "{f}: format version {version}, this FMU reads version {STATE_FORMAT_VERSION}"
-            )));
-        }
-        if bytes[12..28] != self.guid_tag() {
-            return Err(self.error(format!(
-                "{f}: the state was serialized by an FMU with another GUID"
-            )));
+        let s = self.check_state_header(bytes, bytes.len());
+        if s != Status::Ok {
+            return Err(s);
         }
         let (body, digest) = bytes.split_at(bytes.len() - DIGEST_LEN);
         if Sha256::digest(body).as_slice() != digest {

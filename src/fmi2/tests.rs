@@ -356,3 +356,120 @@ fn resource_locations_are_parsed_leniently() {
     assert_eq!(p(Some("http://x/y")), None);
     assert_eq!(p(Some("file://otherhost/x")), None);
 }
+
+/// Issue 13 item 2: a length that lies (nvr = 2^40 over a one-element array) is trusted only up to
+/// the first unknown value reference, for every getter and setter: element 1 is never read or
+/// written (the closures panic if it were), and the answer is a logged fmi2Error.
+#[test]
+fn a_lying_length_is_never_trusted_past_the_first_unknown_reference() {
+    const HUGE: usize = 1 << 40;
+    let vr_at = |k: usize| {
+        assert_eq!(k, 0, "element {k} of a one-element array was read");
+        99
+    };
+    let only_first = |k: usize| assert_eq!(k, 0, "element {k} was touched");
+    let (mut i, msgs) = initialized(None);
+    let s = i.get_real_with(HUGE, &vr_at, &mut |k, _| only_first(k));
+    assert_eq!(s, Status::Error);
+    assert!(
+        msgs.borrow()
+            .last()
+            .unwrap()
+            .1
+            .contains("value reference 99")
+    );
+    for call in 0..5 {
+        let (mut i, msgs) = initialized(None);
+        let s = match call {
+            0 => i.get_integer_with(HUGE, &vr_at, &mut |k, _| only_first(k)),
+            1 => i.get_boolean_with(HUGE, &vr_at, &mut |k, _| only_first(k)),
+            2 => i.set_real_with(HUGE, &vr_at, &|k| {
+                only_first(k);
+                1.0
+            }),
+            3 => i.set_integer_with(HUGE, &vr_at, &|k| {
+                only_first(k);
+                1
+            }),
+            _ => i.set_boolean_with(HUGE, &vr_at, &|k| {
+                only_first(k);
+                true
+            }),
+        };
+        assert_eq!(s, Status::Error, "call {call}");
+        assert!(
+            msgs.borrow()
+                .last()
+                .unwrap()
+                .1
+                .contains("value reference 99"),
+            "call {call}: {:?}",
+            msgs.borrow()
+        );
+    }
+    // A refused element stops a setter the same way, whatever the claimed length: a value outside
+    // the domain at element 0.
+    let (mut i, _) = instance();
+    let s = i.set_real_with(
+        HUGE,
+        &|k| {
+            assert_eq!(k, 0);
+            1
+        },
+        &|k| {
+            assert_eq!(k, 0);
+            -1.0
+        },
+    );
+    assert_eq!(s, Status::Discard);
+    // Directional derivatives: references checked one by one.
+    let (mut i, _) = initialized(None);
+    assert_eq!(
+        i.check_derivative_references(HUGE, &vr_at, HUGE, &vr_at),
+        Status::Error
+    );
+}
+
+/// Issue 13 item 3: no Real leaves the shell non-finite with fmi2OK. The toy's output yd = x + u
+/// overflows when x and u approach f64::MAX (u has no declared domain here); the step that makes it
+/// non-finite answers fmi2Error naming yd, and so does every later fmi2GetReal of it.
+#[test]
+fn a_non_finite_output_is_never_returned_with_ok() {
+    let (mut i, msgs) = initialized(None);
+    assert_eq!(i.set_real(&[2], &[f64::MAX]), Status::Ok, "limit");
+    assert_eq!(i.set_real(&[3], &[1e308]), Status::Ok, "u");
+    let mut t = 0.0;
+    let mut status = Status::Ok;
+    for _ in 0..200 {
+        status = i.do_step(t, 0.01);
+        if status != Status::Ok {
+            break;
+        }
+        t += 0.01;
+    }
+    assert_eq!(status, Status::Error);
+    let last = msgs.borrow().last().unwrap().1.clone();
+    assert!(last.contains("yd") && last.contains("non-finite"), "{last}");
+    let mut y = [0.0; 2];
+    assert_eq!(i.get_real(&[4, 5], &mut y), Status::Error);
+    let last = msgs.borrow().last().unwrap().1.clone();
+    assert!(last.contains("yd is not finite (inf)"), "{last}");
+    assert!(
+        y[0].is_finite() && y[0] > 1e307,
+        "y before yd was handed out: {y:?}"
+    );
+    assert_eq!(y[1], 0.0, "the non-finite yd was not written");
+}
+
+/// Issue 13 item 3: a refusal names the variable, the value and the domain, with its unit.
+#[test]
+fn a_refused_write_names_the_variable_and_its_domain() {
+    let (mut i, msgs) = instance();
+    assert_eq!(i.set_real(&[1], &[-1.0]), Status::Discard);
+    let last = msgs.borrow().last().unwrap().1.clone();
+    assert!(
+        last.contains("value -1 s for tau refused: its domain is >= 0.000001 s")
+            || last.contains("value -1 s for tau refused: its domain is >= 1e-6 s"),
+        "{last}"
+    );
+}

@@ -50,3 +50,40 @@ pub const UNITS: &[Unit] = &[
 pub fn find(name: &str) -> Option<&'static Unit> {
     UNITS.iter().find(|u| u.name == name)
 }
+
+/// How a value's unit is appended in a message: nothing for the dimensionless `"1"` (so that a
+/// cavitation number prints as `sigma = 0.036`, not `0.036 1`), else a space and the unit.
+pub fn suffix(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
+/// The unit of a quantity's rate of change (per second), as written in messages: `1/s` for a
+/// dimensionless quantity, `m/s2` for `m/s`, `rad/s2` for `rad/s`, else `<unit>/s`.
+pub fn per_second(unit: &str) -> String {
+    match unit {
+        "" | "1" => "1/s".to_string(),
+        "m" => "m/s".to_string(),
+        "m/s" => "m/s2".to_string(),
+        "rad" => "rad/s".to_string(),
+        "rad/s" => "rad/s2".to_string(),
+        u => format!("{u}/s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn messages_print_dimensionless_values_without_a_unit() {
+        assert_eq!(
+            format!("sigma = 0.036{}", super::suffix("1")),
+            "sigma = 0.036"
+        );
+        assert_eq!(format!("V = 80{}", super::suffix("m/s")), "V = 80 m/s");
+        assert_eq!(super::per_second("1"), "1/s");
+        assert_eq!(super::per_second("m/s"), "m/s2");
+    }
+}

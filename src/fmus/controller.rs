@@ -16,6 +16,7 @@
 //! `clamp(u_trim(ρ) + mixer·(CK x_K(t+h) + DK y))` with y and ρ the inputs currently set, and they
 //! follow every later fmi2SetReal of an input (direct feedthrough, declared in ModelStructure).
 
+use super::domain;
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
@@ -272,7 +273,8 @@ impl FmuModel for HssvLpvController {
                 "m/s",
                 "Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the \
                  gridded envelope of the data file",
-            ),
+            )
+            .bounds(Some(domain::SPEED_MIN), Some(domain::SPEED_MAX)),
             input(
                 "sigma",
                 8,
@@ -281,7 +283,8 @@ impl FmuModel for HssvLpvController {
                 DEFAULT_SIGMA,
                 "1",
                 "Scheduling: cavitation number (the plant's sigma input); clamped to the gridded envelope",
-            ),
+            )
+            .bounds(Some(domain::SIGMA_MIN), Some(domain::SIGMA_MAX)),
             input(
                 "V_dot",
                 9,

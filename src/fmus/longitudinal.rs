@@ -339,6 +339,7 @@ impl FmuModel for HssvLongitudinal {
                 .describe("Simulation time"),
             Variable::<Self>::real("delta_f", 1, Input, Continuous, |m| m.input[0])
                 .real_setter(|m, v| m.input[0] = v, trim[0])
+                .bounds(Some(-super::domain::DEFLECTION_MAX), Some(super::domain::DEFLECTION_MAX))
                 .unit("rad")
                 .describe(
                     "Fin deflection at the transom (x = L aft of the nose), body frame; positive like a \
@@ -347,6 +348,7 @@ impl FmuModel for HssvLongitudinal {
                 ),
             Variable::<Self>::real("delta_c", 2, Input, Continuous, |m| m.input[1])
                 .real_setter(|m, v| m.input[1] = v, trim[1])
+                .bounds(Some(-super::domain::DEFLECTION_MAX), Some(super::domain::DEFLECTION_MAX))
                 .unit("rad")
                 .describe(
                     "Cavitator deflection at the nose, body frame; positive like a positive angle of attack \

@@ -2,6 +2,7 @@
 //! table, validates its parameters and steps its model. The shell and the physics stay unaware of
 //! each other; these files are the only place where both are named.
 pub mod controller;
+pub mod domain;
 pub mod longitudinal;
 pub mod plant;
 

@@ -8,6 +8,7 @@
 //! Integer `cavity_variant` 1, `cavitator_model` 2; Boolean `memory_effect` 1, `start_trimmed` 2,
 //! `planing_drag` 3, `buoyant_drift` 4.
 
+use super::domain;
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
@@ -146,9 +147,17 @@ impl FmuModel for HssvPlant {
             .describe("Simulation time"),
         ];
         // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03, interfaces.md 4).
+        // Every input carries its physical domain (super::domain): deflections within a quarter
+        // turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the shell refuses values outside).
         let inp = |name, vr, get: fn(&M) -> f64, set: fn(&mut M, f64), start, unit, d| {
+            let (lo, hi) = match name {
+                "thrust" => (domain::THRUST_MIN, domain::THRUST_MAX),
+                "sigma" => (domain::SIGMA_MIN, domain::SIGMA_MAX),
+                _ => (-domain::DEFLECTION_MAX, domain::DEFLECTION_MAX),
+            };
             Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
                 .real_setter(set, start)
+                .bounds(Some(lo), Some(hi))
                 .unit(unit)
                 .describe(d)
         };

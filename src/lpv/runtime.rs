@@ -600,11 +600,11 @@ impl LpvController {
                 self.clamp_reported[j] = true;
                 let bp = &t.data.scheduling.breakpoints[j];
                 on_event(&format!(
-                    "scheduling parameter {} = {} {} is outside the gridded envelope [{}, {}]; the controller \
+                    "scheduling parameter {} = {}{} is outside the gridded envelope [{}, {}]; the controller \
                      is evaluated at {} (clamped, reported once)",
                     names[j],
                     inp.rho[j],
-                    units[j],
+                    crate::fmi2::units::suffix(&units[j]),
                     bp[0],
                     bp[bp.len() - 1],
                     c.rho[j]
@@ -613,8 +613,11 @@ impl LpvController {
             if t.has_rate && rho_dot[j] != inp.rho_dot[j] && !self.rate_reported[j] {
                 self.rate_reported[j] = true;
                 on_event(&format!(
-                    "rate of {} = {} {}/s exceeds the synthesis rate bound {}; clamped (reported once)",
-                    names[j], inp.rho_dot[j], units[j], t.data.rate_bounds[j]
+                    "rate of {} = {} {} exceeds the synthesis rate bound {}; clamped (reported once)",
+                    names[j],
+                    inp.rho_dot[j],
+                    crate::fmi2::units::per_second(&units[j]),
+                    t.data.rate_bounds[j]
                 ));
             }
         }

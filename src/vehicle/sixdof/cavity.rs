@@ -184,7 +184,13 @@ pub fn section(
         CavityMode::Tube => {
             let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
             let vc = q.v_c.norm();
-            if vc.is_nan() || vc <= 0.0 {
+            if !vc.is_finite() {
+                return Err(PlantError::new(
+                    "V",
+                    format!("cavitator speed {vc} m/s is not finite (the state overflowed)"),
+                ));
+            }
+            if vc <= 0.0 {
                 return Err(PlantError::new(
                     "V",
                     "cavitator speed is zero: no cavity direction",
@@ -217,10 +223,18 @@ fn memory_section(
     let mut ch = [0.0; HIST_WIDTH];
     let target = q.path_length - q.xi;
     let speed_now = q.v_c.norm();
-    if speed_now.is_nan() || speed_now <= 1e-6 {
+    if !speed_now.is_finite() {
         return Err(PlantError::new(
             "V",
-            "cavitator speed is zero: the cavity memory cannot be aged",
+            format!("cavitator speed {speed_now} m/s is not finite (the state overflowed)"),
+        ));
+    }
+    if speed_now <= 1e-6 {
+        return Err(PlantError::new(
+            "V",
+            format!(
+                "cavitator speed {speed_now} m/s is zero to 1e-6 m/s: the cavity memory cannot be aged"
+            ),
         ));
     }
     // Newton iteration on s(t_f) = s(t) - xi, with ds/dt = |p_c_dot| from the stored channels.
