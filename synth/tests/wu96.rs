@@ -42,6 +42,23 @@ fn wu96_matches_lpvtools_tutorial() {
         "gamma {}",
         syn.gamma
     );
+    // What the method guarantees on any machine (issue 13): the published comparisons above are
+    // normative (interfaces.md 7) and held on every OpenBLAS kernel tried (SkylakeX, Haswell,
+    // Sandybridge, Prescott: gamma* 0.9053-0.9054, gamma 0.9234-0.9235); these hold by
+    // construction: the returned stage passes its a-posteriori LMI check and certifies at most
+    // 1.02 gamma*.
+    assert!(
+        syn.returned_stage().check_passed,
+        "{:?}",
+        syn.returned_stage()
+    );
+    assert!(
+        syn.gamma_star <= syn.gamma * (1.0 + 1e-6)
+            && syn.gamma <= 1.02 * syn.gamma_star * (1.0 + 1e-6),
+        "gamma {} outside [gamma*, 1.02 gamma*] (gamma* {})",
+        syn.gamma,
+        syn.gamma_star
+    );
     let pi = std::f64::consts::PI;
     let mut worst: f64 = 0.0;
     for k in 0..25 {
