@@ -504,10 +504,8 @@ impl Seq<'_> {
     }
 
     fn one_call(&mut self, u: &mut Unstructured) -> Res {
-        if self.insts.is_empty() || u.ratio(1, 40).unwrap_or(false) {
-            if self.insts.len() < 3 {
-                return self.instantiate(u);
-            }
+        if (self.insts.is_empty() || u.ratio(1, 40).unwrap_or(false)) && self.insts.len() < 3 {
+            return self.instantiate(u);
         }
         let Some(k) = self.pick_inst(u) else {
             return Ok(());
@@ -707,10 +705,10 @@ impl Seq<'_> {
             })
             .collect();
         for _ in 0..n_pick {
-            if let Ok(i) = u.choose_index(of_type.len().max(1)) {
-                if let Some(v) = of_type.get(i) {
-                    vrs.push(v.vr);
-                }
+            if let Ok(i) = u.choose_index(of_type.len().max(1))
+                && let Some(v) = of_type.get(i)
+            {
+                vrs.push(v.vr);
             }
         }
         let mut kind = "valid";
@@ -797,10 +795,11 @@ impl Seq<'_> {
         if kind != "valid" && n > 0 && s == Status::Ok {
             return fail(format!("Get with {kind} answered OK"));
         }
-        if s == Status::Ok && ty == 0 {
-            if let Some(x) = real.iter().take(vrs.len()).find(|x| !x.is_finite()) {
-                return fail(format!("GetReal returned {x} with fmi2OK in {st:?}"));
-            }
+        if s == Status::Ok
+            && ty == 0
+            && let Some(x) = real.iter().take(vrs.len()).find(|x| !x.is_finite())
+        {
+            return fail(format!("GetReal returned {x} with fmi2OK in {st:?}"));
         }
         if kind == "valid" && ty == 3 && n > 0 && s == Status::Ok {
             return fail("GetString of a variable that does not exist answered OK".into());

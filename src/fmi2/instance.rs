@@ -647,8 +647,7 @@ impl<M: FmuModel> Instance<M> {
     /// call answers fmi2Error naming the variable (the model's state is then a fault, fmi2-cs 1.7).
     fn get_values<T>(
         &mut self,
-        function: &str,
-        ty: BaseType,
+        (function, ty): (&str, BaseType),
         n: usize,
         vr_at: &dyn Fn(usize) -> u32,
         put: &mut dyn FnMut(usize, T),
@@ -688,7 +687,7 @@ impl<M: FmuModel> Instance<M> {
             .find_map(|v| match (&v.access, v.causality) {
                 (Access::Real { get, .. }, Causality::Output | Causality::Local) => {
                     let x = get(&self.core.model);
-                    (!x.is_finite()).then(|| (v.name, x))
+                    (!x.is_finite()).then_some((v.name, x))
                 }
                 _ => None,
             });
@@ -702,7 +701,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// fmi2GetReal over value references and an output array of `n` elements read and written one
-    /// at a time (the C layer's form, see [`Self::get_values`]).
+    /// at a time (the C layer's form: element `k` is touched only after element `k - 1` was
+    /// answered, so a lying `n` is never trusted past the first unknown reference).
     pub fn get_real_with(
         &mut self,
         n: usize,
@@ -710,8 +710,7 @@ impl<M: FmuModel> Instance<M> {
         put: &mut dyn FnMut(usize, f64),
     ) -> Status {
         self.get_values(
-            "fmi2GetReal",
-            BaseType::Real,
+            ("fmi2GetReal", BaseType::Real),
             n,
             vr_at,
             put,
@@ -731,8 +730,7 @@ impl<M: FmuModel> Instance<M> {
         put: &mut dyn FnMut(usize, i32),
     ) -> Status {
         self.get_values(
-            "fmi2GetInteger",
-            BaseType::Integer,
+            ("fmi2GetInteger", BaseType::Integer),
             n,
             vr_at,
             put,
@@ -752,8 +750,7 @@ impl<M: FmuModel> Instance<M> {
         put: &mut dyn FnMut(usize, bool),
     ) -> Status {
         self.get_values(
-            "fmi2GetBoolean",
-            BaseType::Boolean,
+            ("fmi2GetBoolean", BaseType::Boolean),
             n,
             vr_at,
             put,
@@ -835,8 +832,7 @@ impl<M: FmuModel> Instance<M> {
     /// allocation), and outputs with direct feedthrough are refreshed.
     fn set_values<T: Copy>(
         &mut self,
-        function: &str,
-        ty: BaseType,
+        (function, ty): (&str, BaseType),
         n: usize,
         vr_at: &dyn Fn(usize) -> u32,
         value_at: &dyn Fn(usize) -> T,
@@ -874,8 +870,7 @@ impl<M: FmuModel> Instance<M> {
         value_at: &dyn Fn(usize) -> f64,
     ) -> Status {
         self.set_values(
-            "fmi2SetReal",
-            BaseType::Real,
+            ("fmi2SetReal", BaseType::Real),
             n,
             vr_at,
             value_at,
@@ -896,8 +891,7 @@ impl<M: FmuModel> Instance<M> {
         value_at: &dyn Fn(usize) -> i32,
     ) -> Status {
         self.set_values(
-            "fmi2SetInteger",
-            BaseType::Integer,
+            ("fmi2SetInteger", BaseType::Integer),
             n,
             vr_at,
             value_at,
@@ -918,8 +912,7 @@ impl<M: FmuModel> Instance<M> {
         value_at: &dyn Fn(usize) -> bool,
     ) -> Status {
         self.set_values(
-            "fmi2SetBoolean",
-            BaseType::Boolean,
+            ("fmi2SetBoolean", BaseType::Boolean),
             n,
             vr_at,
             value_at,

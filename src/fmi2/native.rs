@@ -128,7 +128,10 @@ pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, String> {
     if inst.setup_experiment(t0, Some(t1)) != Status::Ok
         || inst.enter_initialization_mode() != Status::Ok
         || apply(&mut inst, t0) != Status::Ok
-        || inst.exit_initialization_mode() != Status::Ok
+        || !matches!(
+            inst.exit_initialization_mode(),
+            Status::Ok | Status::Warning
+        )
     {
         return Err(fail("initialization", &log));
     }
@@ -161,7 +164,8 @@ pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, String> {
             return Err(fail(&format!("setting the inputs at t = {t}"), &log));
         }
         match inst.do_step(inst.time(), t_next - inst.time()) {
-            Status::Ok => record(&mut inst, t_next, &mut table),
+            // A Warning (e.g. the controller clamping a scheduling parameter) is a completed step.
+            Status::Ok | Status::Warning => record(&mut inst, t_next, &mut table),
             Status::Discard => {
                 discarded = log.borrow().last().map(|m| m.1.clone());
                 break;
