@@ -1010,6 +1010,41 @@ mod tests {
         assert!(m.initialize(0.0, &mut NoLog).unwrap_err().contains("chord"));
     }
 
+    /// Issue 13 item 3: thrust = 1e308 (the shell now refuses it, this bypasses the shell) makes
+    /// the speed overflow; the step is refused with a message naming that cause, not "cavitator
+    /// speed is zero".
+    #[test]
+    fn an_overflowing_speed_is_named_as_such() {
+        for memory in [true, false] {
+            let mut m = M::new(None).unwrap();
+            m.params.memory_effect = memory;
+            m.initialize(0.0, &mut NoLog).unwrap();
+            m.inputs.thrust = 1e308;
+            let mut msg = String::new();
+            for k in 0..10 {
+                match m.do_step(k as f64 * 1e-3, 1e-3, &mut NoLog) {
+                    Ok(()) => {}
+                    Err(StepError::Discard { message, .. }) | Err(StepError::Error(message)) => {
+                        msg = message;
+                        break;
+                    }
+                }
+            }
+            assert!(
+                !msg.is_empty(),
+                "memory {memory}: the overflow was not refused"
+            );
+            assert!(!msg.contains("speed is zero"), "memory {memory}: {msg}");
+            assert!(
+                msg.contains("not finite") || msg.contains("non-finite"),
+                "memory {memory}: {msg}"
+            );
+            // V_dot of the last state under this thrust may itself overflow: the shell answers a
+            // read of it with fmi2Error (fmi2::tests::a_non_finite_output_is_never_returned_with_ok).
+            eprintln!("memory {memory}: {msg}");
+        }
+    }
+
     #[test]
     fn fmu_state_round_trips_through_postcard() {
         let mut m = M::new(None).unwrap();
