@@ -804,6 +804,27 @@ impl Seq<'_> {
         if kind == "valid" && ty == 3 && n > 0 && s == Status::Ok {
             return fail("GetString of a variable that does not exist answered OK".into());
         }
+        // Known references in a state that allows Get: the values, with fmi2OK, unless a value is
+        // not finite (a parameter set outside its physical range makes calculated parameters NaN
+        // before ExitInitializationMode refuses it): then fmi2Error saying so.
+        let guarded = || {
+            self.insts[k]
+                .cb
+                .sink()
+                .since(mark)
+                .iter()
+                .any(|m| m.message.contains("is not finite"))
+        };
+        if kind == "valid"
+            && ty < 3
+            && allowed(Group::Get, st) == Some(true)
+            && s != Status::Ok
+            && !(s == Status::Error && guarded())
+        {
+            return fail(format!(
+                "Get(type {ty}) of known variables in {st:?} answered {s:?}"
+            ));
+        }
         self.expect(k, Group::Get, "Get", s, mark)
     }
 
@@ -872,10 +893,10 @@ impl Seq<'_> {
             && !bad_value
             && v.causality == Causality::Input
             && v.ty == VarType::Real
-            && s == Status::Discard
+            && s != Status::Ok
         {
             return fail(format!(
-                "Set({} = {x}) inside its domain was discarded",
+                "Set({} = {x}) inside its domain in {st:?} answered {s:?}",
                 v.name
             ));
         }
@@ -907,11 +928,18 @@ impl Seq<'_> {
             return fail(format!("DoStep with {kind} answered {s:?}"));
         }
         if valid && !past_stop && st == St::StepComplete && s == Status::Error {
-            // Allowed only as a model fault with a message; check the message names a cause.
-            let msgs = self.insts[k].cb.sink().since(mark);
-            if msgs.iter().all(|m| m.message.trim().is_empty()) {
-                return fail("DoStep Error without a message".into());
-            }
+            // With in-domain inputs a model fault is a finding too (the models refuse what they
+            // cannot integrate with fmi2Discard and a reason).
+            let msgs: Vec<String> = self.insts[k]
+                .cb
+                .sink()
+                .since(mark)
+                .iter()
+                .map(|m| m.message.clone())
+                .collect();
+            return fail(format!(
+                "DoStep with valid arguments answered Error: {msgs:?}"
+            ));
         }
         self.expect(k, Group::DoStep, "DoStep", s, mark)?;
         match s {
