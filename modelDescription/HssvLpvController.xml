@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{0eb4012e-a08e-8379-8e5a-971791a07325}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{aa718750-3537-8ef1-8ac3-7bcc38ba14a8}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -39,27 +39,27 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="p_ref" valueReference="1" description="Roll-rate reference, body x axis (c.g.), right wing down positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="q_ref" valueReference="2" description="Pitch-rate reference, body y axis (c.g.), nose up positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="r_ref" valueReference="3" description="Yaw-rate reference, body z axis (c.g.), nose right positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="p" valueReference="4" description="Measured roll rate, body x axis (rigid body, c.g.); connect to the plant&apos;s p" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="q" valueReference="5" description="Measured pitch rate, body y axis (rigid body, c.g.); connect to the plant&apos;s q" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="r" valueReference="6" description="Measured yaw rate, body z axis (rigid body, c.g.); connect to the plant&apos;s r" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="V" valueReference="7" description="Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the gridded envelope of the data file" causality="input" variability="continuous">

@@ -449,6 +449,14 @@ fn scheduling_inputs_outside_their_physical_domain_are_refused() {
     let mut inst = inst.unwrap();
     let v = inst.table().by_name("V").unwrap().vr;
     let s = inst.table().by_name("sigma").unwrap().vr;
+    let p = inst.table().by_name("p").unwrap().vr;
+    // The fuzzer's finding: measured rates of -1e300 rad/s made the controller state NaN.
+    assert_eq!(inst.set_real(&[p], &[-1e300]), Status::Discard);
+    let last = log.borrow().last().cloned().unwrap_or_default();
+    assert!(
+        last.contains("p refused: its domain is [-100, 100] rad/s"),
+        "{last}"
+    );
     for (vr, x, needle) in [
         (v, -1.0, "V refused: its domain is [0, 1500] m/s"),
         (v, 1e308, "V refused: its domain is [0, 1500] m/s"),

@@ -1181,12 +1181,10 @@ fn inputs_outside_their_physical_domain_are_refused_and_outputs_stay_finite() {
             if l.contains("causality=\"input\"") {
                 let real = lines.next().unwrap_or_default();
                 let name = l.split("name=\"").nth(1).and_then(|r| r.split('"').next());
-                let bounded = matches!(
-                    name,
-                    Some("p_ref" | "q_ref" | "r_ref" | "p" | "q" | "r" | "V_dot" | "sigma_dot")
-                );
+                // V_dot and sigma_dot are clamped to the synthesis rate bounds by the controller.
+                let exempt = matches!(name, Some("V_dot" | "sigma_dot"));
                 assert!(
-                    bounded || (real.contains(" min=") && real.contains(" max=")),
+                    exempt || (real.contains(" min=") && real.contains(" max=")),
                     "{id}: input {name:?} declares no domain: {real}"
                 );
             }

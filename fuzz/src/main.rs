@@ -59,12 +59,13 @@ struct Options {
     calls: usize,
     hang_seconds: u64,
     replay: Option<(u64, u64)>,
+    lies: bool,
 }
 
 fn usage() -> ! {
     eprintln!(
         "usage: hssv-fuzz [--fmu FILE.fmu]... [--seed N] [--sequences N] [--seconds S] [--calls N]\n\
-         \x20                [--hang-seconds S] [--replay SEED:SEQUENCE]\n\
+         \x20                [--hang-seconds S] [--replay SEED:SEQUENCE] [--no-lying-lengths]\n\
          Default: every target/fmu/*.fmu, seed 1, 200 sequences, 120 calls per sequence."
     );
     std::process::exit(2)
@@ -79,6 +80,7 @@ fn parse_options() -> Options {
         calls: 120,
         hang_seconds: 60,
         replay: None,
+        lies: true,
     };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -89,6 +91,7 @@ fn parse_options() -> Options {
             "--sequences" => o.sequences = Some(val().parse().unwrap_or_else(|_| usage())),
             "--seconds" => o.seconds = Some(val().parse().unwrap_or_else(|_| usage())),
             "--calls" => o.calls = val().parse().unwrap_or_else(|_| usage()),
+            "--no-lying-lengths" => o.lies = false,
             "--hang-seconds" => o.hang_seconds = val().parse().unwrap_or_else(|_| usage()),
             "--replay" => {
                 let v = val();
@@ -336,6 +339,10 @@ struct Seq<'a> {
     trace: Vec<String>,
     stats: &'a mut Stats,
     progress: &'a AtomicU64,
+    /// Whether lying lengths are used (off to look past the first defect of an old shell).
+    lies: bool,
+    /// Print every call as it is made (replays: the trace survives a crash).
+    verbose: bool,
 }
 
 fn status_of(raw: c_int, what: &str) -> Res<Status> {
@@ -353,6 +360,9 @@ impl Seq<'_> {
     }
 
     fn note(&mut self, s: String) {
+        if self.verbose {
+            eprintln!("  {s}");
+        }
         self.stats.calls += 1;
         self.progress.fetch_add(1, Ordering::Relaxed);
         self.trace.push(s);
@@ -647,7 +657,7 @@ impl Seq<'_> {
                     2 => (3, names.as_ptr()),
                     // A NULL array with a length, and a lying length behind an unknown name.
                     _ => {
-                        if u.ratio(1, 2).unwrap_or(false) {
+                        if !self.lies || u.ratio(1, 2).unwrap_or(false) {
                             (3, std::ptr::null())
                         } else {
                             (HUGE, names[2..].as_ptr())
@@ -685,6 +695,43 @@ impl Seq<'_> {
         Ok(())
     }
 
+    /// Reads every Real output after a call that changed the state: each must be finite when the
+    /// read answers fmi2OK (and a refusal must say that a value is not finite).
+    fn check_outputs(&mut self, k: usize, after: &str) -> Res {
+        let f = *self.f();
+        let c = self.insts[k].c;
+        let vrs = &self.t.outputs;
+        let mut out = vec![0.0; vrs.len()];
+        let mark = self.insts[k].cb.sink().mark();
+        // SAFETY: live instance; arrays of the outputs' length.
+        let raw = unsafe { (f.get_real)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let s = status_of(raw, "GetReal(all outputs)")?;
+        self.note(format!("[{k}] GetReal(all outputs) after {after} -> {s:?}"));
+        match s {
+            Status::Ok => match out.iter().position(|x| !x.is_finite()) {
+                Some(i) => fail(format!(
+                    "after {after}: output vr {} = {} returned with fmi2OK",
+                    vrs[i], out[i]
+                )),
+                None => Ok(()),
+            },
+            _ => {
+                let said = self.insts[k]
+                    .cb
+                    .sink()
+                    .since(mark)
+                    .iter()
+                    .any(|m| m.message.contains("not finite"));
+                if s == Status::Error && said {
+                    self.insts[k].st = St::Error;
+                    Ok(())
+                } else {
+                    fail(format!("after {after}: reading the outputs answered {s:?}"))
+                }
+            }
+        }
+    }
+
     fn get(&mut self, u: &mut Unstructured, k: usize, mark: u64) -> Res {
         let f = *self.f();
         let c = self.insts[k].c;
@@ -717,7 +764,7 @@ impl Seq<'_> {
         let mut null_out = false;
         if adversarial {
             match u.int_in_range(0..=2).unwrap_or(0) {
-                0 => {
+                0 if self.lies => {
                     kind = "lying nvr";
                     vrs.insert(0, UNKNOWN_VR);
                     vp = vrs.as_ptr();
@@ -856,7 +903,7 @@ impl Seq<'_> {
             return Ok(());
         };
         let (x, bad_value) = self.value(u, &v);
-        let lie = u.ratio(1, 12).unwrap_or(false);
+        let lie = self.lies && u.ratio(1, 12).unwrap_or(false);
         let vrs = if lie {
             [UNKNOWN_VR, v.vr]
         } else {
@@ -900,7 +947,11 @@ impl Seq<'_> {
                 v.name
             ));
         }
-        self.expect(k, Group::Set, "Set", s, mark)
+        self.expect(k, Group::Set, "Set", s, mark)?;
+        if s == Status::Ok && matches!(st, St::Init | St::StepComplete) {
+            self.check_outputs(k, "Set")?;
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, u: &mut Unstructured, k: usize, mark: u64) -> Res {
@@ -943,7 +994,10 @@ impl Seq<'_> {
         }
         self.expect(k, Group::DoStep, "DoStep", s, mark)?;
         match s {
-            Status::Ok | Status::Warning => self.insts[k].time = tc + h,
+            Status::Ok | Status::Warning => {
+                self.insts[k].time = tc + h;
+                self.check_outputs(k, "DoStep")?;
+            }
             Status::Discard => {
                 let mut last = f64::NAN;
                 // SAFETY: live instance, valid out pointer.
@@ -1255,7 +1309,7 @@ impl Seq<'_> {
                     *b = u.arbitrary::<i8>().unwrap_or(0) as c_char;
                 }
             }
-            4 => {
+            4 if self.lies => {
                 // A size that lies (the buffer is only the real state).
                 claimed = HUGE;
             }
@@ -1343,7 +1397,7 @@ impl Seq<'_> {
         let outs = &self.t.outputs;
         let ins: Vec<u32> = self.t.inputs.iter().map(|&i| self.t.vars[i].vr).collect();
         let which = u.int_in_range(0..=3).unwrap_or(0);
-        let lie = u.ratio(1, 4).unwrap_or(false);
+        let lie = self.lies && u.ratio(1, 4).unwrap_or(false);
         let mut unknown: Vec<u32> = outs.iter().take(3).copied().collect();
         let mut known: Vec<u32> = ins.iter().take(2).copied().collect();
         if lie {
@@ -1505,8 +1559,11 @@ fn run_sequence(
     calls: usize,
     stats: &mut Stats,
     progress: &AtomicU64,
-    verbose: bool,
+    (lies, verbose): (bool, bool),
 ) -> Res {
+    // One line per sequence on stderr: when a crash ends the process, the last line names the
+    // sequence to replay.
+    eprintln!("sequence {seed}:{seq}");
     let data = bytes_for(seed, seq, 64 * 1024);
     let mut u = Unstructured::new(&data);
     let ti = (seq as usize) % targets.len();
@@ -1521,6 +1578,8 @@ fn run_sequence(
         trace: Vec::new(),
         stats,
         progress,
+        lies,
+        verbose,
     };
     if oi != ti && u.ratio(1, 3).unwrap_or(false) {
         let cb = Box::new(RawCallbacks::new(LogLevel::Off));
@@ -1553,7 +1612,7 @@ fn run_sequence(
             break;
         }
     }
-    if verbose || result.is_err() {
+    if !verbose && result.is_err() {
         eprintln!(
             "sequence {seed}:{seq} on {}:",
             s.t.fmu.model_description().co_simulation.model_identifier
@@ -1594,7 +1653,15 @@ fn main() {
     let mut stats = Stats::default();
     let start = Instant::now();
     if let Some((seed, seq)) = o.replay {
-        match run_sequence(&targets, seed, seq, o.calls, &mut stats, &progress, true) {
+        match run_sequence(
+            &targets,
+            seed,
+            seq,
+            o.calls,
+            &mut stats,
+            &progress,
+            (o.lies, true),
+        ) {
             Ok(()) => println!("replay {seed}:{seq}: no finding"),
             Err(Finding(m)) => {
                 println!("replay {seed}:{seq}: FINDING: {m}");
@@ -1614,11 +1681,17 @@ fn main() {
         {
             break;
         }
-        if let Err(Finding(m)) =
-            run_sequence(&targets, o.seed, seq, o.calls, &mut stats, &progress, false)
-        {
+        if let Err(Finding(m)) = run_sequence(
+            &targets,
+            o.seed,
+            seq,
+            o.calls,
+            &mut stats,
+            &progress,
+            (o.lies, false),
+        ) {
             println!(
-                "hssv-fuzz: FINDING in sequence {}:{seq}: {m}\nreplay: cargo run --release -p hssv-fuzz -- --replay {}:{seq} --calls {}",
+                "hssv-fuzz: FINDING in sequence {}:{seq}: {m}\nreplay: cargo run --release -p hssv-fuzz -- --replay {}:{seq} --calls {} (and the same --fmu and --no-lying-lengths arguments)",
                 o.seed, o.seed, o.calls
             );
             std::process::exit(1);

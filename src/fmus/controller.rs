@@ -166,10 +166,17 @@ fn input(
     unit: &'static str,
     d: &'static str,
 ) -> Variable<HssvLpvController> {
-    Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
+    let v = Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
         .real_setter(set, start)
         .unit(unit)
-        .describe(d)
+        .describe(d);
+    // Angular rates carry their physical domain (the scheduling inputs V and sigma get theirs
+    // below; V_dot and sigma_dot are clamped to the synthesis rate bounds before use).
+    if unit == "rad/s" {
+        v.bounds(Some(-domain::RATE_MAX), Some(domain::RATE_MAX))
+    } else {
+        v
+    }
 }
 
 fn output(

@@ -33,3 +33,9 @@ pub const SPEED_MIN: f64 = 0.0;
 /// Largest speed (m/s): 1500 m/s, the speed of sound in water, beyond which the incompressible
 /// force models have no meaning.
 pub const SPEED_MAX: f64 = 1500.0;
+
+/// Largest magnitude of an angular rate (rad/s), references and measurements alike: 100 rad/s, about
+/// 16 turns per second, beyond any motion of a vehicle of this class (the reference maneuver
+/// commands 0.5 rad/s), and small enough that the controller's state cannot overflow. Found by the
+/// fuzzer: measured rates of -1e300 rad/s made the controller state NaN.
+pub const RATE_MAX: f64 = 100.0;
