@@ -663,10 +663,18 @@ impl<M: FmuModel> Instance<M> {
             if let Some(x) = read(&self.table.vars[i].access, &self.core.model) {
                 let xf = as_f64(&x);
                 if !xf.is_finite() {
+                    let v = &self.table.vars[i];
+                    let cause = match v.causality {
+                        Causality::CalculatedParameter => {
+                            "a parameter it is computed from is outside its physical range \
+                             (fmi2ExitInitializationMode names it)"
+                        }
+                        _ => "the model's state is invalid",
+                    };
                     let msg = format!(
-                        "{function}: {} is not finite ({xf}) in state {:?} at t = {} s; the model's state is \
-                         invalid, no value is returned for it",
-                        self.table.vars[i].name, self.core.state, self.core.time
+                        "{function}: {} is not finite ({xf}) in state {:?} at t = {} s: {cause}; no \
+                         value is returned for it",
+                        v.name, self.core.state, self.core.time
                     );
                     return self.error(msg);
                 }

@@ -1045,6 +1045,59 @@ mod tests {
         }
     }
 
+    /// Issue 13 item 3 (found by the fuzzer): a parameter set outside its physical range before
+    /// initialization makes calculated parameters NaN; reading one answers fmi2Error naming the
+    /// variable and the likely cause, and fmi2ExitInitializationMode names the parameter.
+    #[test]
+    fn a_nan_calculated_parameter_is_refused_naming_the_cause() {
+        use crate::fmi2::instance::Instance;
+        use crate::fmi2::types::Status;
+        use std::cell::RefCell;
+        use std::rc::Rc;
+        let log: Rc<RefCell<Vec<String>>> = Rc::default();
+        let sink = log.clone();
+        let guid = crate::fmi2::xml::guid::<M>();
+        let mut inst = Instance::<M>::instantiate(
+            "plant",
+            true,
+            Some(&guid),
+            &guid,
+            None,
+            false,
+            Box::new(move |_, _, m| sink.borrow_mut().push(m.to_string())),
+        )
+        .unwrap();
+        assert_eq!(inst.set_real(&[inst_vr("R_n")], &[-1e308]), Status::Ok);
+        assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+        let mut x = [0.0];
+        let mut refused = None;
+        for v in M::variables() {
+            if v.causality == Causality::CalculatedParameter
+                && matches!(v.access, Access::Real { .. })
+                && inst.get_real(&[v.vr], &mut x) == Status::Error
+            {
+                refused = Some(v.name);
+                break;
+            }
+        }
+        let name = refused.expect("a calculated parameter is NaN with R_n = -1e308");
+        let last = log.borrow().last().cloned().unwrap_or_default();
+        assert!(
+            last.contains(name) && last.contains("outside its physical range"),
+            "{last}"
+        );
+        assert_eq!(inst.reset(), Status::Ok);
+    }
+
+    fn inst_vr(name: &str) -> u32 {
+        M::variables()
+            .into_iter()
+            .find(|v| v.name == name)
+            .unwrap()
+            .vr
+    }
+
     #[test]
     fn fmu_state_round_trips_through_postcard() {
         let mut m = M::new(None).unwrap();
