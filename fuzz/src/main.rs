@@ -5,7 +5,12 @@
 //! cargo run --release -p fmu-build                                  # the FMUs under target/fmu/
 //! cargo run --release -p hssv-fuzz -- --seconds 3600 --seed 1       # an hour, all three FMUs
 //! cargo run --release -p hssv-fuzz -- --replay 1:4711               # one sequence again, traced
+//! cargo run --release -p hssv-fuzz -- --fmu old/HssvPlant.fmu --no-lying-lengths   # past a known defect
 //! ```
+//!
+//! Each sequence prints `sequence SEED:N` to stderr before it starts, so after a crash the last
+//! such line names the sequence to replay (with the same `--fmu`, `--calls` and
+//! `--no-lying-lengths` arguments); a replay prints every call as it is made.
 //!
 //! Each sequence instantiates one to three instances of one FMU (and sometimes one of another FMU,
 //! to have a foreign handle) and makes up to `--calls` calls chosen from a byte stream seeded by
@@ -24,7 +29,11 @@
 //! - a NULL array with a length above zero, an unknown value reference, a lying length, a foreign,
 //!   freed or never-issued handle or FMU state, a corrupted serialized state answer fmi2Error;
 //! - a non-finite or out-of-domain value is never accepted with fmi2OK;
-//! - no Real comes back non-finite with fmi2OK (getters, directional derivatives, status values);
+//! - no Real comes back non-finite with fmi2OK (getters, directional derivatives, status values;
+//!   every output is read after each successful Set and DoStep);
+//! - in-domain inputs are accepted, reads of known variables answer fmi2OK, and a DoStep with valid
+//!   arguments never answers fmi2Error (the models refuse what they cannot integrate with
+//!   fmi2Discard and a reason);
 //! - every non-OK status of a live instance comes with at least one logged message;
 //! - a state saved with fmi2GetFMUstate, serialized and deserialized, continues bit for bit like
 //!   the original run over the same inputs.
