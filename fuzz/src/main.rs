@@ -313,6 +313,10 @@ struct Inst {
     stop: Option<f64>,
     /// FMU states handed out by this instance and not freed.
     states: Vec<FmuStatePtr>,
+    /// What was predicted when each of `states` was saved: (state, time, experiment set, stop).
+    saved: Vec<(FmuStatePtr, St, f64, bool, Option<f64>)>,
+    /// The state last passed to a successful SetFMUstate.
+    restored: Option<FmuStatePtr>,
 }
 
 /// A violated invariant.
@@ -457,6 +461,8 @@ impl Seq<'_> {
             time: 0.0,
             stop: None,
             states: Vec::new(),
+            saved: Vec::new(),
+            restored: None,
         });
         Ok(())
     }
@@ -1054,13 +1060,17 @@ impl Seq<'_> {
                     if p.is_null() {
                         return fail("GetFMUstate OK with a NULL state".into());
                     }
-                    self.insts[k].states.push(p);
+                    let i = &mut self.insts[k];
+                    i.states.push(p);
+                    i.saved.retain(|x| x.0 != p);
+                    i.saved.push((p, i.st, i.time, i.experiment, i.stop));
                     self.freed_states.retain(|x| x.1 != p);
                 }
                 ("GetFMUstate(new)", raw, false)
             }
             1 if !own.is_empty() => {
                 let p = own[u.choose_index(own.len()).unwrap_or(0)];
+                self.insts[k].restored = Some(p);
                 // SAFETY: live instance, a state of its own.
                 (
                     "SetFMUstate(own)",
@@ -1127,9 +1137,18 @@ impl Seq<'_> {
             return fail(format!("{label} answered {s:?}"));
         }
         if label == "SetFMUstate(own)" && s == Status::Ok {
-            // The predicted state is the saved one; it is unknown here, so re-learn it from the
-            // FMU's behaviour: mark it lenient by resetting the expectations.
-            self.insts[k].st = St::StepComplete;
+            // The predicted state is the one recorded when the state was saved (an FMU state holds
+            // the call-sequence state, fmi2-cs 1.8).
+            let i = &mut self.insts[k];
+            let p = i.restored.take();
+            if let Some(&(_, st, time, experiment, stop)) = i.saved.iter().find(|x| Some(x.0) == p)
+            {
+                i.st = st;
+                i.time = time;
+                i.experiment = experiment;
+                i.stop = stop;
+                return Ok(());
+            }
             self.relearn(k)?;
             return Ok(());
         }
