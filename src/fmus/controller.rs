@@ -170,12 +170,12 @@ fn input(
         .real_setter(set, start)
         .unit(unit)
         .describe(d);
-    // Angular rates carry their physical domain (the scheduling inputs V and sigma get theirs
-    // below; V_dot and sigma_dot are clamped to the synthesis rate bounds before use).
-    if unit == "rad/s" {
-        v.bounds(Some(-domain::RATE_MAX), Some(domain::RATE_MAX))
-    } else {
-        v
+    // Angular rates and angles carry their physical domain (the scheduling inputs V and sigma get
+    // theirs below; V_dot and sigma_dot are clamped to the synthesis rate bounds before use).
+    match unit {
+        "rad/s" => v.bounds(Some(-domain::RATE_MAX), Some(domain::RATE_MAX)),
+        "rad" => v.bounds(Some(-domain::ANGLE_MAX), Some(domain::ANGLE_MAX)),
+        _ => v,
     }
 }
 

@@ -39,3 +39,7 @@ pub const SPEED_MAX: f64 = 1500.0;
 /// commands 0.5 rad/s), and small enough that the controller's state cannot overflow. Found by the
 /// fuzzer: measured rates of -1e300 rad/s made the controller state NaN.
 pub const RATE_MAX: f64 = 100.0;
+
+/// Largest magnitude of a measured angle such as an incidence angle (rad): pi, the range of
+/// `atan2` (alpha = atan2(w, u), beta = atan2(v, u) of the plant).
+pub const ANGLE_MAX: f64 = std::f64::consts::PI;
