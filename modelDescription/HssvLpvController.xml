@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{49787acc-f15d-8aaa-887c-fcbcef689669}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{aa718750-3537-8ef1-8ac3-7bcc38ba14a8}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -39,35 +39,35 @@
     </ScalarVariable>
     <!-- index 2 -->
     <ScalarVariable name="p_ref" valueReference="1" description="Roll-rate reference, body x axis (c.g.), right wing down positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 3 -->
     <ScalarVariable name="q_ref" valueReference="2" description="Pitch-rate reference, body y axis (c.g.), nose up positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 4 -->
     <ScalarVariable name="r_ref" valueReference="3" description="Yaw-rate reference, body z axis (c.g.), nose right positive" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 5 -->
     <ScalarVariable name="p" valueReference="4" description="Measured roll rate, body x axis (rigid body, c.g.); connect to the plant&apos;s p" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
     <ScalarVariable name="q" valueReference="5" description="Measured pitch rate, body y axis (rigid body, c.g.); connect to the plant&apos;s q" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 7 -->
     <ScalarVariable name="r" valueReference="6" description="Measured yaw rate, body z axis (rigid body, c.g.); connect to the plant&apos;s r" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+      <Real unit="rad/s" min="-100.0" max="100.0" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
     <ScalarVariable name="V" valueReference="7" description="Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the gridded envelope of the data file" causality="input" variability="continuous">
-      <Real unit="m/s" start="75.0"/>
+      <Real unit="m/s" min="0.0" max="1500.0" start="75.0"/>
     </ScalarVariable>
     <!-- index 9 -->
     <ScalarVariable name="sigma" valueReference="8" description="Scheduling: cavitation number (the plant&apos;s sigma input); clamped to the gridded envelope" causality="input" variability="continuous">
-      <Real unit="1" start="0.03"/>
+      <Real unit="1" min="0.001" max="0.25" start="0.03"/>
     </ScalarVariable>
     <!-- index 10 -->
     <ScalarVariable name="V_dot" valueReference="9" description="Rate of V (plant output V_dot); used only when the data file has AK_rho_dot, then clamped to the synthesis rate bound" causality="input" variability="continuous">
@@ -78,54 +78,46 @@
       <Real unit="1/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="alpha" valueReference="11" description="Measured angle of attack atan2(w, u) at the c.g. (the vehicle&apos;s incidence estimate); connect to the plant&apos;s alpha. Used only when the data file lists it among its inputs" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
-    </ScalarVariable>
-    <!-- index 13 -->
-    <ScalarVariable name="beta" valueReference="12" description="Measured sideslip angle atan2(v, u) at the c.g. (the vehicle&apos;s incidence estimate); connect to the plant&apos;s beta. Used only when the data file lists it among its inputs" causality="input" variability="continuous">
-      <Real unit="rad" start="0.0"/>
-    </ScalarVariable>
-    <!-- index 14 -->
     <ScalarVariable name="delta_c_pitch" valueReference="20" description="Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 15 -->
+    <!-- index 13 -->
     <ScalarVariable name="delta_c_yaw" valueReference="21" description="Commanded cavitator yaw deflection (absolute), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 14 -->
     <ScalarVariable name="delta_f1" valueReference="22" description="Commanded deflection of fin 1 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 15 -->
     <ScalarVariable name="delta_f2" valueReference="23" description="Commanded deflection of fin 2 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 18 -->
+    <!-- index 16 -->
     <ScalarVariable name="delta_f3" valueReference="24" description="Commanded deflection of fin 3 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 19 -->
+    <!-- index 17 -->
     <ScalarVariable name="delta_f4" valueReference="25" description="Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="14" dependencies="2 3 4 8 9"/>
-      <Unknown index="15" dependencies="2 3 4 8 9"/>
-      <Unknown index="16" dependencies="2 3 4 8 9"/>
-      <Unknown index="17" dependencies="2 3 4 8 9"/>
-      <Unknown index="18" dependencies="2 3 4 8 9"/>
-      <Unknown index="19" dependencies="2 3 4 8 9"/>
+      <Unknown index="12" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="13" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="14" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="15" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="16" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="17" dependencies="2 3 4 5 6 7 8 9"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="14" dependencies="2 3 4 8 9"/>
-      <Unknown index="15" dependencies="2 3 4 8 9"/>
-      <Unknown index="16" dependencies="2 3 4 8 9"/>
-      <Unknown index="17" dependencies="2 3 4 8 9"/>
-      <Unknown index="18" dependencies="2 3 4 8 9"/>
-      <Unknown index="19" dependencies="2 3 4 8 9"/>
+      <Unknown index="12"/>
+      <Unknown index="13"/>
+      <Unknown index="14"/>
+      <Unknown index="15"/>
+      <Unknown index="16"/>
+      <Unknown index="17"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

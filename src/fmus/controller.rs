@@ -17,6 +17,7 @@
 //! follow every later fmi2SetReal of a reference, of V or of sigma (direct feedthrough, declared in
 //! ModelStructure); the measured rates act only through the state ([`FEEDTHROUGH`]).
 
+use super::domain;
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
@@ -255,10 +256,17 @@ fn input(
     unit: &'static str,
     d: &'static str,
 ) -> Variable<HssvLpvController> {
-    Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
+    let v = Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
         .real_setter(set, start)
         .unit(unit)
-        .describe(d)
+        .describe(d);
+    // Angular rates and angles carry their physical domain (the scheduling inputs V and sigma get
+    // theirs below; V_dot and sigma_dot are clamped to the synthesis rate bounds before use).
+    match unit {
+        "rad/s" => v.bounds(Some(-domain::RATE_MAX), Some(domain::RATE_MAX)),
+        "rad" => v.bounds(Some(-domain::ANGLE_MAX), Some(domain::ANGLE_MAX)),
+        _ => v,
+    }
 }
 
 fn output(
@@ -362,7 +370,8 @@ impl FmuModel for HssvLpvController {
                 "m/s",
                 "Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the \
                  gridded envelope of the data file",
-            ),
+            )
+            .bounds(Some(domain::SPEED_MIN), Some(domain::SPEED_MAX)),
             input(
                 "sigma",
                 8,
@@ -371,7 +380,8 @@ impl FmuModel for HssvLpvController {
                 DEFAULT_SIGMA,
                 "1",
                 "Scheduling: cavitation number (the plant's sigma input); clamped to the gridded envelope",
-            ),
+            )
+            .bounds(Some(domain::SIGMA_MIN), Some(domain::SIGMA_MAX)),
             input(
                 "V_dot",
                 9,

@@ -8,6 +8,7 @@
 //! Integer `cavity_variant` 1, `cavitator_model` 2; Boolean `memory_effect` 1, `start_trimmed` 2,
 //! `planing_drag` 3, `buoyant_drift` 4.
 
+use super::domain;
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
@@ -157,9 +158,17 @@ impl FmuModel for HssvPlant {
             .describe("Simulation time"),
         ];
         // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03, interfaces.md 4).
+        // Every input carries its physical domain (super::domain): deflections within a quarter
+        // turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the shell refuses values outside).
         let inp = |name, vr, get: fn(&M) -> f64, set: fn(&mut M, f64), start, unit, d| {
+            let (lo, hi) = match name {
+                "thrust" => (domain::THRUST_MIN, domain::THRUST_MAX),
+                "sigma" => (domain::SIGMA_MIN, domain::SIGMA_MAX),
+                _ => (-domain::DEFLECTION_MAX, domain::DEFLECTION_MAX),
+            };
             Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
                 .real_setter(set, start)
+                .bounds(Some(lo), Some(hi))
                 .unit(unit)
                 .describe(d)
         };
@@ -1029,6 +1038,94 @@ mod tests {
         let mut m = M::new(None).unwrap();
         m.params.fin_chord = 0.0;
         assert!(m.initialize(0.0, &mut NoLog).unwrap_err().contains("chord"));
+    }
+
+    /// Issue 13 item 3: thrust = 1e308 (the shell now refuses it, this bypasses the shell) makes
+    /// the speed overflow; the step is refused with a message naming that cause, not "cavitator
+    /// speed is zero".
+    #[test]
+    fn an_overflowing_speed_is_named_as_such() {
+        for memory in [true, false] {
+            let mut m = M::new(None).unwrap();
+            m.params.memory_effect = memory;
+            m.initialize(0.0, &mut NoLog).unwrap();
+            m.inputs.thrust = 1e308;
+            let mut msg = String::new();
+            for k in 0..10 {
+                match m.do_step(k as f64 * 1e-3, 1e-3, &mut NoLog) {
+                    Ok(()) => {}
+                    Err(StepError::Discard { message, .. }) | Err(StepError::Error(message)) => {
+                        msg = message;
+                        break;
+                    }
+                }
+            }
+            assert!(
+                !msg.is_empty(),
+                "memory {memory}: the overflow was not refused"
+            );
+            assert!(!msg.contains("speed is zero"), "memory {memory}: {msg}");
+            assert!(
+                msg.contains("not finite") || msg.contains("non-finite"),
+                "memory {memory}: {msg}"
+            );
+            // V_dot of the last state under this thrust may itself overflow: the shell answers a
+            // read of it with fmi2Error (fmi2::tests::a_non_finite_output_is_never_returned_with_ok).
+            eprintln!("memory {memory}: {msg}");
+        }
+    }
+
+    /// Issue 13 item 3 (found by the fuzzer): a parameter set outside its physical range before
+    /// initialization makes calculated parameters NaN; reading one answers fmi2Error naming the
+    /// variable and the likely cause, and fmi2ExitInitializationMode names the parameter.
+    #[test]
+    fn a_nan_calculated_parameter_is_refused_naming_the_cause() {
+        use crate::fmi2::instance::Instance;
+        use crate::fmi2::types::Status;
+        use std::cell::RefCell;
+        use std::rc::Rc;
+        let log: Rc<RefCell<Vec<String>>> = Rc::default();
+        let sink = log.clone();
+        let guid = crate::fmi2::xml::guid::<M>();
+        let mut inst = Instance::<M>::instantiate(
+            "plant",
+            true,
+            Some(&guid),
+            &guid,
+            None,
+            false,
+            Box::new(move |_, _, m| sink.borrow_mut().push(m.to_string())),
+        )
+        .unwrap();
+        assert_eq!(inst.set_real(&[inst_vr("R_n")], &[-1e308]), Status::Ok);
+        assert_eq!(inst.setup_experiment(0.0, None), Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+        let mut x = [0.0];
+        let mut refused = None;
+        for v in M::variables() {
+            if v.causality == Causality::CalculatedParameter
+                && matches!(v.access, Access::Real { .. })
+                && inst.get_real(&[v.vr], &mut x) == Status::Error
+            {
+                refused = Some(v.name);
+                break;
+            }
+        }
+        let name = refused.expect("a calculated parameter is NaN with R_n = -1e308");
+        let last = log.borrow().last().cloned().unwrap_or_default();
+        assert!(
+            last.contains(name) && last.contains("outside its physical range"),
+            "{last}"
+        );
+        assert_eq!(inst.reset(), Status::Ok);
+    }
+
+    fn inst_vr(name: &str) -> u32 {
+        M::variables()
+            .into_iter()
+            .find(|v| v.name == name)
+            .unwrap()
+            .vr
     }
 
     #[test]
