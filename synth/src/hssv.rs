@@ -1359,11 +1359,26 @@ fn baseline_comparison(
             data.points.len()
         ));
     };
+    // A baseline that measures fewer inputs than the design (a rate-only file against a design
+    // with incidence) acts on them as zero columns, as the FMU runtime does.
+    let ny = dense_plants.first().map_or(data.inputs.len(), |pp| pp.gp.ny);
+    if data.inputs.len() > ny {
+        return Err(format!(
+            "the baseline measures {} inputs, the design's plant offers {ny}",
+            data.inputs.len()
+        ));
+    }
+    let pad = |m: &[Vec<f64>]| {
+        let d = to_dmatrix(m);
+        let mut out = DMatrix::zeros(d.nrows(), ny);
+        out.columns_mut(0, d.ncols()).copy_from(&d);
+        out
+    };
     let k = Controller {
         ak: to_dmatrix(&p.ak0),
-        bk: to_dmatrix(&p.bk),
+        bk: pad(&p.bk),
         ck: to_dmatrix(&p.ck),
-        dk: to_dmatrix(&p.dk),
+        dk: pad(&p.dk),
     };
     let mut points = Vec::new();
     for (pp, an) in dense_plants.iter().zip(analysis) {
@@ -1679,14 +1694,66 @@ mod tests {
         let cfg = Config::from_toml(&text).unwrap();
         let pp = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap();
         let gp = &pp.gp;
-        assert_eq!((gp.n(), gp.nd, gp.nu, gp.ne, gp.ny), (13, 11, 5, 13, 6));
+        // States: rate loop 5, actuators 5, ideal model 3, W_p 3, aileron Pade 1, memory
+        // coupling 1 (rank 1); d: r_hat 3, gyro noise 3, incidence noise 2, w_Delta 5; e: e_p 3,
+        // e_u 5, z_Delta 5, e_inc 2; y: r 3, gyros 3, alpha and beta.
+        assert_eq!((gp.n(), gp.nd, gp.nu, gp.ne, gp.ny), (18, 13, 5, 15, 8));
         assert!(gp.d22().iter().all(|v| *v == 0.0));
         let n12 = crate::lpvsyn::normalize(gp).unwrap();
-        assert_eq!(n12.plant.ne, 13);
+        assert_eq!(n12.plant.ne, 15);
+        // The same structure without the options is the 13-state plant of lpv-synthesis 4.1.
+        let mut plain = cfg.weights.clone();
+        (plain.ideal_model_omega, plain.incidence, plain.pade_delay) = (None, None, None);
+        plain.memory_coupling = false;
+        let gp0 = plant_point(&params, &plain, 80.0, 0.03).unwrap().gp;
+        assert_eq!((gp0.n(), gp0.nd, gp0.nu, gp0.ne, gp0.ny), (13, 11, 5, 13, 6));
         // The rigid-body pitch mode is unstable (hssv-model 1.7, about +15.5 1/s at 75 m/s).
         let (ap, _) = rate_loop(&pp.lin).unwrap();
         assert!(crate::analysis::spectral_abscissa(&ap) > 5.0);
         assert!(pp.cavity_radius_transom > params.radius);
+    }
+
+    /// The Pade block is `(1 - s T/2) / (1 + s T/2)` from the aileron command to the actuator input,
+    /// the memory-coupling block reproduces the quasi-steady linearization at DC, and the ideal
+    /// model has unit DC gain: each checked against its formula.
+    #[test]
+    fn the_added_blocks_have_their_transfer_functions() {
+        use crate::analysis::Ss;
+        let params = PlantParams::default();
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml"))
+                .unwrap();
+        let cfg = Config::from_toml(&text).unwrap();
+        let (v, sigma) = (80.0, 0.02);
+        let pp = plant_point(&params, &cfg.weights, v, sigma).unwrap();
+        let gp = &pp.gp;
+        let tau = params.tau_act;
+        let t = cfg.weights.pade_delay.unwrap()[4];
+        // The aileron actuator state (index 9) from the aileron command (u index 4) (nothing
+        // feeds back into the actuator and Pade states): a5 / u5 = pade(s) / (1 + s tau).
+        let n = gp.n();
+        let sys = Ss {
+            a: gp.a.clone(),
+            b: gp.b2().columns(4, 1).into_owned(),
+            c: DMatrix::from_fn(1, n, |_, j| if j == 9 { 1.0 } else { 0.0 }),
+            d: DMatrix::zeros(1, 1),
+        };
+        for w in [1.0, 100.0, 1000.0] {
+            let s = nalgebra::Complex::new(0.0, w);
+            let want = (1.0 - s * t / 2.0) / (1.0 + s * t / 2.0) / (1.0 + s * tau);
+            let got = sys.freqresp(w)[(0, 0)];
+            assert!((got - want).norm() < 1e-9 * want.norm(), "{w}: {got} vs {want}");
+        }
+        // Memory coupling: at DC the lag state equals W' x_p, so A_f + U W' = A_quasi-steady.
+        let qs = sixdof::linearize_with_cavity(&params, v, sigma, sixdof::LinearCavity::QuasiSteady)
+            .unwrap();
+        let (aq, _) = rate_loop(&qs).unwrap();
+        let (af, _) = rate_loop(&pp.lin).unwrap();
+        let c = MemoryCoupling::new(&af, &aq, params.length / v).unwrap();
+        assert_eq!(c.u.ncols(), 1, "the coupling is rank 1 (the roll row)");
+        assert!((&af + &c.u * &c.w - &aq).amax() < 1e-9 * aq.amax());
+        // dp_dot/dv is several hundred 1/(m s) at sigma = 0.02: the fins' immersion asymmetry.
+        assert!(aq[(4, 2)].abs() > 100.0 && af[(4, 2)].abs() < 1.0);
     }
 
     #[test]
