@@ -275,7 +275,16 @@ fn native_run_commands_the_trim_and_follows_inputs() {
         set(&mut inst, "V", v);
         set(&mut inst, "q", 0.02 * (k as f64 * 0.1).sin());
         let inp = hssv::lpv::runtime::Inputs {
-            y: [0.0, 0.1, 0.0, 0.0, 0.02 * (k as f64 * 0.1).sin(), 0.0, 0.0, 0.0],
+            y: [
+                0.0,
+                0.1,
+                0.0,
+                0.0,
+                0.02 * (k as f64 * 0.1).sin(),
+                0.0,
+                0.0,
+                0.0,
+            ],
             rho: [v, 0.03, 0.0, 0.0],
             rho_dot: [0.0; MAX_PARAMS],
         };

@@ -52,7 +52,11 @@ fn interpolation_is_exact_at_grid_points() {
         assert_eq!(b.columns(0, 6), m(&p.bk), "BK at {:?}", p.rho);
         assert!(b.columns(6, 2).iter().all(|x| *x == 0.0));
         assert!(close(&cm, &(&mix * m(&p.ck)), 1e-15));
-        assert!(close(&dm.columns(0, 6).into_owned(), &(&mix * m(&p.dk)), 1e-15));
+        assert!(close(
+            &dm.columns(0, 6).into_owned(),
+            &(&mix * m(&p.dk)),
+            1e-15
+        ));
         assert!(dm.columns(6, 2).iter().all(|x| *x == 0.0));
         for (x, y) in trim.iter().zip(&p.u_trim) {
             assert!(
@@ -375,7 +379,11 @@ fn jacobian_rows_of_saturated_channels_are_zero() {
     for i in 0..6 {
         let row: [f64; hssv::lpv::runtime::NY] = std::array::from_fn(|k| dm[(i, k)]);
         if cmd.saturated[i] {
-            assert_ne!(row, [0.0; hssv::lpv::runtime::NY], "channel {i} would have a zero row anyway");
+            assert_ne!(
+                row,
+                [0.0; hssv::lpv::runtime::NY],
+                "channel {i} would have a zero row anyway"
+            );
             assert_eq!(jac.dy[i], [0.0; hssv::lpv::runtime::NY]);
             assert_eq!((jac.drho[0][i], jac.drho[1][i]), (0.0, 0.0));
         } else {

@@ -38,9 +38,7 @@ pub const INCIDENCE_INPUTS: [&str; 2] = ["alpha", "beta"];
 /// Every measured input the controller FMU offers, in data-file column order:
 /// [`CONTROLLER_INPUTS`] then [`INCIDENCE_INPUTS`]. A data file's `inputs` is either the first six
 /// (a rate-only design, schema 1 as first published) or all eight.
-pub const MEASURED_INPUTS: [&str; 8] = [
-    "p_ref", "q_ref", "r_ref", "p", "q", "r", "alpha", "beta",
-];
+pub const MEASURED_INPUTS: [&str; 8] = ["p_ref", "q_ref", "r_ref", "p", "q", "r", "alpha", "beta"];
 
 /// A dense matrix as row-major nested arrays.
 pub type Matrix = Vec<Vec<f64>>;

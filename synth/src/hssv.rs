@@ -15,8 +15,8 @@ use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
 use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
 use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
 use hssv::lpv::data::{
-    CONTROLLER_INPUTS, ControllerData, INCIDENCE_INPUTS, MEASURED_INPUTS, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
-    VIRTUAL_CONTROLS, from_dmatrix, to_dmatrix,
+    CONTROLLER_INPUTS, ControllerData, GridPoint, INCIDENCE_INPUTS, MEASURED_INPUTS,
+    PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling, VIRTUAL_CONTROLS, from_dmatrix, to_dmatrix,
 };
 use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
 use nalgebra::DMatrix;
@@ -733,11 +733,7 @@ impl MemoryCoupling {
             u[(i, keep[k])] * svd.singular_values[keep[k]]
         });
         let ww = DMatrix::from_fn(keep.len(), 5, |k, j| vt[(keep[k], j)]);
-        Some(MemoryCoupling {
-            u: uu,
-            w: ww,
-            lag,
-        })
+        Some(MemoryCoupling { u: uu, w: ww, lag })
     }
 }
 
@@ -1361,7 +1357,9 @@ fn baseline_comparison(
     };
     // A baseline that measures fewer inputs than the design (a rate-only file against a design
     // with incidence) acts on them as zero columns, as the FMU runtime does.
-    let ny = dense_plants.first().map_or(data.inputs.len(), |pp| pp.gp.ny);
+    let ny = dense_plants
+        .first()
+        .map_or(data.inputs.len(), |pp| pp.gp.ny);
     if data.inputs.len() > ny {
         return Err(format!(
             "the baseline measures {} inputs, the design's plant offers {ny}",
@@ -1706,7 +1704,10 @@ mod tests {
         (plain.ideal_model_omega, plain.incidence, plain.pade_delay) = (None, None, None);
         plain.memory_coupling = false;
         let gp0 = plant_point(&params, &plain, 80.0, 0.03).unwrap().gp;
-        assert_eq!((gp0.n(), gp0.nd, gp0.nu, gp0.ne, gp0.ny), (13, 11, 5, 13, 6));
+        assert_eq!(
+            (gp0.n(), gp0.nd, gp0.nu, gp0.ne, gp0.ny),
+            (13, 11, 5, 13, 6)
+        );
         // The rigid-body pitch mode is unstable (hssv-model 1.7, about +15.5 1/s at 75 m/s).
         let (ap, _) = rate_loop(&pp.lin).unwrap();
         assert!(crate::analysis::spectral_abscissa(&ap) > 5.0);
@@ -1742,11 +1743,15 @@ mod tests {
             let s = nalgebra::Complex::new(0.0, w);
             let want = (1.0 - s * t / 2.0) / (1.0 + s * t / 2.0) / (1.0 + s * tau);
             let got = sys.freqresp(w)[(0, 0)];
-            assert!((got - want).norm() < 1e-9 * want.norm(), "{w}: {got} vs {want}");
+            assert!(
+                (got - want).norm() < 1e-9 * want.norm(),
+                "{w}: {got} vs {want}"
+            );
         }
         // Memory coupling: at DC the lag state equals W' x_p, so A_f + U W' = A_quasi-steady.
-        let qs = sixdof::linearize_with_cavity(&params, v, sigma, sixdof::LinearCavity::QuasiSteady)
-            .unwrap();
+        let qs =
+            sixdof::linearize_with_cavity(&params, v, sigma, sixdof::LinearCavity::QuasiSteady)
+                .unwrap();
         let (aq, _) = rate_loop(&qs).unwrap();
         let (af, _) = rate_loop(&pp.lin).unwrap();
         let c = MemoryCoupling::new(&af, &aq, params.length / v).unwrap();

@@ -90,7 +90,10 @@ impl Envelope {
         if n == 0 || !(self.speeds[0]..=self.speeds[n - 1]).contains(&v) {
             return None;
         }
-        let k = self.speeds.partition_point(|&s| s <= v).clamp(1, n.max(2) - 1);
+        let k = self
+            .speeds
+            .partition_point(|&s| s <= v)
+            .clamp(1, n.max(2) - 1);
         if n == 1 {
             return self.sigma_min[0];
         }

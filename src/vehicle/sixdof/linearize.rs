@@ -279,7 +279,14 @@ pub fn linearize_with_step(
     rel_step: f64,
     richardson: bool,
 ) -> Result<Linearization, PlantError> {
-    linearize_general(params, speed, sigma, rel_step, richardson, LinearCavity::Frozen)
+    linearize_general(
+        params,
+        speed,
+        sigma,
+        rel_step,
+        richardson,
+        LinearCavity::Frozen,
+    )
 }
 
 /// The linearization at the zero-incidence level trim with the given cavity (the trim itself is
@@ -310,8 +317,9 @@ fn linearize_general(
     let mut c = vec![vec![0.0; 12]; 27];
     let mut b = vec![vec![0.0; 8]; 12];
     let mut d = vec![vec![0.0; 8]; 27];
-    let col =
-        |ds: Option<usize>, di: Option<usize>, h: f64| column(&v, &x, &u, ds, di, h, richardson, cavity);
+    let col = |ds: Option<usize>, di: Option<usize>, h: f64| {
+        column(&v, &x, &u, ds, di, h, richardson, cavity)
+    };
     for j in 0..12 {
         let (f, y) = col(Some(j), None, rel_step * xs[j])?;
         for i in 0..12 {

@@ -14,8 +14,8 @@
 //! Down. SI units, radians.
 
 pub mod cavity;
-pub mod forces;
 pub mod envelope;
+pub mod forces;
 pub mod linearize;
 pub mod params;
 pub mod plant;
@@ -26,7 +26,9 @@ pub mod trim;
 mod tests;
 
 pub use envelope::{Envelope, TRIM_AUTHORITY_FRACTION, trim_authority};
-pub use linearize::{LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity};
+pub use linearize::{
+    LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity,
+};
 pub use params::{CavitatorModel, CavityVariant, Derived, PlantParams};
 pub use plant::{Plant, PlantInputs, PlantOutputs, Vehicle};
 pub use trim::{Trim, trim};
