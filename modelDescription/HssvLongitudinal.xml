@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{3a5ee18d-a3dc-86d9-b286-a508fd023eaf}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{eef9210f-947d-8f64-a52c-64cf83191d83}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLongitudinal" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -172,14 +172,14 @@
       <Unknown index="11" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="4"/>
-      <Unknown index="5"/>
-      <Unknown index="6"/>
-      <Unknown index="7"/>
-      <Unknown index="8"/>
-      <Unknown index="9"/>
-      <Unknown index="10"/>
-      <Unknown index="11"/>
+      <Unknown index="4" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="5" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="6" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="7" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="8" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="9" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="10" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
+      <Unknown index="11" dependencies="12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{aa718750-3537-8ef1-8ac3-7bcc38ba14a8}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{87ae31f3-ac3e-86e6-871a-6f8d7cc98e2f}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -78,46 +78,54 @@
       <Real unit="1/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 12 -->
+    <ScalarVariable name="alpha" valueReference="11" description="Measured angle of attack atan2(w, u) at the c.g. (the vehicle&apos;s incidence estimate); connect to the plant&apos;s alpha. Used only when the data file lists it among its inputs" causality="input" variability="continuous">
+      <Real unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="beta" valueReference="12" description="Measured sideslip angle atan2(v, u) at the c.g. (the vehicle&apos;s incidence estimate); connect to the plant&apos;s beta. Used only when the data file lists it among its inputs" causality="input" variability="continuous">
+      <Real unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 14 -->
     <ScalarVariable name="delta_c_pitch" valueReference="20" description="Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 13 -->
+    <!-- index 15 -->
     <ScalarVariable name="delta_c_yaw" valueReference="21" description="Commanded cavitator yaw deflection (absolute), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 14 -->
+    <!-- index 16 -->
     <ScalarVariable name="delta_f1" valueReference="22" description="Commanded deflection of fin 1 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 15 -->
+    <!-- index 17 -->
     <ScalarVariable name="delta_f2" valueReference="23" description="Commanded deflection of fin 2 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 18 -->
     <ScalarVariable name="delta_f3" valueReference="24" description="Commanded deflection of fin 3 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 19 -->
     <ScalarVariable name="delta_f4" valueReference="25" description="Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="12" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="13" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="14" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="15" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="16" dependencies="2 3 4 5 6 7 8 9"/>
-      <Unknown index="17" dependencies="2 3 4 5 6 7 8 9"/>
+      <Unknown index="14" dependencies="2 3 4 8 9"/>
+      <Unknown index="15" dependencies="2 3 4 8 9"/>
+      <Unknown index="16" dependencies="2 3 4 8 9"/>
+      <Unknown index="17" dependencies="2 3 4 8 9"/>
+      <Unknown index="18" dependencies="2 3 4 8 9"/>
+      <Unknown index="19" dependencies="2 3 4 8 9"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="12"/>
-      <Unknown index="13"/>
-      <Unknown index="14"/>
-      <Unknown index="15"/>
-      <Unknown index="16"/>
-      <Unknown index="17"/>
+      <Unknown index="14" dependencies="2 3 4 8 9"/>
+      <Unknown index="15" dependencies="2 3 4 8 9"/>
+      <Unknown index="16" dependencies="2 3 4 8 9"/>
+      <Unknown index="17" dependencies="2 3 4 8 9"/>
+      <Unknown index="18" dependencies="2 3 4 8 9"/>
+      <Unknown index="19" dependencies="2 3 4 8 9"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

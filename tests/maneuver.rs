@@ -249,7 +249,7 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
     let data = ControllerData::from_json(&text).unwrap();
     let max = controller::feedthrough_by_input(&data);
     eprintln!(
-        "max |mixer DK| over the grid per input (p_ref, q_ref, r_ref, p, q, r): {max:?}; threshold {:e}",
+        "max |mixer DK| over the grid per input (p_ref, q_ref, r_ref, p, q, r, alpha, beta): {max:?}; threshold {:e}",
         controller::RATE_FEEDTHROUGH_THRESHOLD
     );
     controller::check_structure(&data).unwrap_or_else(|e| {
@@ -262,7 +262,7 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
             for k in controller::MEASURED_RATES {
                 assert!(
                     !v.depends_on
-                        .contains(&hssv::lpv::data::CONTROLLER_INPUTS[k])
+                        .contains(&hssv::lpv::data::MEASURED_INPUTS[k])
                 );
             }
         }
@@ -272,7 +272,7 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
     bad.points[0].dk[0][4] = 1e-3;
     let e = controller::check_structure(&bad).unwrap_err();
     assert!(
-        e.contains("measured rate q") && e.contains("strictly proper"),
+        e.contains("measurement q") && e.contains("strictly proper"),
         "{e}"
     );
 }

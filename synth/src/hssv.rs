@@ -1690,6 +1690,14 @@ mod tests {
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml"))
                 .unwrap();
         let cfg = Config::from_toml(&text).unwrap();
+        // The committed design: the 13-state plant of lpv-synthesis 4.1.
+        let gp13 = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap().gp;
+        assert_eq!((gp13.n(), gp13.nd, gp13.nu, gp13.ne, gp13.ny), (13, 11, 5, 13, 6));
+        // The tracking design (issue 10).
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/tracking.toml"))
+                .unwrap();
+        let cfg = Config::from_toml(&text).unwrap();
         let pp = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap();
         let gp = &pp.gp;
         // States: rate loop 5, actuators 5, ideal model 3, W_p 3, aileron Pade 1, memory
@@ -1722,7 +1730,7 @@ mod tests {
         use crate::analysis::Ss;
         let params = PlantParams::default();
         let text =
-            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml"))
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/tracking.toml"))
                 .unwrap();
         let cfg = Config::from_toml(&text).unwrap();
         let (v, sigma) = (80.0, 0.02);
