@@ -260,10 +260,7 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
         if v.causality == Causality::Output {
             assert_eq!(v.depends_on, controller::FEEDTHROUGH, "{}", v.name);
             for k in controller::MEASURED_RATES {
-                assert!(
-                    !v.depends_on
-                        .contains(&hssv::lpv::data::MEASURED_INPUTS[k])
-                );
+                assert!(!v.depends_on.contains(&hssv::lpv::data::MEASURED_INPUTS[k]));
             }
         }
     }

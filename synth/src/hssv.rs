@@ -1692,7 +1692,10 @@ mod tests {
         let cfg = Config::from_toml(&text).unwrap();
         // The committed design: the 13-state plant of lpv-synthesis 4.1.
         let gp13 = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap().gp;
-        assert_eq!((gp13.n(), gp13.nd, gp13.nu, gp13.ne, gp13.ny), (13, 11, 5, 13, 6));
+        assert_eq!(
+            (gp13.n(), gp13.nd, gp13.nu, gp13.ne, gp13.ny),
+            (13, 11, 5, 13, 6)
+        );
         // The tracking design (issue 10).
         let text =
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/tracking.toml"))
