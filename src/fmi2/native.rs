@@ -33,6 +33,16 @@ pub struct NativeResult {
     pub discarded: Option<String>,
 }
 
+impl NativeResult {
+    /// The table of a run that completed, or the discard message as the error.
+    pub fn completed(self) -> Result<Table, String> {
+        match self.discarded {
+            Some(d) => Err(d),
+            None => Ok(self.table),
+        }
+    }
+}
+
 /// Input values at a communication time: `(value reference, value)` of Real inputs.
 pub type InputFn<'a> = &'a dyn Fn(f64) -> Vec<(u32, f64)>;
 

@@ -561,17 +561,14 @@ pub fn simulate(
 ) -> Result<Table, String> {
     use crate::fmi2::native::{self, Run, Start};
     let start: Vec<(&str, Start)> = start.iter().map(|&(n, v)| (n, Start::Real(v))).collect();
-    let run = native::run::<HssvLpvController>(&Run {
+    native::run::<HssvLpvController>(&Run {
         start: &start,
         stop_time,
         step,
         resources: Some(resources),
         ..Run::default()
-    })?;
-    match run.discarded {
-        Some(d) => Err(d),
-        None => Ok(run.table),
-    }
+    })?
+    .completed()
 }
 
 impl super::Documented for HssvLpvController {

@@ -286,16 +286,13 @@ pub fn simulate(
     step: Option<f64>,
 ) -> Result<crate::results::Table, String> {
     use crate::fmi2::native::{self, Run};
-    let run = native::run::<HssvManeuver>(&Run {
+    native::run::<HssvManeuver>(&Run {
         stop_time,
         step,
         resources: Some(resources),
         ..Run::default()
-    })?;
-    match run.discarded {
-        Some(d) => Err(d),
-        None => Ok(run.table),
-    }
+    })?
+    .completed()
 }
 
 impl super::Documented for HssvManeuver {
