@@ -94,9 +94,25 @@ fn grid_expansion_and_flight_numbering() {
 #[test]
 fn shipped_campaigns_parse() {
     let dir = root().join("examples/campaigns");
+    // The dense grid (9 speeds x 7 sigmas) restricted to the flyable envelope: sigma_min is
+    // 0.0256 at 60 m/s (0.0275 and up flyable), 0.0234 at 65 (0.025 and up), 0.0216 at 70
+    // (0.0225 and up), 0.0202 at 75 (0.0225 and up) and below 0.020 from 80 m/s: 63 - 7 = 56.
     let env = campaign::load(&dir.join("envelope.toml")).unwrap();
-    assert_eq!(env.points.len(), 63);
-    assert_eq!(env.len(), 63 * 6);
+    assert_eq!(env.points.len(), 56);
+    assert_eq!(env.len(), 56 * 6);
+    let e = hssv::vehicle::sixdof::Envelope::compute(
+        &Default::default(),
+        &[60.0, 65.0, 70.0, 75.0, 80.0, 85.0, 90.0, 95.0, 100.0],
+        0.02,
+        0.035,
+        hssv::vehicle::sixdof::TRIM_AUTHORITY_FRACTION,
+    )
+    .unwrap();
+    assert!(env.points.iter().all(|&(v, s)| e.contains(v, s)));
+    for (v, s) in [(60.0, 0.025), (65.0, 0.0225), (70.0, 0.02), (75.0, 0.02)] {
+        assert!(!env.points.contains(&(v, s)), "({v}, {s}) is not flyable");
+    }
+    assert!(env.points.contains(&(60.0, 0.0275)) && env.points.contains(&(80.0, 0.02)));
     let rob = campaign::load(&dir.join("robustness.toml")).unwrap();
     assert_eq!(rob.plants.len(), 200);
     assert_eq!(rob.points.len(), 5);

@@ -36,6 +36,17 @@ pub struct CampaignArgs {
     /// The controller FMU.
     #[arg(long, default_value = "target/fmu/HssvLpvController.fmu")]
     pub controller: PathBuf,
+    /// Fly the controller FMU with this data file instead of the one it packs (interfaces.md 5):
+    /// the FMU is unpacked into a temporary folder and its `resources/controller.json` replaced,
+    /// e.g. to judge a design of `hssv-synth` before packaging it.
+    #[arg(long, value_name = "FILE.json")]
+    pub controller_data: Option<PathBuf>,
+    /// With --controller-data of a single-point design (the baseline, `synth/config/
+    /// tracking_point.toml`): spread its constant dynamics over this LPV data file's grid, with the
+    /// LPV file's trim schedule (`ControllerData::with_dynamics_of`), so that the baseline flies
+    /// the envelope as the LPV controller does, trim included.
+    #[arg(long, value_name = "LPV.json", requires = "controller_data")]
+    pub spread_onto: Option<PathBuf>,
     /// Write the table, schema and summary only (no heat maps, histograms or worst flights).
     #[arg(long)]
     pub no_plots: bool,
@@ -87,9 +98,42 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// The controller FMU unpacked into `dir` with `args.controller_data` (spread onto
+/// `args.spread_onto` if given) in its resources; returns the folder to load.
+fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, String> {
+    use crate::lpv::ControllerData;
+    let read = |p: &Path| -> Result<ControllerData, String> {
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        ControllerData::from_json(&text).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    let Some(file) = &args.controller_data else {
+        return Ok(args.controller.clone());
+    };
+    let mut data = read(file)?;
+    if let Some(lpv) = &args.spread_onto {
+        data = read(lpv)?
+            .with_dynamics_of(&data)
+            .map_err(|e| format!("--spread-onto {}: {e}", lpv.display()))?;
+    }
+    let fmu = std::fs::File::open(&args.controller)
+        .map_err(|e| format!("{}: {e}", args.controller.display()))?;
+    zip::ZipArchive::new(fmu)
+        .and_then(|mut z| z.extract(dir))
+        .map_err(|e| format!("{}: {e}", args.controller.display()))?;
+    write(
+        &dir.join("resources")
+            .join(crate::fmus::controller::DATA_FILE),
+        &data.to_json()?,
+    )?;
+    Ok(dir.to_path_buf())
+}
+
 /// Runs `hssv campaign`.
-pub fn run(args: CampaignArgs) -> Result<(), String> {
+pub fn run(mut args: CampaignArgs) -> Result<(), String> {
     let c = super::load(&args.file)?;
+    // Kept alive until the campaign ends: the unpacked controller with another data file.
+    let unpacked = tempfile::tempdir().map_err(|e| format!("temporary folder: {e}"))?;
+    args.controller = controller_with_data(&args, unpacked.path())?;
     let out = args
         .out
         .clone()

@@ -19,6 +19,7 @@
 //! [grid]                             # a tensor grid, V-major: lists or {from, to, step}
 //! V = { from = 60.0, to = 100.0, step = 5.0 }
 //! sigma = [0.020, 0.025, 0.030, 0.035]
+//! flyable_only = true                # only the points of the nominal plant's flyable envelope
 //! points = [[75.0, 0.03]]            # (top level) explicit (V, sigma) points after the grid
 //! [[steps]]                          # step tests: one flight per axis and size
 //! axis = "q"
@@ -52,7 +53,7 @@ pub mod sampling;
 use crate::closed_loop::{self, FlightMetrics, StepMetrics};
 use crate::cosim::{Fmu, LogLevel};
 use crate::scenario::{Inputs, Run, Scenario, StepOrder};
-use crate::vehicle::sixdof::{PlantParams, trim};
+use crate::vehicle::sixdof::{Envelope, PlantParams, TRIM_AUTHORITY_FRACTION, trim};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -154,6 +155,12 @@ pub struct Grid {
     pub speed: Axis,
     /// Cavitation numbers (-).
     pub sigma: Axis,
+    /// Keep only the grid points inside the flyable envelope of the nominal plant
+    /// ([`crate::vehicle::sixdof::Envelope`]: trim deflections at most
+    /// [`crate::vehicle::sixdof::TRIM_AUTHORITY_FRACTION`] of delta_max), where the tracking
+    /// specification applies. Default `false`: the whole tensor grid.
+    #[serde(default)]
+    pub flyable_only: bool,
 }
 
 /// One grid axis: a list of values or an evenly spaced range with both ends included.
@@ -660,9 +667,30 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
     if let Some(g) = &file.grid {
         let vs = g.speed.values().map_err(|e| format!("grid.V: {e}"))?;
         let ss = g.sigma.values().map_err(|e| format!("grid.sigma: {e}"))?;
+        let envelope = if g.flyable_only {
+            let (lo, hi) = ss
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+                    (a.min(s), b.max(s))
+                });
+            Some(
+                Envelope::compute(
+                    &PlantParams::default(),
+                    &vs,
+                    lo,
+                    hi,
+                    TRIM_AUTHORITY_FRACTION,
+                )
+                .map_err(|e| format!("grid.flyable_only: {e}"))?,
+            )
+        } else {
+            None
+        };
         for &v in &vs {
             for &s in &ss {
-                points.push((v, s));
+                if envelope.as_ref().is_none_or(|e| e.contains(v, s)) {
+                    points.push((v, s));
+                }
             }
         }
     }

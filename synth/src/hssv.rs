@@ -34,6 +34,19 @@ pub struct SchedulingConfig {
     pub sigma: Vec<f64>,
     /// |V_dot| \[m/s^2\], |sigma_dot| \[1/s\].
     pub rate_bounds: Vec<f64>,
+    /// The performance asked at the grid points outside the flyable envelope (`sixdof::envelope`:
+    /// trim authority above [`sixdof::TRIM_AUTHORITY_FRACTION`]), as a multiple `k >= 1` of the
+    /// common gamma \[1\]: there the errors `e` are weighted by `1/k`, so the certificate is
+    /// `||T_ed|| <= gamma` inside the envelope and `<= k gamma` outside it (stability everywhere).
+    /// Where no step fits (96 % of delta_max trims at (60, 0.020)) the specification does not
+    /// apply, and asking the full performance there would set gamma for the whole envelope.
+    /// Default 1: the same gamma at every grid point.
+    #[serde(default = "one")]
+    pub relax_outside_envelope: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// `[regions]`.
@@ -50,7 +63,8 @@ pub struct LyapunovConfig {
     /// `"constant"` (normative default) or `"affine"` (X with the same per-region basis as Y and
     /// rho-dot terms in the controller).
     pub x: String,
-    /// Per-region Y basis terms: `"1"`, `"V"`, `"sigma"`.
+    /// Per-region Y basis terms: `"1"`, `"V"`, `"sigma"` (each normalized, `(V - V_ref)/V_scale`,
+    /// `(sigma - sigma_ref)/sigma_scale`) and their products `"V*sigma"`, `"V^2"`, `"sigma^2"`.
     pub y_basis: Vec<String>,
     /// Centre of the normalized V term \[m/s\].
     #[serde(rename = "V_ref")]
@@ -406,6 +420,18 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
                 "1" => Arc::new(|_r: &[f64]| (1.0, vec![0.0, 0.0])),
                 "V" => Arc::new(move |rho: &[f64]| ((rho[0] - vr) / vs, vec![1.0 / vs, 0.0])),
                 "sigma" => Arc::new(move |rho: &[f64]| ((rho[1] - sr) / ss, vec![0.0, 1.0 / ss])),
+                "V*sigma" => Arc::new(move |rho: &[f64]| {
+                    let (a, b) = ((rho[0] - vr) / vs, (rho[1] - sr) / ss);
+                    (a * b, vec![b / vs, a / ss])
+                }),
+                "V^2" => Arc::new(move |rho: &[f64]| {
+                    let a = (rho[0] - vr) / vs;
+                    (a * a, vec![2.0 * a / vs, 0.0])
+                }),
+                "sigma^2" => Arc::new(move |rho: &[f64]| {
+                    let b = (rho[1] - sr) / ss;
+                    (b * b, vec![0.0, 2.0 * b / ss])
+                }),
                 other => return Err(format!("unknown basis term {other:?}")),
             };
             names.push(format!("lambda_{r}*{term}"));
@@ -894,6 +920,9 @@ pub struct AnalysisPoint {
     pub rho: Vec<f64>,
     /// On the synthesis grid.
     pub grid_point: bool,
+    /// Inside the flyable envelope (the certificate at gamma there; at
+    /// `scheduling.relax_outside_envelope` gamma outside it, and `hinf` is the unweighted norm).
+    pub in_envelope: bool,
     /// Which controller: `"reconstructed"` (at grid points) or `"interpolated"`.
     pub controller: String,
     /// Closed-loop spectral abscissa \[1/s\].
@@ -1007,10 +1036,37 @@ pub fn design(
             .fold(f64::INFINITY, f64::min)
     ));
     let regions = &cfg.regions.v;
+    let envelope = flyable_envelope(params, vb, sb)?;
+    let relax = cfg.scheduling.relax_outside_envelope;
+    if !(relax.is_finite() && relax >= 1.0) {
+        return Err(format!(
+            "scheduling.relax_outside_envelope = {relax}: must be a finite number >= 1"
+        ));
+    }
+    // Inside the flyable envelope: the certificate at gamma; outside it at relax * gamma.
+    let inside = |rho: &[f64]| envelope.contains(rho[0], rho[1]);
+    // The plant the LMIs (and the reconstruction) see: errors weighted by 1/relax outside.
+    let lmi_plant = |p: &PlantPoint| -> GenPlant {
+        let mut gp = p.gp.clone();
+        if !inside(&p.rho) && relax != 1.0 {
+            for i in 0..gp.ne {
+                gp.c.row_mut(i).scale_mut(1.0 / relax);
+                gp.d.row_mut(i).scale_mut(1.0 / relax);
+            }
+        }
+        gp
+    };
+    let outside = plants.iter().filter(|p| !inside(&p.rho)).count();
+    if outside > 0 {
+        log(&format!(
+            "{outside} of {} grid points lie outside the flyable envelope: certified at {relax} gamma there",
+            plants.len()
+        ));
+    }
     // The joint partition-of-unity synthesis.
     let grid = GridPlant {
         points: plants.iter().map(|p| p.rho.clone()).collect(),
-        plants: plants.iter().map(|p| p.gp.clone()).collect(),
+        plants: plants.iter().map(&lmi_plant).collect(),
     };
     let yb = blended_basis(cfg, regions)?;
     let xb = xbasis(cfg, regions)?;
@@ -1047,7 +1103,7 @@ pub fn design(
             .collect();
         let grid = GridPlant {
             points: sel.iter().map(|p| p.rho.clone()).collect(),
-            plants: sel.iter().map(|p| p.gp.clone()).collect(),
+            plants: sel.iter().map(|p| lmi_plant(p)).collect(),
         };
         let yb = blended_basis(cfg, &[*reg])?;
         let xb = xbasis(cfg, &[*reg])?;
@@ -1081,7 +1137,7 @@ pub fn design(
         // The region's own controllers, for the output-blending baseline (3.4).
         let ks_r: Result<Vec<Controller>, String> = sel
             .iter()
-            .map(|p| s.controller(&p.rho, &p.gp).map(|k| k.k0))
+            .map(|p| s.controller(&p.rho, &lmi_plant(p)).map(|k| k.k0))
             .collect();
         match ks_r {
             Ok(k) => regional.push((r, *reg, k)),
@@ -1092,7 +1148,7 @@ pub fn design(
     // Reconstruction at the grid points.
     let lpv: Vec<crate::lpvsyn::LpvPoint> = plants
         .iter()
-        .map(|p| syn.controller(&p.rho, &p.gp))
+        .map(|p| syn.controller(&p.rho, &lmi_plant(p)))
         .collect::<Result<_, _>>()?;
     let ks: Vec<Controller> = lpv.iter().map(|k| k.k0.clone()).collect();
     // Dense grid.
@@ -1132,6 +1188,7 @@ pub fn design(
         analysis.push(AnalysisPoint {
             rho: vec![v, s],
             grid_point: gp,
+            in_envelope: inside(&[v, s]),
             controller: name.into(),
             abscissa: h.abscissa,
             hinf: h.value,
@@ -1151,7 +1208,12 @@ pub fn design(
         points: dense_plants.iter().map(|p| p.rho.clone()).collect(),
         plants: dense_plants.iter().map(|p| p.gp.clone()).collect(),
     };
-    let dchk = syn.check_at(&dense_grid)?;
+    // The LMIs re-evaluated on the dense grid, each point with the weighting the certificate
+    // claims there.
+    let dchk = syn.check_at(&GridPlant {
+        points: dense_plants.iter().map(|p| p.rho.clone()).collect(),
+        plants: dense_plants.iter().map(&lmi_plant).collect(),
+    })?;
     let baseline = match &cfg.analysis.baseline_controller {
         Some(path) => match baseline_comparison(path, &analysis, &dense_plants, cfg) {
             Ok(b) => {
@@ -1202,7 +1264,7 @@ pub fn design(
     let worst = |f: &dyn Fn(&AnalysisPoint) -> bool| {
         analysis
             .iter()
-            .filter(|a| f(a))
+            .filter(|a| a.in_envelope && f(a))
             .map(|a| a.hinf)
             .fold(0.0f64, f64::max)
     };
@@ -1212,7 +1274,10 @@ pub fn design(
         "max_hinf_grid_points": worst(&|a| a.grid_point),
         "max_hinf_dense_points": worst(&|a| !a.grid_point),
         "max_abscissa": analysis.iter().map(|a| a.abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "max_hinf_outside_envelope": analysis.iter().filter(|a| !a.in_envelope).map(|a| a.hinf).fold(0.0f64, f64::max),
+        "relax_outside_envelope": relax,
         "analysis_points": analysis.len(),
+        "points_in_envelope": analysis.iter().filter(|a| a.in_envelope).count(),
         "dense_lmi_worst_eig": dchk.worst,
         "dense_lmi_worst_eig_normalized": dchk.worst_normalized,
         "dense_lmi_worst": dchk.worst_label,
@@ -1257,7 +1322,7 @@ pub fn design(
         limits: vec![params.delta_max; 6],
         gamma: syn.gamma,
         plant_digest: digest.clone(),
-        envelope: Some(flyable_envelope(params, vb, sb)?),
+        envelope: Some(envelope.clone()),
         content_sha256: String::new(),
     };
     data.validate()?;
@@ -1650,11 +1715,22 @@ pub fn markdown(r: &Report) -> String {
         }
         s.push('\n');
     }
-    s.push_str("## Closed-loop norm per analysis point\n\n| V [m/s] | sigma | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|\n");
+    s.push_str("## Closed-loop norm per analysis point\n\n");
+    s.push_str(&format!(
+        "Inside the flyable envelope the certificate is gamma; at the points outside it (in envelope: no) it is {} gamma (`scheduling.relax_outside_envelope`), and the maxima above are over the points inside. H-inf is the unweighted closed-loop norm.\n\n",
+        r.config.scheduling.relax_outside_envelope
+    ));
+    s.push_str("| V [m/s] | sigma | in envelope | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|---|\n");
     for a in &r.analysis {
         s.push_str(&format!(
-            "| {:.2} | {:.4} | {} | {:.3} | {:.4} | {:.2} |\n",
-            a.rho[0], a.rho[1], a.controller, a.abscissa, a.hinf, a.peak_freq
+            "| {:.2} | {:.4} | {} | {} | {:.3} | {:.4} | {:.2} |\n",
+            a.rho[0],
+            a.rho[1],
+            if a.in_envelope { "yes" } else { "no" },
+            a.controller,
+            a.abscissa,
+            a.hinf,
+            a.peak_freq
         ));
     }
     s
