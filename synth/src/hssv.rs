@@ -1849,6 +1849,55 @@ mod tests {
     }
 
     #[test]
+    fn every_basis_term_has_its_derivative() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/tracking.toml"))
+                .unwrap();
+        let mut cfg = Config::from_toml(&text).unwrap();
+        cfg.lyapunov.y_basis = ["1", "V", "sigma", "V*sigma", "V^2", "sigma^2"]
+            .map(String::from)
+            .to_vec();
+        let regions = [[60.0, 90.0], [70.0, 100.0]];
+        let b = blended_basis(&cfg, &regions).unwrap();
+        assert_eq!(b.names.len(), 12);
+        for rho in [[62.0, 0.021], [80.0, 0.0275], [88.0, 0.034]] {
+            for (k, f) in b.funcs.iter().enumerate() {
+                let (_, d) = f(&rho);
+                for j in 0..2 {
+                    let h = [0.01, 1e-6][j];
+                    let (mut up, mut dn) = (rho, rho);
+                    up[j] += h;
+                    dn[j] -= h;
+                    let fd = (f(&up).0 - f(&dn).0) / (2.0 * h);
+                    assert!(
+                        (fd - d[j]).abs() <= 1e-6 * (1.0 + d[j].abs()),
+                        "{} at {rho:?}, d/d rho_{j}: {} vs finite difference {fd}",
+                        b.names[k],
+                        d[j]
+                    );
+                }
+            }
+        }
+        cfg.lyapunov.y_basis = vec!["sigma^3".into()];
+        assert!(blended_basis(&cfg, &regions).is_err());
+    }
+
+    #[test]
+    fn the_relaxation_outside_the_envelope_is_at_least_one() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/tracking.toml"))
+                .unwrap();
+        let mut cfg = Config::from_toml(&text).unwrap();
+        // Absent: 1 (every grid point at the same gamma, the committed designs' meaning).
+        assert_eq!(cfg.scheduling.relax_outside_envelope, 1.0);
+        for bad in [0.5, f64::NAN, f64::INFINITY] {
+            cfg.scheduling.relax_outside_envelope = bad;
+            let e = design(&cfg, &PlantParams::default(), &mut |_| {}).unwrap_err();
+            assert!(e.contains("relax_outside_envelope"), "{e}");
+        }
+    }
+
+    #[test]
     fn mixer_maps_virtual_to_physical() {
         let m = mixer();
         // Pure elevator: f1 = -f3, nothing else.
