@@ -421,6 +421,38 @@ fn cli_quick_campaign_shards_merge_and_replay() {
     let replayed = TableData::parse(&row).unwrap();
     assert_eq!(replayed.rows[0], t.rows[4]);
     assert!(full.join("replay/flight-4/plot.png").exists());
+    // Another data file through the same FMU: the committed controller's own file gives the same
+    // bytes; the single-point baseline spread onto its trim schedule flies, and differently.
+    let same = dir.path().join("same");
+    let data = root().join("data/controller.json");
+    run(&[
+        "--jobs",
+        "2",
+        "--no-plots",
+        "--out",
+        same.to_str().unwrap(),
+        "--controller-data",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(read(full.join("table.csv")), read(same.join("table.csv")));
+    let spread = dir.path().join("spread");
+    run(&[
+        "--jobs",
+        "2",
+        "--no-plots",
+        "--out",
+        spread.to_str().unwrap(),
+        "--controller-data",
+        root()
+            .join("data/baseline/controller.json")
+            .to_str()
+            .unwrap(),
+        "--spread-onto",
+        data.to_str().unwrap(),
+    ]);
+    let b = TableData::parse(&read(spread.join("table.csv"))).unwrap();
+    assert_eq!(b.rows.len(), t.rows.len());
+    assert_ne!(b.rows, t.rows);
 }
 
 /// The metrics of issue 10's table on a made-up flight whose answers are known: a q step of 0.1

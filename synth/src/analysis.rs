@@ -425,6 +425,32 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix
     )
 }
 
+/// Spectral radius of the sampled loop of `p` (its `u -> y` part, `D22 = 0`) under `k` as the
+/// co-simulation runs it with communication step `h` in Gauss-Seidel order (fmi2-cs 1.7): the plant
+/// steps over `[t, t + h]` with the command held, the controller then reads `y(t + h)`, steps its
+/// exact zero-order-hold discretization (as the controller FMU does) and outputs the command the
+/// plant holds over `[t + h, t + 2 h]`. With `z = (x_p, x_k)`:
+/// `x_p+ = (Ad + Bd DK C) x_p + Bd CK x_k`, `x_k+ = Phi x_k + Gamma C x_p+`. Below 1: the sampled
+/// loop is stable; the continuous analysis cannot see the step's delay.
+pub fn sampled_loop_radius(p: &GenPlant, k: &Controller, h: f64) -> f64 {
+    let (n, nk) = (p.n(), k.ak.nrows());
+    let (c2, b2) = (p.c2(), p.b2());
+    let (ad, bd) = zoh(&p.a, &b2, h);
+    let (phi, gam) = zoh(&k.ak, &k.bk, h);
+    let top_left = &ad + &bd * &k.dk * &c2;
+    let top_right = &bd * &k.ck;
+    let mut m = DMatrix::zeros(n + nk, n + nk);
+    m.view_mut((n, 0), (nk, n))
+        .copy_from(&(&gam * &c2 * &top_left));
+    m.view_mut((n, n), (nk, nk))
+        .copy_from(&(&phi + &gam * &c2 * &top_right));
+    m.view_mut((0, 0), (n, n)).copy_from(&top_left);
+    m.view_mut((0, n), (n, nk)).copy_from(&top_right);
+    eigenvalues(&m).map_or(f64::INFINITY, |ev| {
+        ev.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    })
+}
+
 /// Simulates a (possibly time-varying) system with inputs held over each step:
 /// `sys_at(k)` gives the system on step `k` (`t = k h`), `input(k)` the input; returns the
 /// outputs at the start of every step and the final state. Zero initial state.
@@ -450,6 +476,61 @@ pub fn simulate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sampled loop on cases worked by hand. Plant x' = a x + u, y = x; h = 1 ms.
+    #[test]
+    fn sampled_loop_radius_of_hand_worked_loops() {
+        let m = |r: usize, c: usize, v: &[f64]| DMatrix::from_row_slice(r, c, v);
+        let plant = |a: f64| {
+            GenPlant::from_parts(
+                m(1, 1, &[a]),
+                &m(1, 1, &[0.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[0.0]),
+                &m(1, 1, &[0.0]),
+                &m(1, 1, &[1.0]),
+                &m(1, 1, &[0.0]),
+            )
+        };
+        let h = 1e-3;
+        // Integral control u = -g x_k, x_k' = y, around the integrator (a = 0): the sampled loop
+        // matrix [[1, -g h], [h, 1 - g h^2]] has determinant 1 and trace 2 - g h^2, so both
+        // eigenvalues lie on the unit circle while g h^2 < 4 (an undamped pair).
+        let k = Controller {
+            ak: m(1, 1, &[0.0]),
+            bk: m(1, 1, &[1.0]),
+            ck: m(1, 1, &[-100.0]),
+            dk: m(1, 1, &[0.0]),
+        };
+        assert!((sampled_loop_radius(&plant(0.0), &k, h) - 1.0).abs() < 1e-9);
+        // A fast first-order controller u = -K x_k, x_k' = (y - x_k) / tau around the integrator:
+        // continuous loop s^2 + s/tau + K/tau, stable for every K > 0; sampled with the step's
+        // delay it diverges once K h is of order 1 (K = 3000 1/s, tau = 1e-4 s: the roll loop's
+        // failure mode), and is stable at K = 300 1/s.
+        let fast = |gain: f64| Controller {
+            ak: m(1, 1, &[-1e4]),
+            bk: m(1, 1, &[1e4]),
+            ck: m(1, 1, &[-gain]),
+            dk: m(1, 1, &[0.0]),
+        };
+        let slow = sampled_loop_radius(&plant(0.0), &fast(300.0), h);
+        let quick = sampled_loop_radius(&plant(0.0), &fast(3000.0), h);
+        assert!(slow < 1.0 && quick > 1.0, "{slow} {quick}");
+        // Static feedback (DK only) acts within the step: x+ = e^{a h} x + (e^{a h} - 1)/a u with
+        // u = -g x, the radius |e^{a h} - g (e^{a h} - 1)/a|.
+        let k = Controller {
+            ak: DMatrix::zeros(0, 0),
+            bk: DMatrix::zeros(0, 1),
+            ck: DMatrix::zeros(1, 0),
+            dk: m(1, 1, &[-50.0]),
+        };
+        let a: f64 = 20.0;
+        let e = (a * h).exp();
+        let want = (e - 50.0 * (e - 1.0) / a).abs();
+        assert!((sampled_loop_radius(&plant(a), &k, h) - want).abs() < 1e-12);
+    }
 
     fn example() -> Ss {
         Ss {

@@ -49,6 +49,10 @@ fn one() -> f64 {
     1.0
 }
 
+fn sample_time() -> f64 {
+    1e-3
+}
+
 /// `[regions]`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RegionsConfig {
@@ -279,6 +283,12 @@ pub struct AnalysisConfig {
     /// Its unforced tail \[s\] (the state must decay once the disturbance stops).
     #[serde(default = "tv_tail")]
     pub tv_tail: f64,
+    /// Communication step of the sampled-loop check \[s\]: at every analysis point the design
+    /// model without its delay approximations (`weights.delay`, `weights.pade_delay`), sampled
+    /// with this step, closed by the controller as the FMU runs it in Gauss-Seidel order
+    /// ([`crate::analysis::sampled_loop_radius`]). Default 0.001 s, the scenarios' step.
+    #[serde(default = "sample_time")]
+    pub sample_time: f64,
 }
 
 fn tv_duration() -> f64 {
@@ -931,6 +941,12 @@ pub struct AnalysisPoint {
     pub hinf: f64,
     /// Frequency of the peak \[rad/s\].
     pub peak_freq: f64,
+    /// Spectral radius of the sampled loop (`analysis.sample_time`, one step of delay; 1 or above,
+    /// the co-simulated loop diverges) \[1\].
+    pub sampled_radius: f64,
+    /// The same as a continuous-time abscissa, `ln(radius) / sample_time` \[1/s\]: comparable with
+    /// `abscissa`, positive when the sampled loop diverges.
+    pub sampled_abscissa: f64,
     /// Closed-loop matrices (A, B, C, D), row-major; omitted for dense points unless configured.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<[Vec<Vec<f64>>; 4]>,
@@ -1168,6 +1184,13 @@ pub fn design(
         "analysis: linearizing, closing the loop and computing H-infinity norms at {} points ...",
         dense_pts.len()
     ));
+    // The design model without its approximations of the loop delay, for the sampled-loop check
+    // (which has the delay itself).
+    let no_delay = WeightsConfig {
+        delay: 0.0,
+        pade_delay: None,
+        ..cfg.weights.clone()
+    };
     let mut analysis = Vec::new();
     let on_grid = |v: f64, s: f64| {
         pts.iter()
@@ -1185,6 +1208,11 @@ pub fn design(
         };
         let cl = closed_loop(&pp.gp, &k);
         let h = hinf_norm(&cl, cfg.analysis.hinf_tol);
+        let sampled_radius = crate::analysis::sampled_loop_radius(
+            &plant_point(params, &no_delay, v, s)?.gp,
+            &k,
+            cfg.analysis.sample_time,
+        );
         analysis.push(AnalysisPoint {
             rho: vec![v, s],
             grid_point: gp,
@@ -1193,6 +1221,8 @@ pub fn design(
             abscissa: h.abscissa,
             hinf: h.value,
             peak_freq: h.freq,
+            sampled_radius,
+            sampled_abscissa: sampled_radius.ln() / cfg.analysis.sample_time,
             closed_loop: (gp || cfg.analysis.dense_matrices).then(|| {
                 [
                     from_dmatrix(&cl.a),
@@ -1274,6 +1304,9 @@ pub fn design(
         "max_hinf_grid_points": worst(&|a| a.grid_point),
         "max_hinf_dense_points": worst(&|a| !a.grid_point),
         "max_abscissa": analysis.iter().map(|a| a.abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "max_sampled_radius": analysis.iter().filter(|a| a.in_envelope).map(|a| a.sampled_radius).fold(0.0f64, f64::max),
+        "max_sampled_abscissa": analysis.iter().filter(|a| a.in_envelope).map(|a| a.sampled_abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "sampled_unstable_points": analysis.iter().filter(|a| a.in_envelope && a.sampled_radius >= 1.0).count(),
         "max_hinf_outside_envelope": analysis.iter().filter(|a| !a.in_envelope).map(|a| a.hinf).fold(0.0f64, f64::max),
         "relax_outside_envelope": relax,
         "analysis_points": analysis.len(),
@@ -1720,17 +1753,18 @@ pub fn markdown(r: &Report) -> String {
         "Inside the flyable envelope the certificate is gamma; at the points outside it (in envelope: no) it is {} gamma (`scheduling.relax_outside_envelope`), and the maxima above are over the points inside. H-inf is the unweighted closed-loop norm.\n\n",
         r.config.scheduling.relax_outside_envelope
     ));
-    s.push_str("| V [m/s] | sigma | in envelope | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] |\n|---|---|---|---|---|---|---|\n");
+    s.push_str(&format!("Sampled: the loop sampled every {} s as the master runs it (one step of delay), its spectral radius r as a continuous abscissa ln(r)/h (positive: the co-simulated loop diverges).\n\n| V [m/s] | sigma | in envelope | controller | max Re(lambda) [1/s] | H-inf | peak [rad/s] | sampled ln(r)/h [1/s] |\n|---|---|---|---|---|---|---|---|\n", r.config.analysis.sample_time));
     for a in &r.analysis {
         s.push_str(&format!(
-            "| {:.2} | {:.4} | {} | {} | {:.3} | {:.4} | {:.2} |\n",
+            "| {:.2} | {:.4} | {} | {} | {:.3} | {:.4} | {:.2} | {:.3} |\n",
             a.rho[0],
             a.rho[1],
             if a.in_envelope { "yes" } else { "no" },
             a.controller,
             a.abscissa,
             a.hinf,
-            a.peak_freq
+            a.peak_freq,
+            a.sampled_abscissa
         ));
     }
     s
