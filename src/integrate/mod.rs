@@ -4,11 +4,15 @@
 //! - [`rk4_step`]: one classical Runge-Kutta step of fixed size on a fixed-size state.
 //! - [`substeps`]: splits a communication interval into internal steps of a given size, the last one
 //!   clipped so that the integration lands exactly on the communication point.
+//! - [`dopri5_step`]: one step of the Dormand-Prince 5(4) embedded pair, with its error estimate
+//!   and continuous extension ([`Dp5Step`]), for error-controlled stepping.
 //! - [`History`]: the past of a set of signals, sampled at the internal steps and interpolated with
 //!   cubic Hermite polynomials, for the cavity memory (delay) models.
 
+mod dopri;
 mod history;
 
+pub use dopri::{Dp5Step, dopri5_step, step_factor};
 pub use history::History;
 
 /// One classical fourth-order Runge-Kutta step of size `h` from `(t, x)`.
