@@ -12,6 +12,7 @@ use super::domain;
 use crate::fmi2::{
     Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
 };
+use crate::vehicle::sixdof::plant::Adaptive;
 use crate::vehicle::sixdof::{
     CavitatorModel, CavityVariant, Plant, PlantInputs, PlantOutputs, PlantParams, trim,
 };
@@ -22,8 +23,20 @@ use std::path::Path;
 pub const DEFAULT_V0: f64 = 75.0;
 /// Default cavitation number input (the benchmark's 0.03, RECONSTRUCTED).
 pub const DEFAULT_SIGMA: f64 = 0.03;
-/// Default internal RK4 step \[s\] (hssv-model 1.6: history step <= 1e-4 s).
-pub const DEFAULT_INTERNAL_STEP: f64 = 1e-4;
+/// Default upper bound of the internal step \[s\]: the default communication step, so the adaptive
+/// integrator takes one Dormand-Prince step per 1 ms communication step when the error allows (a
+/// project choice, issue 11). With `integrator = 2` it is the fixed RK4 step.
+pub const DEFAULT_INTERNAL_STEP: f64 = 1e-3;
+/// Default relative tolerance of the adaptive integrator's local error estimate \[-\] (a project
+/// choice, issue 11: the closed loop stays within 1e-6 of each output's range of the converged
+/// fixed-step reference, `tests/closed_loop_accuracy.rs`).
+pub const DEFAULT_TOLERANCE: f64 = 1e-9;
+/// Default spacing of the cavity-history samples \[s\] (hssv-model 1.6: a fixed step <= 1e-4 s).
+pub const DEFAULT_HISTORY_STEP: f64 = 1e-4;
+/// `integrator` value of the adaptive Dormand-Prince integrator (the default).
+pub const INTEGRATOR_ADAPTIVE: i32 = 1;
+/// `integrator` value of the fixed-step RK4 integrator of the first releases.
+pub const INTEGRATOR_FIXED_RK4: i32 = 2;
 
 /// The HssvPlant FMU model.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -33,11 +46,16 @@ pub struct HssvPlant {
     v0: f64,
     start_trimmed: bool,
     internal_step: f64,
+    tolerance: f64,
+    history_step: f64,
+    integrator: i32,
     /// Explicit initial rigid state (used when `start_trimmed` is false).
     x0: [f64; 12],
     time: f64,
     plant: Option<Plant>,
     outputs: PlantOutputs,
+    /// (thrust, sigma) the outputs were computed with (the only inputs with direct feedthrough).
+    outputs_key: Option<(f64, f64)>,
 }
 
 /// The trim inputs at the default `V0` and sigma: the inputs' start values.
@@ -120,8 +138,10 @@ const INITIAL_VDOT_DEP: &[&str] = &[
 
 impl HssvPlant {
     fn refresh_outputs(&mut self) -> Result<(), String> {
+        self.outputs_key = None;
         if let Some(p) = &self.plant {
             self.outputs = p.outputs_for(&self.inputs).map_err(|e| e.message)?;
+            self.outputs_key = Some((self.inputs.thrust, self.inputs.sigma));
         }
         Ok(())
     }
@@ -585,7 +605,26 @@ impl FmuModel for HssvPlant {
             |m, x| m.internal_step = x,
             DEFAULT_INTERNAL_STEP,
             "s",
-            "Internal fixed RK4 step (also the cavity history sampling step)",
+            "Upper bound of the internal integration step (integrator 1); the fixed RK4 step and cavity history \
+             sampling step (integrator 2)",
+        ));
+        v.push(param(
+            "tolerance",
+            121,
+            |m| m.tolerance,
+            |m, x| m.tolerance = x,
+            DEFAULT_TOLERANCE,
+            "1",
+            "Relative tolerance of the adaptive integrator's local error estimate (integrator 1)",
+        ));
+        v.push(param(
+            "history_step",
+            122,
+            |m| m.history_step,
+            |m, x| m.history_step = x,
+            DEFAULT_HISTORY_STEP,
+            "s",
+            "Spacing of the cavity-history samples, independent of the integration step (integrator 1)",
         ));
         const X0_NAMES: [(&str, &str, &str); 12] = [
             (
@@ -739,6 +778,20 @@ impl FmuModel for HssvPlant {
                 "Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; hssv-model 2.3",
             ),
         );
+        v.push(
+            Variable::integer(
+                "integrator",
+                3,
+                Causality::Parameter,
+                Variability::Fixed,
+                |m: &M| m.integrator,
+            )
+            .integer_setter(|m, x| m.integrator = x, INTEGRATOR_ADAPTIVE)
+            .bounds(Some(1.0), Some(2.0))
+            .describe(
+                "Plant integrator: 1 adaptive Dormand-Prince 5(4) with located kinks (default), 2 fixed-step RK4 at internal_step",
+            ),
+        );
         v.push(Variable::boolean("memory_effect", 1, Causality::Parameter, Variability::Fixed, |m: &M| m.params.memory_effect)
             .boolean_setter(|m, x| m.params.memory_effect = x, true)
             .describe("Cavity memory on (sections centred where the cavitator passed) or a straight tube along -v_c"));
@@ -793,10 +846,14 @@ impl FmuModel for HssvPlant {
             v0: DEFAULT_V0,
             start_trimmed: true,
             internal_step: DEFAULT_INTERNAL_STEP,
+            tolerance: DEFAULT_TOLERANCE,
+            history_step: DEFAULT_HISTORY_STEP,
+            integrator: INTEGRATOR_ADAPTIVE,
             x0,
             time: 0.0,
             plant: None,
             outputs: PlantOutputs::default(),
+            outputs_key: None,
         };
         // Outputs before initialization: those of the default trimmed start.
         if let Ok(p) = Plant::new(m.params.clone(), 0.0, &x0, &inputs) {
@@ -811,6 +868,24 @@ impl FmuModel for HssvPlant {
             return Err(format!(
                 "parameter internal_step must be > 0, got {}",
                 self.internal_step
+            ));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(format!(
+                "parameter tolerance must be > 0, got {}",
+                self.tolerance
+            ));
+        }
+        if !(self.history_step.is_finite() && self.history_step > 0.0) {
+            return Err(format!(
+                "parameter history_step must be > 0, got {}",
+                self.history_step
+            ));
+        }
+        if !matches!(self.integrator, INTEGRATOR_ADAPTIVE | INTEGRATOR_FIXED_RK4) {
+            return Err(format!(
+                "parameter integrator must be {INTEGRATOR_ADAPTIVE} (adaptive) or {INTEGRATOR_FIXED_RK4} (fixed RK4), got {}",
+                self.integrator
             ));
         }
         let x0 = if self.start_trimmed {
@@ -846,7 +921,16 @@ impl FmuModel for HssvPlant {
             return Err(StepError::Error("do_step before initialization".into()));
         };
         let was_planing = self.outputs.planing_force > 0.0;
-        let r = plant.step(t, h, &self.inputs, self.internal_step);
+        let r = if self.integrator == INTEGRATOR_FIXED_RK4 {
+            plant.step(t, h, &self.inputs, self.internal_step)
+        } else {
+            let settings = Adaptive {
+                max_step: self.internal_step,
+                tolerance: self.tolerance,
+                history_step: self.history_step,
+            };
+            plant.step_adaptive(t, h, &self.inputs, &settings)
+        };
         self.time = plant.time();
         if let Err(e) = r {
             let time = plant.time();
@@ -864,7 +948,10 @@ impl FmuModel for HssvPlant {
             });
         }
         match plant.outputs_for(&self.inputs) {
-            Ok(o) => self.outputs = o,
+            Ok(o) => {
+                self.outputs = o;
+                self.outputs_key = Some((self.inputs.thrust, self.inputs.sigma));
+            }
             Err(e) => {
                 return Err(StepError::Discard {
                     message: e.message,
@@ -887,8 +974,11 @@ impl FmuModel for HssvPlant {
     }
 
     fn inputs_changed(&mut self) {
-        // Direct feedthrough (V_dot; sigma in the tube mode); invalid inputs surface at do_step.
-        let _ = self.refresh_outputs();
+        // Direct feedthrough from thrust and sigma only (V_dot; sigma in the tube mode): the
+        // commanded deflections act through the actuator states. Invalid inputs surface at do_step.
+        if self.outputs_key != Some((self.inputs.thrust, self.inputs.sigma)) {
+            let _ = self.refresh_outputs();
+        }
     }
 }
 

@@ -80,7 +80,8 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     let k1a = k1.abs();
     // 2/kappa = 40/17, 2/kappa - 1 = 23/17, 1/kappa = 20/17.
     let e2 = 2.0 / KAPPA;
-    let arg = 1.0 - a * k1a.powf(e2);
+    let k1a_e2 = k1a.powf(e2);
+    let arg = 1.0 - a * k1a_e2;
     if arg.is_nan() || arg <= 0.0 {
         return Err(PlantError::new(
             "sigma",
@@ -92,7 +93,9 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     }
     let k2 = arg.sqrt();
     let r_c = r_k * k2;
-    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a.powf(e2 - 1.0) / (l_c * k2);
+    // |K1|^(2/kappa - 1) = |K1|^(2/kappa) / |K1| (one power; |K1| = 0 gives slope 0).
+    let k1a_e2m1 = if k1a > 0.0 { k1a_e2 / k1a } else { 0.0 };
+    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a_e2m1 / (l_c * k2);
     Ok((r_c, dr))
 }
 
@@ -128,9 +131,15 @@ pub enum CavityMode<'a> {
 
 /// 3-2-1 direction cosine matrix from body to Earth axes (`x_E_dot = DCM_BE v_B`).
 pub fn dcm_body_to_earth(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    dcm_from_trig(phi.sin_cos(), theta.sin_cos(), psi.sin_cos())
+}
+
+/// [`dcm_body_to_earth`] from the `(sin, cos)` of phi, theta and psi.
+pub fn dcm_from_trig(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    (sp, cp): (f64, f64),
+) -> Matrix3<f64> {
     Matrix3::new(
         ct * cp,
         sf * st * cp - cf * sp,
@@ -280,7 +289,7 @@ fn memory_section(
             ),
         ));
     }
-    history.eval(t_f, &mut ch);
+    // `ch` holds the channels at the converged t_f (the loop breaks right after evaluating them).
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {

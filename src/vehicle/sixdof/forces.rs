@@ -153,13 +153,38 @@ pub fn wetted_span(
 ) -> (f64, f64) {
     let d = &section.offset;
     let ed = e.dot(d);
-    let disc = section.radius * section.radius - d.norm_squared() + ed * ed;
-    if disc <= 0.0 || d.norm() >= section.radius {
+    let d2 = d.norm_squared();
+    let disc = section.radius * section.radius - d2 + ed * ed;
+    if disc <= 0.0 || d2 >= section.radius * section.radius {
         return (span, radius);
     }
     let r_star = ed + disc.sqrt();
     let root = radius.max(r_star);
     ((radius + span - root).clamp(0.0, span), root)
+}
+
+/// Number of switching functions of the force models ([`switching_functions`]).
+pub const N_SWITCH: usize = 9;
+
+/// The switching functions of the force models at a section: where one of them changes sign, a
+/// force is continuous but its slope jumps (a kink), so an integrator step must end there rather
+/// than integrate across it (hssv-model 2.4-2.5). In order: the planing immersion
+/// `h = |d| + R - R_c` (planing iff > 0, [`planing`]); then per fin `r* - R` (the fin root leaves
+/// the cavity wall: the `max(R, r*)` of [`wetted_span`]) and `R + s - r*` (the fin tip leaves it:
+/// the clamp at 0). `r*` as in [`wetted_span`], with a negative square-root argument taken as 0.
+pub fn switching_functions(radius: f64, span: f64, section: &CavitySection) -> [f64; N_SWITCH] {
+    let d = &section.offset;
+    let d2 = d.norm_squared();
+    let mut g = [0.0; N_SWITCH];
+    g[0] = d2.sqrt() + radius - section.radius;
+    let r2 = section.radius * section.radius - d2;
+    for i in 0..4 {
+        let ed = fin_radial(i).dot(d);
+        let r_star = ed + (r2 + ed * ed).max(0.0).sqrt();
+        g[1 + 2 * i] = r_star - radius;
+        g[2 + 2 * i] = radius + span - r_star;
+    }
+    g
 }
 
 /// Inputs of the fin forces (hssv-model 2.4).

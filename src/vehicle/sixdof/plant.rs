@@ -1,5 +1,13 @@
 //! The 6-DOF plant: rigid body, cavitator path length, actuator lags and the cavity history, its
-//! derivatives, fixed-step RK4 stepping and the outputs of interfaces.md 3.
+//! derivatives, its two integrators and the outputs of interfaces.md 3.
+//!
+//! # Integrators
+//! - [`Plant::step_adaptive`] (the FMU's default): the Dormand-Prince 5(4) pair with error
+//!   control ([`Adaptive`]), the steps ending on the kinks of the force models (located as sign
+//!   changes of [`forces::switching_functions`]), and the cavity history sampled on a fixed time
+//!   grid from the pair's continuous extension, independently of the step.
+//! - [`Plant::step`]: fixed-step classical RK4 with a history sample after every internal step
+//!   (the integrator of the first releases, kept as the converged reference at small steps).
 //!
 //! # Plant state
 //! `[f64; NX]` with `NX = 19`: the 12 rigid-body states of [`super::rigid_body`] (0..12), the
@@ -12,9 +20,9 @@ use super::PlantError;
 use super::cavity::{self, CavityMode, CavitySection, StationQuery, dcm_body_to_earth};
 use super::forces::{self, BodyMotion, FinInputs, PlaningInputs, PlaningState};
 use super::params::{Derived, PlantParams};
-use super::rigid_body::{MassProperties, rigid_body_derivatives};
-use crate::integrate::{History, rk4_step, substeps};
-use nalgebra::Vector3;
+use super::rigid_body::{Attitude, MassProperties, rigid_body_derivatives_at};
+use crate::integrate::{Dp5Step, History, dopri5_step, rk4_step, step_factor, substeps};
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Number of plant states (12 rigid + path length + 6 actuators).
@@ -150,17 +158,47 @@ pub fn transom_query(
     path_length: f64,
     sigma: f64,
 ) -> StationQuery {
+    transom_query_at(
+        v,
+        t,
+        x,
+        path_length,
+        sigma,
+        &dcm_body_to_earth(x[9], x[10], x[11]),
+    )
+}
+
+/// [`transom_query`] with the body-to-Earth DCM of `x` already computed.
+pub fn transom_query_at(
+    v: &Vehicle,
+    t: f64,
+    x: &[f64; 12],
+    path_length: f64,
+    sigma: f64,
+    dcm_be: &Matrix3<f64>,
+) -> StationQuery {
     let motion = motion_of(x);
     let r_c = v.derived.r_c();
     StationQuery {
         t,
         xi: v.params.length,
         x_e: Vector3::new(x[6], x[7], x[8]),
-        dcm_be: dcm_body_to_earth(x[9], x[10], x[11]),
+        dcm_be: *dcm_be,
         r_c,
         v_c: motion.velocity_at(&r_c),
         path_length,
         sigma,
+    }
+}
+
+/// The name of plant state `k`.
+fn state_name(k: usize) -> &'static str {
+    if k < 12 {
+        super::rigid_body::RIGID_STATE_NAMES[k]
+    } else if k == IDX_PATH {
+        "path_length"
+    } else {
+        APPLIED_NAMES[k - IDX_ACT]
     }
 }
 
@@ -241,6 +279,20 @@ pub fn rigid_rhs(
     sigma: f64,
     section: &CavitySection,
 ) -> Result<Evaluation, PlantError> {
+    rigid_rhs_at(v, x, &Attitude::of(x), defl, thrust, sigma, section)
+}
+
+/// [`rigid_rhs`] with the attitude of `x` already computed (the plant computes it once per
+/// evaluation, for the cavity lookup and the rigid body).
+pub fn rigid_rhs_at(
+    v: &Vehicle,
+    x: &[f64; 12],
+    att: &Attitude,
+    defl: &[f64; 6],
+    thrust: f64,
+    sigma: f64,
+    section: &CavitySection,
+) -> Result<Evaluation, PlantError> {
     let p = &v.params;
     let d = &v.derived;
     check_state(x)?;
@@ -254,7 +306,7 @@ pub fn rigid_rhs(
         ));
     }
     let motion = motion_of(x);
-    let dcm_be = dcm_body_to_earth(x[9], x[10], x[11]);
+    let dcm_be = &att.dcm_be;
     let r_c = d.r_c();
     let cavitator_speed = motion.velocity_at(&r_c).norm();
 
@@ -282,9 +334,9 @@ pub fn rigid_rhs(
         drag: p.planing_drag,
     };
     let (w_pl, planing) = forces::planing(&pl_in, motion.v_b.norm(), section);
-    let w_g = forces::gravity(d.mass, p.g, &dcm_be);
+    let w_g = forces::gravity(d.mass, p.g, dcm_be);
     let total = w_thrust + w_cav + w_fins + w_pl + w_g;
-    let rigid_dot = rigid_body_derivatives(&v.mass_properties(), x, &total)?;
+    let rigid_dot = rigid_body_derivatives_at(&v.mass_properties(), x, &total, att)?;
     Ok(Evaluation {
         rigid_dot,
         planing,
@@ -422,7 +474,47 @@ pub struct Plant {
     x: [f64; NX],
     history: History,
     inputs: PlantInputs,
+    /// Index `k` of the next history sample `t_start + k history_step` of the adaptive integrator.
+    next_sample: u64,
+    /// The adaptive integrator's proposal for its next step size \[s\] (0: none yet).
+    h_next: f64,
+    /// The evaluation at the present `(t, x)` for [`Cached::thrust`] and [`Cached::sigma`]: the
+    /// last stage of the last Dormand-Prince step (FSAL), reused for the next step's first stage
+    /// and for the outputs. Derived data: rebuilt identically when absent.
+    #[serde(skip)]
+    cached: Option<Cached>,
 }
+
+/// The plant evaluated at its present point (see [`Plant`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cached {
+    thrust: f64,
+    sigma: f64,
+    eval: Evaluation,
+    /// Rigid-body and path-length derivatives (the actuator part depends on the commands).
+    dx: [f64; NX],
+}
+
+/// Settings of [`Plant::step_adaptive`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Adaptive {
+    /// Upper bound of the step \[s\] (the FMU's `internal_step`), in `(0, tau_act]`.
+    pub max_step: f64,
+    /// Relative tolerance of the local error estimate \[-\]; the absolute tolerance of state `i` is
+    /// `tolerance * ERROR_SCALE[i]`.
+    pub tolerance: f64,
+    /// Spacing of the cavity-history samples \[s\] (hssv-model 1.6: a fixed step `<= 1e-4` s).
+    pub history_step: f64,
+}
+
+/// Absolute error scale of each state for the adaptive integrator (units of the state): 1 m/s,
+/// 1 rad/s, 1 m, 1 rad, 1 m of path, 1 rad per deflection. The error norm is the RMS of the local
+/// error over `tolerance * (ERROR_SCALE + |x|)`.
+pub const ERROR_SCALE: [f64; NX] = [1.0; NX];
+
+/// Most step attempts of [`Plant::step_adaptive`] in one call (a guard against a step-size
+/// collapse; a 1 ms communication step takes one or two).
+pub const MAX_ATTEMPTS: usize = 100_000;
 
 fn check_inputs(p: &PlantParams, u: &PlantInputs) -> Result<(), PlantError> {
     for (name, val) in INPUT_NAMES.iter().zip(u.to_array()) {
@@ -486,6 +578,9 @@ impl Plant {
             x,
             history,
             inputs: *inputs,
+            next_sample: 1,
+            h_next: 0.0,
+            cached: None,
         };
         // Fail now, not at the first step, if the initial point is outside the domain.
         plant.evaluate(t0, &plant.x, inputs)?;
@@ -559,11 +654,20 @@ impl Plant {
         xr.copy_from_slice(&x[..12]);
         let mut defl = [0.0; 6];
         defl.copy_from_slice(&x[IDX_ACT..IDX_ACT + 6]);
-        let q = transom_query(&self.vehicle, t, &xr, x[IDX_PATH], inputs.sigma);
+        let att = Attitude::of(&xr);
+        let q = transom_query_at(
+            &self.vehicle,
+            t,
+            &xr,
+            x[IDX_PATH],
+            inputs.sigma,
+            &att.dcm_be,
+        );
         let section = cavity::section(&self.vehicle.params, self.mode(), &q)?;
-        let e = rigid_rhs(
+        let e = rigid_rhs_at(
             &self.vehicle,
             &xr,
+            &att,
             &defl,
             inputs.thrust,
             inputs.sigma,
@@ -625,6 +729,8 @@ impl Plant {
         }
         check_inputs(&self.vehicle.params, inputs)?;
         self.inputs = *inputs;
+        self.cached = None;
+        self.h_next = 0.0;
         let t_end = self.t + h;
         for (ti, hi) in substeps(self.t, t_end, internal_step) {
             let mut failure: Option<PlantError> = None;
@@ -642,13 +748,7 @@ impl Plant {
                 return Err(e);
             }
             if let Some(k) = x_new.iter().position(|v| !v.is_finite()) {
-                let name = if k < 12 {
-                    super::rigid_body::RIGID_STATE_NAMES[k]
-                } else if k == IDX_PATH {
-                    "path_length"
-                } else {
-                    APPLIED_NAMES[k - IDX_ACT]
-                };
+                let name = state_name(k);
                 return Err(PlantError::new(
                     name,
                     format!("state {name} became non-finite"),
@@ -663,6 +763,310 @@ impl Plant {
         }
         self.t = t_end;
         Ok(())
+    }
+
+    /// Advances from `t` (which must be the present time) by `h` with error-controlled
+    /// Dormand-Prince 5(4) steps of at most `settings.max_step`, inputs held constant.
+    ///
+    /// - **Error control**: a step is accepted when the RMS of its local error estimate over
+    ///   `tolerance * (ERROR_SCALE + |x|)` is at most 1; the next step is proposed from it
+    ///   ([`step_factor`]) and remembered across calls.
+    /// - **Kinks**: when a switching function of the force models
+    ///   ([`forces::switching_functions`]: planing contact, fin root and tip leaving the cavity
+    ///   wall) changes sign over an accepted step, its root is located on the step's continuous
+    ///   extension (Illinois method, to 1e-12 s) and the step is redone to end just past it, so
+    ///   that no step integrates across a kink.
+    /// - **History**: samples at the fixed times `t_start + k history_step`, from the continuous
+    ///   extension (fourth order) and its derivative, whatever the steps.
+    ///
+    /// Errors and the state reached on error as for [`Plant::step`].
+    pub fn step_adaptive(
+        &mut self,
+        t: f64,
+        h: f64,
+        inputs: &PlantInputs,
+        settings: &Adaptive,
+    ) -> Result<(), PlantError> {
+        if (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
+            return Err(PlantError::new(
+                "time",
+                format!("step starts at t = {t} but the plant is at t = {}", self.t),
+            ));
+        }
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(PlantError::new(
+                "step",
+                format!("step size must be finite and >= 0, got {h}"),
+            ));
+        }
+        let tau = self.vehicle.params.tau_act;
+        let max_step = settings.max_step;
+        if !(max_step.is_finite() && max_step > 0.0 && max_step <= tau) {
+            return Err(PlantError::new(
+                "internal_step",
+                format!(
+                    "internal_step must be in (0, tau_act = {tau}] s for a stable actuator lag, got {max_step}"
+                ),
+            ));
+        }
+        if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
+            return Err(PlantError::new(
+                "tolerance",
+                format!(
+                    "tolerance must be finite and > 0, got {}",
+                    settings.tolerance
+                ),
+            ));
+        }
+        let hs = settings.history_step;
+        if !(hs.is_finite() && hs > 0.0) {
+            return Err(PlantError::new(
+                "history_step",
+                format!("history_step must be finite and > 0, got {hs}"),
+            ));
+        }
+        check_inputs(&self.vehicle.params, inputs)?;
+        self.inputs = *inputs;
+        let t_end = self.t + h;
+        if h == 0.0 {
+            return Ok(());
+        }
+        let (mut e0, mut k1) = self.present(inputs)?;
+        let p = &self.vehicle.params;
+        let (radius, span) = (p.radius, p.fin_span);
+        let mut g0 = forces::switching_functions(radius, span, &e0.section);
+        let atol = ERROR_SCALE.map(|s| s * settings.tolerance);
+        let mut hn = if self.h_next > 0.0 {
+            self.h_next
+        } else {
+            max_step
+        };
+        // A step shortened to end on a kink (its size is not a proposal for the next one).
+        let mut event_step: Option<f64> = None;
+        let mut attempts = 0;
+        while self.t < t_end {
+            attempts += 1;
+            if attempts > MAX_ATTEMPTS {
+                return Err(PlantError::new(
+                    "tolerance",
+                    format!(
+                        "the adaptive integrator made {MAX_ATTEMPTS} attempts in one step at t = {} \
+                         (step size {hn} s): the tolerance cannot be met",
+                        self.t
+                    ),
+                ));
+            }
+            let remaining = t_end - self.t;
+            let mut hi = event_step.unwrap_or(hn).min(max_step);
+            // Land exactly on t_end; never leave a sliver behind.
+            let last = hi >= remaining * (1.0 - 1e-9);
+            if last {
+                hi = remaining;
+            }
+            let (step, e1) = self.trial(inputs, &k1, hi)?;
+            let err = step.error_norm(&self.x, &atol, settings.tolerance);
+            if !(err <= 1.0) {
+                hn = hi * step_factor(err).min(0.9);
+                event_step = None;
+                if hn < 1e-14 * self.t.abs().max(1.0) {
+                    return Err(PlantError::new(
+                        "tolerance",
+                        format!(
+                            "the adaptive integrator's step fell below {hn} s at t = {}: the tolerance \
+                             cannot be met",
+                            self.t
+                        ),
+                    ));
+                }
+                continue;
+            }
+            let g1 = forces::switching_functions(radius, span, &e1.section);
+            if event_step.is_none()
+                && let Some(theta) = self.first_crossing(&step, &g0, &g1, inputs)?
+            {
+                // Redo the step to end just past the kink.
+                event_step = Some(theta * hi);
+                continue;
+            }
+            let t_new = if last { t_end } else { self.t + hi };
+            check_validity(&step.x, &e1)?;
+            self.sample_history(&step, t_new, inputs.sigma, hs);
+            self.x = step.x;
+            self.t = t_new;
+            if event_step.is_none() {
+                hn = (hi * step_factor(err)).min(max_step);
+            }
+            event_step = None;
+            k1 = step.dx;
+            g0 = g1;
+            e0 = e1;
+        }
+        self.t = t_end;
+        self.h_next = hn;
+        self.cached = Some(Cached {
+            thrust: inputs.thrust,
+            sigma: inputs.sigma,
+            eval: e0,
+            dx: k1,
+        });
+        Ok(())
+    }
+
+    /// The evaluation and derivative at the present point under `inputs`: the cached last stage
+    /// when thrust and sigma are those it was computed with (the commands enter only the actuator
+    /// derivatives, recomputed here), else a fresh evaluation.
+    fn present(&self, inputs: &PlantInputs) -> Result<(Evaluation, [f64; NX]), PlantError> {
+        match &self.cached {
+            Some(c) if c.thrust == inputs.thrust && c.sigma == inputs.sigma => {
+                let mut dx = c.dx;
+                let p = &self.vehicle.params;
+                for (k, cmd) in inputs.deflections().iter().enumerate() {
+                    dx[IDX_ACT + k] =
+                        (cmd.clamp(-p.delta_max, p.delta_max) - self.x[IDX_ACT + k]) / p.tau_act;
+                }
+                Ok((c.eval, dx))
+            }
+            _ => self.evaluate(self.t, &self.x, inputs),
+        }
+    }
+
+    /// One Dormand-Prince trial step of size `h` from the present point, with the evaluation at
+    /// its end. The state is not changed.
+    fn trial(
+        &self,
+        inputs: &PlantInputs,
+        k1: &[f64; NX],
+        h: f64,
+    ) -> Result<(Dp5Step<NX>, Evaluation), PlantError> {
+        let mut failure: Option<PlantError> = None;
+        let mut last: Option<Evaluation> = None;
+        let step = {
+            let mut f = |tt: f64, xx: &[f64; NX]| match self.evaluate(tt, xx, inputs) {
+                Ok((e, d)) => {
+                    last = Some(e);
+                    d
+                }
+                Err(e) => {
+                    failure.get_or_insert(e);
+                    [0.0; NX]
+                }
+            };
+            dopri5_step(&mut f, self.t, &self.x, k1, h)
+        };
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        if let Some(k) = step.x.iter().position(|v| !v.is_finite()) {
+            let name = state_name(k);
+            return Err(PlantError::new(
+                name,
+                format!("state {name} became non-finite"),
+            ));
+        }
+        match last {
+            Some(e) => Ok((step, e)),
+            None => Err(PlantError::new(
+                "step",
+                "internal: no evaluation in the step",
+            )),
+        }
+    }
+
+    /// The fraction `θ` of `step` just past the earliest root of a switching function that changes
+    /// sign over it (`None` when none does, or the root lies at the step's start).
+    fn first_crossing(
+        &self,
+        step: &Dp5Step<NX>,
+        g0: &[f64; forces::N_SWITCH],
+        g1: &[f64; forces::N_SWITCH],
+        inputs: &PlantInputs,
+    ) -> Result<Option<f64>, PlantError> {
+        let crosses = |a: f64, b: f64| a != 0.0 && (a > 0.0) != (b > 0.0);
+        if !(0..forces::N_SWITCH).any(|i| crosses(g0[i], g1[i])) {
+            return Ok(None);
+        }
+        let p = &self.vehicle.params;
+        let g_at = |theta: f64| -> Result<[f64; forces::N_SWITCH], PlantError> {
+            let (x, _) = step.dense(theta);
+            let section = self.section_at(step.t + theta * step.h, &x, inputs.sigma)?;
+            Ok(forces::switching_functions(p.radius, p.fin_span, &section))
+        };
+        // Bracket [lo, hi] of the earliest crossing: the earliest root over every component
+        // that changes sign, each located by the Illinois method on the continuous extension.
+        let tol = 1e-12 / step.h;
+        let mut best = 1.0f64;
+        for i in (0..forces::N_SWITCH).filter(|&i| crosses(g0[i], g1[i])) {
+            let (mut lo, mut hi) = (0.0f64, best);
+            let (mut glo, mut ghi) = (g0[i], if best < 1.0 { g_at(best)?[i] } else { g1[i] });
+            if !crosses(glo, ghi) {
+                continue; // this one crosses after the earliest found so far
+            }
+            let mut side = 0i8;
+            for _ in 0..60 {
+                if hi - lo <= tol {
+                    break;
+                }
+                let mut m = (lo * ghi - hi * glo) / (ghi - glo);
+                if !(m > lo && m < hi) {
+                    m = 0.5 * (lo + hi);
+                }
+                let gm = g_at(m)?[i];
+                if crosses(glo, gm) {
+                    hi = m;
+                    ghi = gm;
+                    if side == 1 {
+                        glo *= 0.5;
+                    }
+                    side = 1;
+                } else {
+                    lo = m;
+                    glo = gm;
+                    if side == -1 {
+                        ghi *= 0.5;
+                    }
+                    side = -1;
+                }
+            }
+            best = best.min(hi);
+        }
+        // A root at the very start (a kink the previous step ended on) is not split again.
+        Ok(if best * step.h <= 1e-12 || best >= 1.0 {
+            None
+        } else {
+            Some(best)
+        })
+    }
+
+    /// The cavity section at the transom for `(t, x)`.
+    fn section_at(&self, t: f64, x: &[f64; NX], sigma: f64) -> Result<CavitySection, PlantError> {
+        let mut xr = [0.0; 12];
+        xr.copy_from_slice(&x[..12]);
+        let q = transom_query(&self.vehicle, t, &xr, x[IDX_PATH], sigma);
+        cavity::section(&self.vehicle.params, self.mode(), &q)
+    }
+
+    /// Pushes the history samples of the grid `t_start + k hs` that fall in the accepted step
+    /// ending at `t_new`, from its continuous extension.
+    fn sample_history(&mut self, step: &Dp5Step<NX>, t_new: f64, sigma: f64, hs: f64) {
+        let newest = self.history.newest_time();
+        loop {
+            let tk = self.t_start + self.next_sample as f64 * hs;
+            if tk <= newest {
+                self.next_sample += 1;
+                continue;
+            }
+            if tk > t_new {
+                break;
+            }
+            let theta = ((tk - step.t) / step.h).clamp(0.0, 1.0);
+            let (x, dx) = if tk == t_new {
+                (step.x, step.dx)
+            } else {
+                step.dense(theta)
+            };
+            self.push_history(tk, &x, &dx, sigma);
+            self.next_sample += 1;
+        }
     }
 
     /// Logs the cavitator position, velocity (with acceleration), path length and sigma.
@@ -693,7 +1097,7 @@ impl Plant {
     /// `V_dot` depends on the thrust and sigma without delay).
     pub fn outputs_for(&self, inputs: &PlantInputs) -> Result<PlantOutputs, PlantError> {
         check_inputs(&self.vehicle.params, inputs)?;
-        let (e, _) = self.evaluate(self.t, &self.x, inputs)?;
+        let (e, _) = self.present(inputs)?;
         let mut applied = [0.0; 6];
         applied.copy_from_slice(&self.x[IDX_ACT..IDX_ACT + 6]);
         Ok(PlantOutputs::from_evaluation(

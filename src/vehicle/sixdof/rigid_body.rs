@@ -15,9 +15,9 @@
 //! supercavitating vehicle never flies there (the cavity model is invalid long before).
 
 use super::PlantError;
-use super::cavity::dcm_body_to_earth;
+use super::cavity::dcm_from_trig;
 use super::forces::Wrench;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// Guard of the Euler singularity: `|cos theta|` below this is an error (theta within about 0.06 deg
 /// of +-90 deg).
@@ -37,6 +37,32 @@ pub struct MassProperties {
     pub inertia: [f64; 3],
 }
 
+/// The attitude of a rigid state: the sines and cosines of its 3-2-1 Euler angles and the
+/// body-to-Earth DCM, computed once per evaluation of the right-hand side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attitude {
+    /// `sin phi`, `cos phi`.
+    pub phi: (f64, f64),
+    /// `sin theta`, `cos theta`.
+    pub theta: (f64, f64),
+    /// Body-to-Earth DCM ([`super::cavity::dcm_body_to_earth`]).
+    pub dcm_be: Matrix3<f64>,
+}
+
+impl Attitude {
+    /// The attitude of rigid state `x` (angles at indices 9..12).
+    pub fn of(x: &[f64; 12]) -> Attitude {
+        let (sf, cf) = x[9].sin_cos();
+        let (st, ct) = x[10].sin_cos();
+        let (sp, cp) = x[11].sin_cos();
+        Attitude {
+            phi: (sf, cf),
+            theta: (st, ct),
+            dcm_be: dcm_from_trig((sf, cf), (st, ct), (sp, cp)),
+        }
+    }
+}
+
 /// The time derivative of the 12 rigid-body states under the wrench `w` (body axes, about the
 /// c.g.). Errors name `theta` at the Euler singularity.
 pub fn rigid_body_derivatives(
@@ -44,10 +70,20 @@ pub fn rigid_body_derivatives(
     x: &[f64; 12],
     w: &Wrench,
 ) -> Result<[f64; 12], PlantError> {
+    rigid_body_derivatives_at(mp, x, w, &Attitude::of(x))
+}
+
+/// [`rigid_body_derivatives`] with the attitude of `x` already computed.
+pub fn rigid_body_derivatives_at(
+    mp: &MassProperties,
+    x: &[f64; 12],
+    w: &Wrench,
+    att: &Attitude,
+) -> Result<[f64; 12], PlantError> {
     let v = Vector3::new(x[0], x[1], x[2]);
     let om = Vector3::new(x[3], x[4], x[5]);
-    let (phi, theta, psi) = (x[9], x[10], x[11]);
-    let (st, ct) = theta.sin_cos();
+    let theta = x[10];
+    let (st, ct) = att.theta;
     if ct.abs() < COS_THETA_MIN {
         return Err(PlantError::new(
             "theta",
@@ -60,8 +96,8 @@ pub fn rigid_body_derivatives(
     let h = i.component_mul(&om);
     let v_dot = w.force / mp.mass - om.cross(&v);
     let om_dot = (w.moment - om.cross(&h)).component_div(&i);
-    let pos_dot = dcm_body_to_earth(phi, theta, psi) * v;
-    let (sf, cf) = phi.sin_cos();
+    let pos_dot = att.dcm_be * v;
+    let (sf, cf) = att.phi;
     let qs_rc = x[4] * sf + x[5] * cf;
     Ok([
         v_dot.x,
