@@ -181,6 +181,7 @@ impl HssvLpvController {
             time: 0.0,
             envelope_warned: false,
         };
+        m.ctrl.set_exact(false);
         m.refresh();
         Ok(m)
     }
@@ -459,6 +460,19 @@ impl FmuModel for HssvLpvController {
                 VR_OUT0 + 5,
                 |m| m.out[5],
                 "Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited",
+            ),
+            Variable::boolean(
+                "exact_zoh",
+                1,
+                Causality::Parameter,
+                Variability::Fixed,
+                |m: &M| m.ctrl.is_exact(),
+            )
+            .boolean_setter(|m, x| m.ctrl.set_exact(x), false)
+            .describe(
+                "Discretize exactly (zero-order hold, one matrix exponential) at every scheduling point; \
+                 false (default): exact at the corners of a sub-cell of the grid (64 per cell and \
+                 parameter) and blended multilinearly, within 1e-6 of the exact closed loop",
             ),
         ]
     }

@@ -27,7 +27,20 @@
 //!   (‖AK‖ ≈ 3-6·10⁴ 1/s, lpv-synthesis 4.1), so explicit integration would be unusable; the exact
 //!   ZOH is stable for every h. Φ and Γ are cached and recomputed only when h, the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
-//!   counts them).
+//!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
+//! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 30-50
+//!   µs, and V moves every step in flight. Instead, every grid cell is divided into
+//!   [`SUBDIVISIONS`] sub-cells per parameter; (Φ, Γ) are computed exactly (as above) at the
+//!   corners of the sub-cell holding ρ, cached ([`NODE_CACHE`] nodes, reused by neighbouring
+//!   sub-cells), and blended multilinearly inside it. Inside a grid cell the interpolated [A B]
+//!   is affine in each parameter, so the blend's only error is the curvature of the exponential
+//!   over one sub-cell: on the shipped controller at 75 m/s, `|Φ(V + δ) − Φ(V)| ≈ 7·10⁻³ δ`
+//!   (Frobenius, δ in m/s, |Φ| ≈ 12) and the midpoint error of the linear blend over a sub-cell
+//!   of width Δ is `≈ 6.5·10⁻⁵ Δ²`: 4·10⁻⁷ absolute (3·10⁻⁸ relative) for the 5 m/s cells
+//!   (Δ = 0.078 m/s), against 7·10⁻³ δ for holding the last exact discretization over a move δ.
+//!   The closed loop stays within 1e-6 of every output's range of the exact path
+//!   (`tests/closed_loop_accuracy.rs`). With a ρ̇ term (`AK_rho_dot` non-empty) the exact path
+//!   is always used (ρ̇ would be one more interpolation dimension).
 //! - **Anti-windup (conditioned ZOH state).** After each step the unsaturated command
 //!   u⁺ = u_trim + mixer·(CK x⁺ + DK y) is formed; if channels S are beyond their limits, the new
 //!   state is corrected by the least-norm Δx with (mixer·CK)_S Δx = −(u⁺ − clamp(u⁺))_S, so the
@@ -55,6 +68,12 @@ pub const NY: usize = super::data::MEASURED_INPUTS.len();
 pub const NU: usize = 6;
 /// Virtual controls.
 pub const NV: usize = 5;
+
+/// Sub-cells per grid cell and parameter of the interpolated discretization (module docs).
+pub const SUBDIVISIONS: usize = 64;
+/// Discretized nodes kept by the interpolated discretization (2^parameters are in use at a time;
+/// the rest serve the neighbouring sub-cells when the scheduling point moves back and forth).
+pub const NODE_CACHE: usize = 32;
 
 /// Largest ‖[A B]·h‖₁ the discretization accepts: beyond it the matrix exponential would need an
 /// absurd number of squarings (and a step that long means a master error).
@@ -254,21 +273,28 @@ impl Tables {
         }
     }
 
+    /// The multilinear weight of corner `bits` of cell `c` (or its derivative with respect to
+    /// parameter `d`).
+    fn weight(&self, c: &Cell, bits: u32, d: Option<usize>) -> f64 {
+        let mut w = 1.0;
+        for j in 0..self.np {
+            let up = (bits >> j) & 1 == 1;
+            w *= match (Some(j) == d, up) {
+                (false, true) => c.t[j],
+                (false, false) => 1.0 - c.t[j],
+                (true, true) => c.inv_dx[j],
+                (true, false) => -c.inv_dx[j],
+            };
+        }
+        w
+    }
+
     /// `out = Σ_corners w · table[corner]`, with the multilinear weights (or their derivative with
     /// respect to parameter `d`).
     fn blend(&self, c: &Cell, table: &[f64], stride: usize, d: Option<usize>, out: &mut [f64]) {
         out.fill(0.0);
         self.corners(c, |idx, bits| {
-            let mut w = 1.0;
-            for j in 0..self.np {
-                let up = (bits >> j) & 1 == 1;
-                w *= match (Some(j) == d, up) {
-                    (false, true) => c.t[j],
-                    (false, false) => 1.0 - c.t[j],
-                    (true, true) => c.inv_dx[j],
-                    (true, false) => -c.inv_dx[j],
-                };
-            }
+            let w = self.weight(c, bits, d);
             if w != 0.0 {
                 let row = &table[idx * stride..(idx + 1) * stride];
                 for (o, v) in out.iter_mut().zip(row) {
@@ -436,6 +462,32 @@ pub struct LpvController {
     zoh: Option<Zoh>,
     #[serde(skip)]
     discretizations: u64,
+    /// Exact ZOH at every scheduling point (true) or the interpolated discretization (false).
+    #[serde(default = "exact_default")]
+    exact: bool,
+    /// Discretized nodes of the interpolated discretization (a cache: rebuilt identically).
+    #[serde(skip)]
+    nodes: Vec<Node>,
+    /// Use counter of the node cache (least recently used node is replaced).
+    #[serde(skip)]
+    clock: u64,
+    /// Scratch state (no allocation per step).
+    #[serde(skip)]
+    scratch: Vec<f64>,
+}
+
+fn exact_default() -> bool {
+    true
+}
+
+/// One node of the interpolated discretization: (Φ, Γ) for step `h` at sub-grid point `key`.
+#[derive(Debug, Clone)]
+struct Node {
+    h: f64,
+    key: [usize; MAX_PARAMS],
+    /// Φ (nk × nk) then Γ (nk × NY), row-major.
+    phi_gamma: Vec<f64>,
+    used: u64,
 }
 
 mod tables_serde {
@@ -475,7 +527,22 @@ impl LpvController {
             rate_reported: [false; MAX_PARAMS],
             zoh: None,
             discretizations: 0,
+            exact: true,
+            nodes: Vec::new(),
+            clock: 0,
+            scratch: Vec::new(),
         }
+    }
+
+    /// Chooses the exact ZOH at every scheduling point (`true`, the default of this type) or the
+    /// interpolated discretization of the module docs (`false`, the FMU's default).
+    pub fn set_exact(&mut self, exact: bool) {
+        self.exact = exact;
+    }
+
+    /// Whether the exact ZOH is used at every scheduling point.
+    pub fn is_exact(&self) -> bool {
+        self.exact
     }
 
     /// The tables.
@@ -518,13 +585,36 @@ impl LpvController {
     pub fn command(&self, inp: &Inputs) -> Command {
         let t = &self.tables;
         let c = t.locate(&inp.rho);
-        let o = t.output_part(&c, None);
-        Self::command_at(t, &c, &o, &self.x, &inp.y)
+        Self::command_at(t, &c, &self.x, &inp.y)
     }
 
-    fn command_at(t: &Tables, c: &Cell, o: &[f64], x: &[f64], y: &[f64; NY]) -> Command {
+    /// The command at cell `c`, formed corner by corner from the tabulated output part (the same
+    /// sums as blending the table first, without a buffer: no allocation).
+    fn command_at(t: &Tables, c: &Cell, x: &[f64], y: &[f64; NY]) -> Command {
         let nk = t.nk;
-        let trim = t.trim(c, o);
+        let mut v = [0.0; NU];
+        let mut trim = [0.0; NU];
+        t.corners(c, |idx, bits| {
+            let w = t.weight(c, bits, None);
+            if w == 0.0 {
+                return;
+            }
+            let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
+            for i in 0..NU {
+                let cm = &row[i * nk..(i + 1) * nk];
+                let dm = &row[NU * nk + i * NY..NU * nk + (i + 1) * NY];
+                let vi: f64 = cm.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
+                    + dm.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+                v[i] += w * vi;
+                trim[i] += w * row[t.out_stride - NU + i];
+            }
+        });
+        if let Some(j) = t.v_index {
+            let v2 = c.rho[j] * c.rho[j];
+            for u in &mut trim {
+                *u /= v2;
+            }
+        }
         let mut cmd = Command {
             u: [0.0; NU],
             unsaturated: [0.0; NU],
@@ -532,11 +622,7 @@ impl LpvController {
             trim,
         };
         for i in 0..NU {
-            let cm = &o[i * nk..(i + 1) * nk];
-            let dm = &o[NU * nk + i * NY..NU * nk + (i + 1) * NY];
-            let v: f64 = cm.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
-                + dm.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
-            let u = trim[i] + v;
+            let u = trim[i] + v[i];
             let lim = t.limits[i];
             cmd.unsaturated[i] = u;
             cmd.u[i] = u.clamp(-lim, lim);
@@ -551,7 +637,7 @@ impl LpvController {
         let nk = t.nk;
         let c = t.locate(&inp.rho);
         let o = t.output_part(&c, None);
-        let cmd = Self::command_at(t, &c, &o, &self.x, &inp.y);
+        let cmd = Self::command_at(t, &c, &self.x, &inp.y);
         let mut jac = Jacobian {
             dy: [[0.0; NY]; NU],
             drho: [[0.0; NU]; MAX_PARAMS],
@@ -630,18 +716,50 @@ impl LpvController {
                 ));
             }
         }
+        let nk = t.nk;
+        let mut x = std::mem::take(&mut self.scratch);
+        x.clear();
+        x.resize(nk, 0.0);
+        let advanced = if self.exact || t.has_rate {
+            self.advance_exact(&t, &c, &rho_dot, h, &inp.y, &mut x)
+        } else {
+            self.advance_interpolated(&t, &c, h, &inp.y, &mut x)
+        };
+        if let Err(e) = advanced {
+            self.scratch = x;
+            return Err(e);
+        }
+        Self::condition(&t, &c, &mut x, &inp.y);
+        if let Err(e) = check_finite("controller state after the step", &x) {
+            self.scratch = x;
+            return Err(e);
+        }
+        self.scratch = std::mem::replace(&mut self.x, x);
+        Ok(())
+    }
+
+    /// x = Φ x_K + Γ y with the exact ZOH at the clamped (ρ, ρ̇), cached while they and h hold.
+    fn advance_exact(
+        &mut self,
+        t: &Tables,
+        c: &Cell,
+        rho_dot: &[f64; MAX_PARAMS],
+        h: f64,
+        y: &[f64; NY],
+        x: &mut [f64],
+    ) -> Result<(), String> {
         let fresh = match &self.zoh {
-            Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == rho_dot),
+            Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == *rho_dot),
             None => true,
         };
         if fresh {
-            let (a, b) = t.dynamics(&c, &rho_dot);
+            let (a, b) = t.dynamics(c, rho_dot);
             let (phi, gamma) = Tables::discretize(&a, &b, h)?;
             self.discretizations += 1;
             self.zoh = Some(Zoh {
                 h,
                 rho: c.rho,
-                rho_dot,
+                rho_dot: *rho_dot,
                 phi,
                 gamma,
             });
@@ -650,27 +768,138 @@ impl LpvController {
             return Err("internal: no discretization".into());
         };
         let nk = t.nk;
-        let mut x = vec![0.0; nk];
         for (i, xi) in x.iter_mut().enumerate() {
             *xi = (0..nk).map(|k| z.phi[(i, k)] * self.x[k]).sum::<f64>()
-                + (0..NY).map(|k| z.gamma[(i, k)] * inp.y[k]).sum::<f64>();
+                + (0..NY).map(|k| z.gamma[(i, k)] * y[k]).sum::<f64>();
         }
-        let o = t.output_part(&c, None);
-        Self::condition(&t, &c, &o, &mut x, &inp.y);
-        check_finite("controller state after the step", &x)?;
-        self.x = x;
         Ok(())
+    }
+
+    /// x = Σ_corners w (Φ_node x_K + Γ_node y) over the corners of the sub-cell holding the
+    /// clamped ρ (module docs), computing the nodes not in the cache exactly.
+    fn advance_interpolated(
+        &mut self,
+        t: &Tables,
+        c: &Cell,
+        h: f64,
+        y: &[f64; NY],
+        x: &mut [f64],
+    ) -> Result<(), String> {
+        let np = t.np;
+        let sub = SUBDIVISIONS as f64;
+        // The sub-cell: integer sub-grid index of its lower corner and the fraction inside it.
+        let mut base = [0usize; MAX_PARAMS];
+        let mut frac = [0.0f64; MAX_PARAMS];
+        let mut single = [false; MAX_PARAMS];
+        for j in 0..np {
+            if c.inv_dx[j] == 0.0 {
+                single[j] = true;
+                continue;
+            }
+            let s = ((c.t[j] * sub).floor() as usize).min(SUBDIVISIONS - 1);
+            base[j] = c.lo[j] * SUBDIVISIONS + s;
+            frac[j] = c.t[j] * sub - s as f64;
+        }
+        let nk = t.nk;
+        x.fill(0.0);
+        'corner: for bits in 0u32..(1 << np) {
+            let mut w = 1.0;
+            let mut key = [0usize; MAX_PARAMS];
+            for j in 0..np {
+                let up = (bits >> j) & 1 == 1;
+                if single[j] {
+                    if up {
+                        continue 'corner;
+                    }
+                    continue;
+                }
+                key[j] = base[j] + usize::from(up);
+                w *= if up { frac[j] } else { 1.0 - frac[j] };
+            }
+            if w == 0.0 {
+                continue;
+            }
+            let n = self.node(t, h, &key)?;
+            let pg = &self.nodes[n].phi_gamma;
+            for (i, xi) in x.iter_mut().enumerate() {
+                let phi = &pg[i * nk..(i + 1) * nk];
+                let gam = &pg[nk * nk + i * NY..nk * nk + (i + 1) * NY];
+                let v = phi.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>()
+                    + gam.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+                *xi += w * v;
+            }
+        }
+        Ok(())
+    }
+
+    /// The index in the node cache of the node at sub-grid point `key` for step `h`, computing it
+    /// (one exact discretization) when absent.
+    fn node(&mut self, t: &Tables, h: f64, key: &[usize; MAX_PARAMS]) -> Result<usize, String> {
+        self.clock += 1;
+        if let Some(n) = self.nodes.iter().position(|n| n.h == h && n.key == *key) {
+            self.nodes[n].used = self.clock;
+            return Ok(n);
+        }
+        // The node's scheduling point: the sub-grid value, exactly the breakpoint on grid lines.
+        let mut rho = [0.0; MAX_PARAMS];
+        for (j, bp) in t.data.scheduling.breakpoints.iter().enumerate() {
+            if bp.len() == 1 {
+                rho[j] = bp[0];
+                continue;
+            }
+            let (lo, s) = (key[j] / SUBDIVISIONS, key[j] % SUBDIVISIONS);
+            rho[j] = if lo + 1 >= bp.len() {
+                bp[bp.len() - 1]
+            } else if s == 0 {
+                bp[lo]
+            } else {
+                bp[lo] + (bp[lo + 1] - bp[lo]) * (s as f64 / SUBDIVISIONS as f64)
+            };
+        }
+        let cell = t.locate(&rho);
+        let (a, b) = t.dynamics(&cell, &[0.0; MAX_PARAMS]);
+        let (phi, gamma) = Tables::discretize(&a, &b, h)?;
+        self.discretizations += 1;
+        let nk = t.nk;
+        let mut phi_gamma = Vec::with_capacity(nk * (nk + NY));
+        for i in 0..nk {
+            phi_gamma.extend((0..nk).map(|k| phi[(i, k)]));
+        }
+        for i in 0..nk {
+            phi_gamma.extend((0..NY).map(|k| gamma[(i, k)]));
+        }
+        let node = Node {
+            h,
+            key: *key,
+            phi_gamma,
+            used: self.clock,
+        };
+        if self.nodes.len() < NODE_CACHE {
+            self.nodes.push(node);
+            Ok(self.nodes.len() - 1)
+        } else {
+            let (n, _) = self
+                .nodes
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, n)| n.used)
+                .ok_or("internal: empty node cache")?;
+            self.nodes[n] = node;
+            Ok(n)
+        }
     }
 
     /// The anti-windup correction (module docs): moves x by the least-norm Δx that puts the
     /// unsaturated command of every saturated channel on its limit.
-    fn condition(t: &Tables, c: &Cell, o: &[f64], x: &mut [f64], y: &[f64; NY]) {
+    /// Allocation-free unless a channel is saturated.
+    fn condition(t: &Tables, c: &Cell, x: &mut [f64], y: &[f64; NY]) {
         let nk = t.nk;
-        let cmd = Self::command_at(t, c, o, x, y);
-        let sat: Vec<usize> = (0..NU).filter(|&i| cmd.saturated[i]).collect();
-        if sat.is_empty() || nk == 0 {
+        let cmd = Self::command_at(t, c, x, y);
+        if !cmd.saturated.iter().any(|&s| s) || nk == 0 {
             return;
         }
+        let o = t.output_part(c, None);
+        let sat: Vec<usize> = (0..NU).filter(|&i| cmd.saturated[i]).collect();
         let cs = DMatrix::from_fn(sat.len(), nk, |r, k| o[sat[r] * nk + k]);
         let excess =
             nalgebra::DVector::from_fn(sat.len(), |r, _| cmd.unsaturated[sat[r]] - cmd.u[sat[r]]);
