@@ -51,6 +51,9 @@ fn allocations() -> u64 {
     ALLOCATIONS.load(Ordering::Relaxed)
 }
 
+/// The counter is global: the tests of this file run one at a time.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -94,6 +97,7 @@ fn outputs<M: FmuModel>(inst: &Instance<M>) -> Vec<u32> {
 
 #[test]
 fn plant_and_controller_steps_allocate_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut plant = instance::<HssvPlant>(None);
     let mut ctrl = instance::<HssvLpvController>(Some(&root().join("data")));
     let plant_in = vrs(
@@ -125,7 +129,7 @@ fn plant_and_controller_steps_allocate_nothing() {
         let vr = plant.table().by_name(name).unwrap().vr;
         plant_out.iter().position(|&v| v == vr).unwrap()
     };
-    let (ip, iq, ir, iv) = (idx("p"), idx("q"), idx("r"), idx("V"));
+    let (ip, iq, ir) = (idx("p"), idx("q"), idx("r"));
     let mut po = vec![0.0; plant_out.len()];
     let mut co = vec![0.0; ctrl_out.len()];
     let mut cmd = vec![0.0; ctrl_cmd.len()];
@@ -138,9 +142,9 @@ fn plant_and_controller_steps_allocate_nothing() {
             assert_eq!(plant.do_step(t, h), Status::Ok);
             assert_eq!(plant.get_real(&plant_out, &mut po), Status::Ok);
             let q_ref = if t > 0.1 { 0.1 } else { 0.0 };
-            // V moves every step (the plant slows in the manoeuvre; plus a ramp so that it surely
-            // moves), inside one sub-cell of the controller's grid after the warm-up.
-            let v = po[iv] - 1e-6 * k as f64;
+            // V moves every step, inside one sub-cell of the controller's grid ([74.92, 75] m/s):
+            // entering a new one computes its corners (allocating, see the module docs).
+            let v = 74.99 - 1e-5 * k as f64 / 600.0;
             assert_eq!(
                 ctrl.set_real(&ctrl_in, &[q_ref, po[ip], po[iq], po[ir], v, 0.03]),
                 Status::Ok
@@ -162,6 +166,7 @@ fn plant_and_controller_steps_allocate_nothing() {
 
 #[test]
 fn the_master_allocates_nothing_per_step() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     use hssv::cosim::master::{Experiment, Master, Order};
     use hssv::cosim::{Fmu, InstanceOptions, LogLevel};
     let path = root().join("target/fmu");

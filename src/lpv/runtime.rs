@@ -25,7 +25,8 @@
 //!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
 //!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`). The controller is stiff
 //!   (‖AK‖ ≈ 3-6·10⁴ 1/s, lpv-synthesis 4.1), so explicit integration would be unusable; the exact
-//!   ZOH is stable for every h. Φ and Γ are cached and recomputed only when h, the clamped ρ or the
+//!   ZOH is stable for every h. Φ and Γ are cached and recomputed only when h (beyond round-off,
+//!   [`SAME_STEP`]), the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
 //!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
 //! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 30-50
@@ -74,6 +75,18 @@ pub const SUBDIVISIONS: usize = 64;
 /// Discretized nodes kept by the interpolated discretization (2^parameters are in use at a time;
 /// the rest serve the neighbouring sub-cells when the scheduling point moves back and forth).
 pub const NODE_CACHE: usize = 32;
+
+/// Steps whose sizes differ by at most this fraction are the same step for the discretization
+/// caches. A master computes h as `(t + h) − t` in floating point, so a constant communication
+/// step arrives with round-off of a few ulp of t: about 1e-12 of a 1 ms step at t = 2.5 s. Reusing
+/// (Φ, Γ) of h for h(1 + ε) changes them by about ε‖A h‖ ≈ 3e-9 at ε = 1e-10 (‖A h‖ ≈ 30 on the
+/// shipped controller), far below the interpolation error, and covers flights of some 400 s at
+/// 1 ms.
+const SAME_STEP: f64 = 1e-10;
+
+fn same_step(a: f64, b: f64) -> bool {
+    (a - b).abs() <= SAME_STEP * a.abs().max(b.abs())
+}
 
 /// Largest ‖[A B]·h‖₁ the discretization accepts: beyond it the matrix exponential would need an
 /// absurd number of squarings (and a step that long means a master error).
@@ -749,7 +762,7 @@ impl LpvController {
         x: &mut [f64],
     ) -> Result<(), String> {
         let fresh = match &self.zoh {
-            Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == *rho_dot),
+            Some(z) => !(same_step(z.h, h) && z.rho == c.rho && z.rho_dot == *rho_dot),
             None => true,
         };
         if fresh {
@@ -836,7 +849,11 @@ impl LpvController {
     /// (one exact discretization) when absent.
     fn node(&mut self, t: &Tables, h: f64, key: &[usize; MAX_PARAMS]) -> Result<usize, String> {
         self.clock += 1;
-        if let Some(n) = self.nodes.iter().position(|n| n.h == h && n.key == *key) {
+        if let Some(n) = self
+            .nodes
+            .iter()
+            .position(|n| same_step(n.h, h) && n.key == *key)
+        {
             self.nodes[n].used = self.clock;
             return Ok(n);
         }
