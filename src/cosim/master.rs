@@ -293,6 +293,56 @@ impl<S: Copy> Feeds<S> {
     }
 }
 
+/// The external and connected inputs of one unit merged, so that a step sets them with one
+/// fmi2SetReal (and at most one fmi2SetInteger and fmi2SetBoolean): the FMU refreshes its
+/// direct-feedthrough outputs once per call. Sized at the start of a run: no allocation per step.
+struct Merged {
+    real_vrs: Vec<u32>,
+    real: Vec<f64>,
+    int_vrs: Vec<u32>,
+    int: Vec<i32>,
+    bool_vrs: Vec<u32>,
+    boolean: Vec<bool>,
+}
+
+impl Merged {
+    fn new<A, B>(ext: &Feeds<A>, links: &Feeds<B>) -> Merged {
+        let cat = |a: &[u32], b: &[u32]| a.iter().chain(b).copied().collect::<Vec<u32>>();
+        let real_vrs = cat(&ext.real_vrs, &links.real_vrs);
+        let int_vrs = cat(&ext.int_vrs, &links.int_vrs);
+        let bool_vrs = cat(&ext.bool_vrs, &links.bool_vrs);
+        Merged {
+            real: vec![0.0; real_vrs.len()],
+            int: vec![0; int_vrs.len()],
+            boolean: vec![false; bool_vrs.len()],
+            real_vrs,
+            int_vrs,
+            bool_vrs,
+        }
+    }
+
+    fn apply<A, B>(&mut self, ext: &Feeds<A>, links: &Feeds<B>, instance: &Instance) -> Result<()> {
+        fn fill<T: Copy>(out: &mut [T], a: &[T], b: &[T]) {
+            for (o, v) in out.iter_mut().zip(a.iter().chain(b)) {
+                *o = *v;
+            }
+        }
+        if !self.real_vrs.is_empty() {
+            fill(&mut self.real, &ext.real, &links.real);
+            instance.set_real(&self.real_vrs, &self.real)?;
+        }
+        if !self.int_vrs.is_empty() {
+            fill(&mut self.int, &ext.int, &links.int);
+            instance.set_integer(&self.int_vrs, &self.int)?;
+        }
+        if !self.bool_vrs.is_empty() {
+            fill(&mut self.boolean, &ext.boolean, &links.boolean);
+            instance.set_boolean(&self.bool_vrs, &self.boolean)?;
+        }
+        Ok(())
+    }
+}
+
 struct Unit {
     instance: Instance,
     outputs: Outputs,
@@ -718,12 +768,21 @@ impl Master {
     }
 
     fn set_external(&mut self, unit: usize, t: f64) -> Result<()> {
+        if self.fill_external(unit, t) {
+            let u = &self.units[unit];
+            u.external.apply(&u.instance)?;
+        }
+        Ok(())
+    }
+
+    /// Interpolates the external inputs of `unit` at `t` into its buffer; false when it has none.
+    fn fill_external(&mut self, unit: usize, t: f64) -> bool {
         let Some(table) = &self.inputs else {
-            return Ok(());
+            return false;
         };
         let u = &mut self.units[unit];
         if u.external.is_empty() {
-            return Ok(());
+            return false;
         }
         let e = &mut u.external;
         for (v, &c) in e.real.iter_mut().zip(&e.real_src) {
@@ -735,14 +794,23 @@ impl Master {
         for (v, &c) in e.boolean.iter_mut().zip(&e.bool_src) {
             *v = table.hold(c, t) != 0.0;
         }
-        e.apply(&u.instance)
+        true
     }
 
     /// Copies the cached source outputs into `unit`'s connected inputs and sets them.
     fn set_links(&mut self, unit: usize) -> Result<()> {
+        if self.fill_links(unit) {
+            self.links[unit].apply(&self.units[unit].instance)?;
+        }
+        Ok(())
+    }
+
+    /// Copies the cached source outputs into `unit`'s connected-input buffer; false when it has
+    /// none.
+    fn fill_links(&mut self, unit: usize) -> bool {
         let links = &mut self.links[unit];
         if links.is_empty() {
-            return Ok(());
+            return false;
         }
         let units = &self.units;
         for (v, s) in links.real.iter_mut().zip(&links.real_src) {
@@ -754,15 +822,37 @@ impl Master {
         for (v, s) in links.boolean.iter_mut().zip(&links.bool_src) {
             *v = source_value(units, s) != 0.0;
         }
-        links.apply(&units[unit].instance)
+        true
     }
 
-    fn zero_links(&mut self, unit: usize) -> Result<()> {
+    fn zero_links(&mut self, unit: usize) {
         let l = &mut self.links[unit];
         l.real.iter_mut().for_each(|v| *v = 0.0);
         l.int.iter_mut().for_each(|v| *v = 0);
         l.boolean.iter_mut().for_each(|v| *v = false);
-        l.apply(&self.units[unit].instance)
+    }
+
+    /// The inputs of `unit` at the start of step `k` at time `t` (external inputs, then connected
+    /// inputs; Jacobi: connected inputs 0.0 at the first step), set with one call per base type.
+    fn set_step_inputs(
+        &mut self,
+        unit: usize,
+        k: usize,
+        t: f64,
+        order: Order,
+        merged: &mut Merged,
+    ) -> Result<()> {
+        self.fill_external(unit, t);
+        if order != Order::Jacobi || k > 0 {
+            self.fill_links(unit);
+        } else {
+            self.zero_links(unit);
+        }
+        merged.apply(
+            &self.units[unit].external,
+            &self.links[unit],
+            &self.units[unit].instance,
+        )
     }
 
     fn record(&self, t: f64, values: &mut Vec<f64>) {
@@ -882,6 +972,9 @@ impl Master {
         }
         self.record(e.start_time, &mut values);
 
+        let mut merged: Vec<Merged> = (0..self.units.len())
+            .map(|u| Merged::new(&self.units[u].external, &self.links[u]))
+            .collect();
         let mut timing = Timing::default();
         let mut clock = SampledClock::default();
         let mut discarded = None;
@@ -889,12 +982,7 @@ impl Master {
         'steps: for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
             for u in 0..self.units.len() {
-                self.set_external(u, t)?;
-                if e.order != Order::Jacobi || k > 0 {
-                    self.set_links(u)?;
-                } else {
-                    self.zero_links(u)?;
-                }
+                self.set_step_inputs(u, k, t, e.order, &mut merged[u])?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {

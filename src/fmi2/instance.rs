@@ -217,18 +217,63 @@ impl<M> Core<M> {
 pub struct VarTable<M> {
     /// The model's variables, in `modelDescription.xml` order.
     pub vars: Vec<Variable<M>>,
-    index: HashMap<(BaseType, u32), usize>,
+    index: VrIndex,
+}
+
+/// Value reference → variable index, per base type: a dense table (the models number their
+/// references from 0 in the hundreds), so that a get or set costs an array read, not a hash of
+/// every reference (SipHash was a third of the closed loop's master overhead, issue 11).
+/// References above [`VrIndex::DENSE_MAX`] go to a map.
+#[derive(Debug, Default)]
+struct VrIndex {
+    /// Per base type, `dense[vr]` = variable index + 1, 0 for none.
+    dense: [Vec<u32>; 3],
+    sparse: HashMap<(BaseType, u32), usize>,
+}
+
+impl VrIndex {
+    const DENSE_MAX: u32 = 4096;
+
+    fn slot(ty: BaseType) -> usize {
+        match ty {
+            BaseType::Real => 0,
+            BaseType::Integer => 1,
+            BaseType::Boolean => 2,
+        }
+    }
+
+    fn insert(&mut self, ty: BaseType, vr: u32, i: usize) {
+        if vr <= Self::DENSE_MAX {
+            let d = &mut self.dense[Self::slot(ty)];
+            if d.len() <= vr as usize {
+                d.resize(vr as usize + 1, 0);
+            }
+            d[vr as usize] = i as u32 + 1;
+        } else {
+            self.sparse.insert((ty, vr), i);
+        }
+    }
+
+    fn get(&self, ty: BaseType, vr: u32) -> Option<usize> {
+        if vr <= Self::DENSE_MAX {
+            match self.dense[Self::slot(ty)].get(vr as usize) {
+                Some(&i) if i > 0 => Some(i as usize - 1),
+                _ => None,
+            }
+        } else {
+            self.sparse.get(&(ty, vr)).copied()
+        }
+    }
 }
 
 impl<M: FmuModel> VarTable<M> {
     /// Builds the table of `M`.
     pub fn new() -> Self {
         let vars = M::variables();
-        let index = vars
-            .iter()
-            .enumerate()
-            .map(|(i, v)| ((v.access.base_type(), v.vr), i))
-            .collect();
+        let mut index = VrIndex::default();
+        for (i, v) in vars.iter().enumerate() {
+            index.insert(v.access.base_type(), v.vr, i);
+        }
         VarTable { vars, index }
     }
 }
@@ -242,7 +287,7 @@ impl<M: FmuModel> Default for VarTable<M> {
 impl<M> VarTable<M> {
     /// The variable with value reference `vr` of type `ty`.
     pub fn find(&self, ty: BaseType, vr: u32) -> Option<&Variable<M>> {
-        self.index.get(&(ty, vr)).map(|&i| &self.vars[i])
+        self.index.get(ty, vr).map(|i| &self.vars[i])
     }
 
     /// The variable called `name`.
@@ -631,8 +676,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     fn lookup(&mut self, function: &str, ty: BaseType, vr: u32) -> Result<usize, Status> {
-        match self.table.index.get(&(ty, vr)) {
-            Some(&i) => Ok(i),
+        match self.table.index.get(ty, vr) {
+            Some(i) => Ok(i),
             None => {
                 let msg = format!("{function}: no {ty:?} variable has value reference {vr}");
                 Err(self.error(msg))
@@ -853,7 +898,7 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         for k in 0..n {
-            if let Some(&i) = self.table.index.get(&(ty, vr_at(k))) {
+            if let Some(i) = self.table.index.get(ty, vr_at(k)) {
                 write(
                     &self.table.vars[i].access,
                     &mut self.core.model,

@@ -1,7 +1,6 @@
 //! The stored past of a vector signal, for delay (cavity memory) models.
 
 use serde::{Deserialize, Serialize};
-use std::collections::VecDeque;
 
 /// The past of a vector signal of fixed width, sampled at (possibly non-uniform) times with its time
 /// derivative, and interpolated with cubic Hermite polynomials (Kirschner 2006 recommends Hermite
@@ -15,16 +14,35 @@ use std::collections::VecDeque;
 /// Samples older than `keep` seconds before the newest one are dropped, except one, so that every time
 /// in `[newest - keep, newest]` stays interpolable. The buffer is part of the model state: it is
 /// cloned, serialized and restored with it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// Storage: contiguous vectors with the dropped samples compacted away in bulk once they make up
+/// half of the buffer (amortized O(1) per sample, and plain slice indexing in the lookups, which a
+/// ring buffer's wrap-around made a tenth of the plant's right-hand side; issue 11).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct History {
     width: usize,
     keep: f64,
-    t: VecDeque<f64>,
+    /// Samples before `head` are dropped.
+    head: usize,
+    t: Vec<f64>,
     /// Values, `width` per sample, flattened.
-    x: VecDeque<f64>,
+    x: Vec<f64>,
     /// Time derivatives, `width` per sample, flattened.
-    dx: VecDeque<f64>,
+    dx: Vec<f64>,
     pre_slope: Vec<f64>,
+}
+
+impl PartialEq for History {
+    /// Equal stored samples (where the dropped ones sit in memory does not matter).
+    fn eq(&self, o: &Self) -> bool {
+        let w = self.width;
+        self.width == o.width
+            && self.keep == o.keep
+            && self.t[self.head..] == o.t[o.head..]
+            && self.x[self.head * w..] == o.x[o.head * w..]
+            && self.dx[self.head * w..] == o.dx[o.head * w..]
+            && self.pre_slope == o.pre_slope
+    }
 }
 
 impl History {
@@ -36,11 +54,17 @@ impl History {
         History {
             width,
             keep,
-            t: VecDeque::from([t0]),
-            x: x0.iter().copied().collect(),
-            dx: dx0.iter().copied().collect(),
+            head: 0,
+            t: vec![t0],
+            x: x0.to_vec(),
+            dx: dx0.to_vec(),
             pre_slope: pre_slope.to_vec(),
         }
+    }
+
+    /// The stored samples' times.
+    fn times(&self) -> &[f64] {
+        &self.t[self.head..]
     }
 
     /// Number of channels.
@@ -50,17 +74,17 @@ impl History {
 
     /// Number of stored samples.
     pub fn len(&self) -> usize {
-        self.t.len()
+        self.t.len() - self.head
     }
 
     /// Always false: a history holds at least its initial sample.
     pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
+        self.len() == 0
     }
 
     /// Time of the newest sample.
     pub fn newest_time(&self) -> f64 {
-        *self.t.back().expect("a history always holds a sample")
+        *self.t.last().expect("a history always holds a sample")
     }
 
     /// Appends a sample. A sample at the time of the newest one replaces it; an older one is a bug.
@@ -75,16 +99,23 @@ impl History {
                 self.dx[n - self.width + k] = dx[k];
             }
         } else {
-            self.t.push_back(t);
-            self.x.extend(x.iter().copied());
-            self.dx.extend(dx.iter().copied());
+            self.t.push(t);
+            self.x.extend_from_slice(x);
+            self.dx.extend_from_slice(dx);
         }
         // Drop samples while the second-oldest is still older than the horizon.
         let horizon = t - self.keep;
-        while self.t.len() > 2 && self.t[1] <= horizon {
-            self.t.pop_front();
-            self.x.drain(..self.width);
-            self.dx.drain(..self.width);
+        while self.t.len() - self.head > 2 && self.t[self.head + 1] <= horizon {
+            self.head += 1;
+        }
+        // Compact once the dropped samples are half the buffer (keeps the capacity: after the
+        // first span no push allocates).
+        if self.head > 0 && 2 * self.head >= self.t.len() {
+            let w = self.width;
+            self.t.drain(..self.head);
+            self.x.drain(..self.head * w);
+            self.dx.drain(..self.head * w);
+            self.head = 0;
         }
     }
 
@@ -95,14 +126,15 @@ impl History {
     /// lookup O(1) where a plain binary search over a 24 ms history at 1e-5 s cost most of a step.
     fn upper_index(&self, t: f64) -> usize {
         const MAX_WALK: usize = 8;
-        let n = self.t.len();
-        let (first, last) = (self.t[0], self.t[n - 1]);
+        let ts = self.times();
+        let n = ts.len();
+        let (first, last) = (ts[0], ts[n - 1]);
         let guess = ((t - first) / (last - first) * (n - 1) as f64) as usize;
         let mut j = guess.clamp(1, n - 1);
         for _ in 0..MAX_WALK {
-            if self.t[j - 1] > t {
+            if ts[j - 1] > t {
                 j -= 1;
-            } else if self.t[j] <= t {
+            } else if ts[j] <= t {
                 j += 1;
             } else {
                 return j;
@@ -111,30 +143,32 @@ impl History {
                 break;
             }
         }
-        self.t.partition_point(|&ti| ti <= t)
+        ts.partition_point(|&ti| ti <= t)
     }
 
     /// The interpolated value at time `t`, written to `out` (length `width`).
     pub fn eval(&self, t: f64, out: &mut [f64]) {
         let w = self.width;
-        let n = self.t.len();
-        let first = self.t[0];
+        let ts = self.times();
+        let (xs, dxs) = (&self.x[self.head * w..], &self.dx[self.head * w..]);
+        let n = ts.len();
+        let first = ts[0];
         if t <= first {
             for (k, o) in out.iter_mut().enumerate().take(w) {
-                *o = self.x[k] + (t - first) * self.pre_slope[k];
+                *o = xs[k] + (t - first) * self.pre_slope[k];
             }
             return;
         }
-        let last = self.t[n - 1];
+        let last = ts[n - 1];
         if t >= last {
             for (k, o) in out.iter_mut().enumerate().take(w) {
-                *o = self.x[(n - 1) * w + k] + (t - last) * self.dx[(n - 1) * w + k];
+                *o = xs[(n - 1) * w + k] + (t - last) * dxs[(n - 1) * w + k];
             }
             return;
         }
         let j = self.upper_index(t);
         let i = j - 1;
-        let (t0, t1) = (self.t[i], self.t[j]);
+        let (t0, t1) = (ts[i], ts[j]);
         let h = t1 - t0;
         let s = (t - t0) / h;
         let s2 = s * s;
@@ -143,11 +177,10 @@ impl History {
         let h10 = s3 - 2.0 * s2 + s;
         let h01 = -2.0 * s3 + 3.0 * s2;
         let h11 = s3 - s2;
+        let (x0, x1) = (&xs[i * w..(i + 1) * w], &xs[j * w..(j + 1) * w]);
+        let (d0, d1) = (&dxs[i * w..(i + 1) * w], &dxs[j * w..(j + 1) * w]);
         for (k, o) in out.iter_mut().enumerate().take(w) {
-            *o = h00 * self.x[i * w + k]
-                + h10 * h * self.dx[i * w + k]
-                + h01 * self.x[j * w + k]
-                + h11 * h * self.dx[j * w + k];
+            *o = h00 * x0[k] + h10 * h * d0[k] + h01 * x1[k] + h11 * h * d1[k];
         }
     }
 }
@@ -197,7 +230,7 @@ mod tests {
             if q <= 0.0 || q >= last {
                 continue;
             }
-            let want = h.t.partition_point(|&ti| ti <= q);
+            let want = h.times().partition_point(|&ti| ti <= q);
             assert_eq!(h.upper_index(q), want, "t = {q}");
         }
     }

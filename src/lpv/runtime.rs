@@ -82,7 +82,7 @@ pub const NODE_CACHE: usize = 32;
 /// (Φ, Γ) of h for h(1 + ε) changes them by about ε‖A h‖ ≈ 3e-9 at ε = 1e-10 (‖A h‖ ≈ 30 on the
 /// shipped controller), far below the interpolation error, and covers flights of some 400 s at
 /// 1 ms.
-const SAME_STEP: f64 = 1e-10;
+pub const SAME_STEP: f64 = 1e-10;
 
 fn same_step(a: f64, b: f64) -> bool {
     (a - b).abs() <= SAME_STEP * a.abs().max(b.abs())
