@@ -134,6 +134,50 @@ fn plant_rhs_ns() -> f64 {
     })
 }
 
+/// The RHS as the adaptive integrator evaluates five of the six stages of a step: the attitude's
+/// trig from the step's start ([`Plant::evaluate_near`]).
+fn plant_stage_rhs_ns() -> f64 {
+    use hssv::vehicle::sixdof::rigid_body::AttitudeBase;
+    let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let (x, u) = (*plant.state(), *plant.inputs());
+    let mut xr = [0.0; 12];
+    xr.copy_from_slice(&x[..12]);
+    let base = AttitudeBase::of(&xr);
+    let mut xs = x;
+    xs[10] += 1e-4; // a stage's attitude a little off the base
+    per_call_ns(20_000, || {
+        black_box(
+            plant
+                .evaluate_near(black_box(0.0), black_box(&xs), black_box(&u), &base)
+                .unwrap(),
+        );
+    })
+}
+
+/// The master's own cost per step for one FMU over its DefaultExperiment (no inputs: outputs read
+/// and recorded), best of the batches: how the issue's "now" figure was measured.
+fn single_fmu_overhead_ns(id: &str) -> f64 {
+    let fmu = load(id);
+    let de = fmu.model_description().default_experiment;
+    let e = Experiment {
+        start_time: de.start_time.unwrap_or(0.0),
+        stop_time: de.stop_time.unwrap_or(0.5),
+        step: de.step_size.unwrap_or(H),
+        order: Order::GaussSeidel,
+        tolerance: None,
+    };
+    let mut m = Master::new(vec![fmu.instantiate("bench", &quiet()).unwrap()]).unwrap();
+    let mut overhead = f64::INFINITY;
+    for batch in 0..=BATCHES {
+        m.reset().unwrap();
+        let r = m.run(&e).unwrap();
+        if batch > 0 {
+            overhead = overhead.min(r.timing.overhead_per_step_ns());
+        }
+    }
+    overhead
+}
+
 fn longitudinal_rhs_ns() -> f64 {
     let model = Benchmark::new(BenchmarkParams::default()).unwrap();
     let u = model.trim().unwrap();
@@ -258,8 +302,12 @@ fn fmpy_s(scenario: &Path) -> Option<f64> {
 fn main() {
     // `cargo bench` passes `--bench`; a filter argument is not supported.
     let plant_rhs = plant_rhs_ns();
+    let stage_rhs = plant_stage_rhs_ns();
     let long_rhs = longitudinal_rhs_ns();
-    println!("RHS HssvPlant (Plant::derivatives):          {plant_rhs:>9.1} ns/eval");
+    println!(
+        "RHS HssvPlant: {stage_rhs:>9.1} ns/eval at an inner stage (Plant::evaluate_near, 5 of 6 per step); \
+         {plant_rhs:.1} ns/eval as Plant::derivatives (the 6th, and the RK4 path)"
+    );
     println!("RHS HssvLongitudinal (Benchmark::rhs):       {long_rhs:>9.1} ns/eval");
 
     let plant = do_step_ns("HssvPlant", &no_setup, &no_input);
@@ -292,6 +340,12 @@ fn main() {
     let scenario = Scenario::load(&scenario_path).unwrap();
     let (cl, overhead) = closed_loop_ns(&scenario);
     let per_fmu = overhead / 2.0;
+    let single_plant = single_fmu_overhead_ns("HssvPlant");
+    let single_long = single_fmu_overhead_ns("HssvLongitudinal");
+    println!(
+        "master overhead, one FMU over its DefaultExperiment (outputs read and recorded, no inputs): \
+         HssvPlant {single_plant:.0} ns/step, HssvLongitudinal {single_long:.0} ns/step"
+    );
     println!(
         "closed loop, reference maneuver (master + plant + controller, 1 ms): {cl:>9.0} ns/step = {:.0}x real \
          time; master overhead {overhead:.0} ns/step = {per_fmu:.0} ns per FMU and step",
@@ -327,14 +381,36 @@ fn main() {
         "ns",
     );
     row("HssvPlant fmi2DoStep, 1 ms", plant, 2500.0, "ns");
-    row("HssvPlant RHS", plant_rhs, 150.0, "ns");
+    row(
+        "HssvPlant RHS (inner stage; Plant::derivatives below)",
+        stage_rhs,
+        150.0,
+        "ns",
+    );
+    row(
+        "HssvPlant RHS as Plant::derivatives",
+        plant_rhs,
+        150.0,
+        "ns",
+    );
     row(
         "HssvLpvController fmi2DoStep, scheduling moving every step",
         ctrl,
         1500.0,
         "ns",
     );
-    row("master overhead per FMU and step", per_fmu, 100.0, "ns");
+    row(
+        "master overhead per FMU and step, one FMU (HssvPlant)",
+        single_plant,
+        100.0,
+        "ns",
+    );
+    row(
+        "master overhead per FMU and step, closed loop (incl. the controller's feedthrough)",
+        per_fmu,
+        100.0,
+        "ns",
+    );
     println!(
         "| closed-loop real-time factor | {:.0}x | >= 200x | {} |",
         1e9 * H / cl,

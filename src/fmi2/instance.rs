@@ -694,10 +694,10 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         (function, ty): (&str, BaseType),
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, T),
-        read: fn(&Access<M>, &M) -> Option<T>,
-        as_f64: fn(&T) -> f64,
+        vr_at: impl Fn(usize) -> u32,
+        mut put: impl FnMut(usize, T),
+        read: impl Fn(&Access<M>, &M) -> Option<T>,
+        as_f64: impl Fn(&T) -> f64,
     ) -> Status {
         for k in 0..n {
             let vr = vr_at(k);
@@ -759,8 +759,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_real_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, f64),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, f64),
     ) -> Status {
         self.get_values(
             ("fmi2GetReal", BaseType::Real),
@@ -779,8 +779,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_integer_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, i32),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, i32),
     ) -> Status {
         self.get_values(
             ("fmi2GetInteger", BaseType::Integer),
@@ -799,8 +799,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_boolean_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, bool),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, bool),
     ) -> Status {
         self.get_values(
             ("fmi2GetBoolean", BaseType::Boolean),
@@ -887,10 +887,10 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         (function, ty): (&str, BaseType),
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> T,
-        as_f64: fn(T) -> f64,
-        write: fn(&Access<M>, &mut M, T),
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> T,
+        as_f64: impl Fn(T) -> f64,
+        write: impl Fn(&Access<M>, &mut M, T),
     ) -> Status {
         for k in 0..n {
             if let Err(s) = self.check_write(function, ty, vr_at(k), as_f64(value_at(k))) {
@@ -907,8 +907,9 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         if self.core.state == State::StepComplete {
-            self.core.model.inputs_changed();
-            if let Some(s) = self.non_finite_output(function) {
+            if self.core.model.inputs_changed()
+                && let Some(s) = self.non_finite_output(function)
+            {
                 return s;
             }
         }
@@ -919,8 +920,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_real_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> f64,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> f64,
     ) -> Status {
         self.set_values(
             ("fmi2SetReal", BaseType::Real),
@@ -940,8 +941,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_integer_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> i32,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> i32,
     ) -> Status {
         self.set_values(
             ("fmi2SetInteger", BaseType::Integer),
@@ -961,8 +962,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_boolean_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> bool,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> bool,
     ) -> Status {
         self.set_values(
             ("fmi2SetBoolean", BaseType::Boolean),

@@ -501,8 +501,11 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError>;
 
     /// Called after the master changed inputs or tunable parameters in step-complete mode, so that
-    /// outputs with direct feedthrough reflect them. Default: nothing.
-    fn inputs_changed(&mut self) {}
+    /// outputs with direct feedthrough reflect them. Returns whether any output may have changed
+    /// (the shell then checks them for non-finite values). Default: nothing, `false`.
+    fn inputs_changed(&mut self) -> bool {
+        false
+    }
 
     /// Directional derivative `dv_unknown = J dv_known` of outputs with respect to inputs at the
     /// current point (only when `info().provides_directional_derivative`).

@@ -513,16 +513,19 @@ impl FmuModel for HssvLpvController {
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError> {
         self.check_envelope(t, log);
         let inp = self.inputs();
-        self.ctrl
+        let cmd = self
+            .ctrl
             .step(&inp, h, &mut |m| log.log(LogCategory::Warning, m))
             .map_err(|e| StepError::Error(format!("step from t = {t} s over {h} s: {e}")))?;
         self.time = t + h;
-        self.refresh();
+        // The command at the new state, formed by the step (what `refresh` computes).
+        self.out = cmd.u;
         Ok(())
     }
 
-    fn inputs_changed(&mut self) {
+    fn inputs_changed(&mut self) -> bool {
         self.refresh();
+        true
     }
 
     fn directional_derivative(

@@ -29,10 +29,16 @@ pub const DEFAULT_SIGMA: f64 = 0.03;
 pub const DEFAULT_INTERNAL_STEP: f64 = 1e-3;
 /// Default relative tolerance of the adaptive integrator's local error estimate \[-\] (a project
 /// choice, issue 11: the closed loop stays within 1e-6 of each output's range of the converged
-/// fixed-step reference, `tests/closed_loop_accuracy.rs`).
+/// fixed-step reference, `tests/closed_loop_accuracy.rs`; measured worst output at 0.15 of that
+/// bound on the planing maneuver, against 0.74 at 1e-8).
 pub const DEFAULT_TOLERANCE: f64 = 1e-9;
-/// Default spacing of the cavity-history samples \[s\] (hssv-model 1.6: a fixed step <= 1e-4 s).
-pub const DEFAULT_HISTORY_STEP: f64 = 1e-4;
+/// Default spacing of the cavity-history samples \[s\] (a project choice, issue 11). The samples
+/// come from the integrator's fourth-order continuous extension, with their derivatives, and are
+/// interpolated by cubic Hermite polynomials; hssv-model 1.6 asks for <= 1e-4 s of the benchmark's
+/// ring buffer with linear or Hermite interpolation. Measured on the planing maneuver against the
+/// converged reference: worst output at 0.15 of the 1e-6-of-range bound with 1e-4 s, 0.17 with
+/// 2.5e-4 s, 1.8 (failing) with 5e-4 s; 2.5e-4 s costs 4 samples per 1 ms step instead of 10.
+pub const DEFAULT_HISTORY_STEP: f64 = 2.5e-4;
 /// `integrator` value of the adaptive Dormand-Prince integrator (the default).
 pub const INTEGRATOR_ADAPTIVE: i32 = 1;
 /// `integrator` value of the fixed-step RK4 integrator of the first releases.
@@ -973,12 +979,14 @@ impl FmuModel for HssvPlant {
         Ok(())
     }
 
-    fn inputs_changed(&mut self) {
+    fn inputs_changed(&mut self) -> bool {
         // Direct feedthrough from thrust and sigma only (V_dot; sigma in the tube mode): the
         // commanded deflections act through the actuator states. Invalid inputs surface at do_step.
         if self.outputs_key != Some((self.inputs.thrust, self.inputs.sigma)) {
             let _ = self.refresh_outputs();
+            return true;
         }
+        false
     }
 }
 

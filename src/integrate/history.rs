@@ -180,7 +180,13 @@ impl History {
         let (x0, x1) = (&xs[i * w..(i + 1) * w], &xs[j * w..(j + 1) * w]);
         let (d0, d1) = (&dxs[i * w..(i + 1) * w], &dxs[j * w..(j + 1) * w]);
         for (k, o) in out.iter_mut().enumerate().take(w) {
-            *o = h00 * x0[k] + h10 * h * d0[k] + h01 * x1[k] + h11 * h * d1[k];
+            // A channel constant over the interval is returned exactly (no round-off of the
+            // basis functions' sum), so a held input read back from the past is bit for bit.
+            *o = if x0[k] == x1[k] && d0[k] == 0.0 && d1[k] == 0.0 {
+                x0[k]
+            } else {
+                h00 * x0[k] + h10 * h * d0[k] + h01 * x1[k] + h11 * h * d1[k]
+            };
         }
     }
 }

@@ -683,14 +683,15 @@ impl LpvController {
     }
 
     /// Advances the state over `h` with `inp` held (exact ZOH), then applies the anti-windup
-    /// correction. `on_event` receives the first clamp of each scheduling parameter and rate (once
-    /// each). On `Err` the state is unchanged.
+    /// correction, and returns the command at the new state ([`LpvController::command`] with
+    /// `inp`, formed once here). `on_event` receives the first clamp of each scheduling parameter
+    /// and rate (once each). On `Err` the state is unchanged.
     pub fn step(
         &mut self,
         inp: &Inputs,
         h: f64,
         on_event: &mut dyn FnMut(&str),
-    ) -> Result<(), String> {
+    ) -> Result<Command, String> {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!("step h = {h} s must be finite and > 0"));
         }
@@ -742,13 +743,13 @@ impl LpvController {
             self.scratch = x;
             return Err(e);
         }
-        Self::condition(&t, &c, &mut x, &inp.y);
+        let cmd = Self::condition(&t, &c, &mut x, &inp.y);
         if let Err(e) = check_finite("controller state after the step", &x) {
             self.scratch = x;
             return Err(e);
         }
         self.scratch = std::mem::replace(&mut self.x, x);
-        Ok(())
+        Ok(cmd)
     }
 
     /// x = Φ x_K + Γ y with the exact ZOH at the clamped (ρ, ρ̇), cached while they and h hold.
@@ -908,12 +909,12 @@ impl LpvController {
 
     /// The anti-windup correction (module docs): moves x by the least-norm Δx that puts the
     /// unsaturated command of every saturated channel on its limit.
-    /// Allocation-free unless a channel is saturated.
-    fn condition(t: &Tables, c: &Cell, x: &mut [f64], y: &[f64; NY]) {
+    /// Returns the command at the corrected state. Allocation-free unless a channel is saturated.
+    fn condition(t: &Tables, c: &Cell, x: &mut [f64], y: &[f64; NY]) -> Command {
         let nk = t.nk;
         let cmd = Self::command_at(t, c, x, y);
         if !cmd.saturated.iter().any(|&s| s) || nk == 0 {
-            return;
+            return cmd;
         }
         let o = t.output_part(c, None);
         let sat: Vec<usize> = (0..NU).filter(|&i| cmd.saturated[i]).collect();
@@ -923,7 +924,7 @@ impl LpvController {
         let mut g = &cs * cs.transpose();
         let dmax = g.diagonal().max();
         if !(dmax > 0.0 && dmax.is_finite()) {
-            return; // the state does not reach the saturated channels: nothing to condition
+            return cmd; // the state does not reach the saturated channels: nothing to condition
         }
         for r in 0..sat.len() {
             g[(r, r)] += 1e-10 * dmax;
@@ -935,5 +936,6 @@ impl LpvController {
                 *xi -= d;
             }
         }
+        Self::command_at(t, c, x, y)
     }
 }

@@ -30,6 +30,7 @@ use super::PlantError;
 use super::params::{CavityVariant, PlantParams};
 use crate::integrate::History;
 use nalgebra::{Matrix3, Vector3};
+use std::cell::Cell;
 
 /// Number of history channels (see the module documentation).
 pub const HIST_WIDTH: usize = 8;
@@ -97,6 +98,40 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     let k1a_e2m1 = if k1a > 0.0 { k1a_e2 / k1a } else { 0.0 };
     let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a_e2m1 / (l_c * k2);
     Ok((r_c, dr))
+}
+
+/// The last [`profile`] evaluated, for one parameter set: the plant asks for the profile at the
+/// transom with the same sigma over and over (a constant input stored in the history), and each
+/// evaluation costs two transcendental functions. A cache only: clones start empty, and it never
+/// makes two plants unequal.
+#[derive(Debug, Clone)]
+pub struct ProfileMemo(Cell<[f64; 4]>);
+
+impl Default for ProfileMemo {
+    fn default() -> Self {
+        // NaN keys match nothing.
+        ProfileMemo(Cell::new([f64::NAN; 4]))
+    }
+}
+
+impl PartialEq for ProfileMemo {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl ProfileMemo {
+    /// [`profile`]`(p, xi, sigma)`, from the memo when `(xi, sigma)` are those of the last call.
+    /// `p` must be the same parameter set at every call.
+    pub fn profile(&self, p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), PlantError> {
+        let [mx, ms, r, dr] = self.0.get();
+        if mx == xi && ms == sigma {
+            return Ok((r, dr));
+        }
+        let (r, dr) = profile(p, xi, sigma)?;
+        self.0.set([xi, sigma, r, dr]);
+        Ok((r, dr))
+    }
 }
 
 /// The cavity cross-section at a body station, as the force models see it.
@@ -180,9 +215,19 @@ pub fn section(
     mode: CavityMode<'_>,
     q: &StationQuery,
 ) -> Result<CavitySection, PlantError> {
+    section_with(p, &ProfileMemo::default(), mode, q)
+}
+
+/// [`section`] with the profile taken through `memo`.
+pub fn section_with(
+    p: &PlantParams,
+    memo: &ProfileMemo,
+    mode: CavityMode<'_>,
+    q: &StationQuery,
+) -> Result<CavitySection, PlantError> {
     match mode {
         CavityMode::Frozen => {
-            let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
+            let (radius, dradius_dxi) = memo.profile(p, q.xi, q.sigma)?;
             Ok(CavitySection {
                 radius,
                 dradius_dxi,
@@ -191,7 +236,7 @@ pub fn section(
             })
         }
         CavityMode::Tube => {
-            let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
+            let (radius, dradius_dxi) = memo.profile(p, q.xi, q.sigma)?;
             let vc = q.v_c.norm();
             if !vc.is_finite() {
                 return Err(PlantError::new(
@@ -219,12 +264,13 @@ pub fn section(
         CavityMode::Memory {
             history,
             oldest_valid,
-        } => memory_section(p, history, oldest_valid, q),
+        } => memory_section(p, memo, history, oldest_valid, q),
     }
 }
 
 fn memory_section(
     p: &PlantParams,
+    memo: &ProfileMemo,
     history: &History,
     oldest_valid: f64,
     q: &StationQuery,
@@ -305,7 +351,7 @@ fn memory_section(
         ));
     }
     let sigma_f = ch[7];
-    let (radius, dradius_dxi) = profile(p, q.xi, sigma_f)?;
+    let (radius, dradius_dxi) = memo.profile(p, q.xi, sigma_f)?;
     // Body-axis point at the station, Earth axes.
     let axis = q.x_e + q.dcm_be * (q.r_c - q.xi * Vector3::x());
     let dcm_eb = q.dcm_be.transpose();

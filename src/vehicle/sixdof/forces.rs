@@ -125,6 +125,7 @@ pub const FIN_ROLL_ANGLES: [f64; 4] = [0.0, 0.5 * PI, PI, 1.5 * PI];
 
 /// Radial unit vector `e_i = [0, cos phi_i, sin phi_i]` of fin `i`, body axes. Exact zeros are
 /// used for the four "+" angles so that the layout's mirror symmetries hold bit for bit.
+#[inline(always)]
 pub fn fin_radial(i: usize) -> Vector3<f64> {
     match i {
         0 => Vector3::new(0.0, 1.0, 0.0),
@@ -136,6 +137,7 @@ pub fn fin_radial(i: usize) -> Vector3<f64> {
 
 /// Body-fixed (undeflected) normal `n_i = x x e_i = [0, -sin phi_i, cos phi_i]` of fin `i`, body
 /// axes.
+#[inline(always)]
 pub fn fin_normal(i: usize) -> Vector3<f64> {
     Vector3::x().cross(&fin_radial(i))
 }
@@ -145,6 +147,7 @@ pub fn fin_normal(i: usize) -> Vector3<f64> {
 /// `(s_w, max(R, r*))`. Fully wetted (`s_w = s`, root at `R`) when the root of the square root is
 /// not positive or the body axis lies outside the section (`|d| >= R_c`): a documented
 /// simplification. The clamps are the seed's slope discontinuities.
+#[inline(always)]
 pub fn wetted_span(
     radius: f64,
     span: f64,
@@ -216,29 +219,46 @@ pub struct FinInputs {
 pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (Wrench, [f64; 4]) {
     let mut total = Wrench::zero();
     let mut eta = [0.0; 4];
-    for (i, eta_i) in eta.iter_mut().enumerate() {
-        let e = fin_radial(i);
-        let n = fin_normal(i);
-        let (s_w, root) = wetted_span(inp.radius, inp.span, &e, section);
-        *eta_i = s_w / inp.span;
-        if s_w <= 0.0 {
-            continue;
-        }
-        let r_f = inp.r_t + (root + 0.5 * s_w) * e;
-        let v_f = motion.velocity_at(&r_f);
-        let speed = v_f.norm();
-        if speed <= 0.0 {
-            continue;
-        }
-        let q_area = 0.5 * inp.rho * speed * speed * inp.chord * s_w;
-        let alpha = inp.deltas[i] + v_f.dot(&n) / speed;
-        let mut f = -q_area * inp.lift_slope * alpha * n;
-        if inp.drag_coefficient != 0.0 {
-            f -= q_area * inp.drag_coefficient * v_f / speed;
-        }
-        total = total + Wrench::at(&r_f, f);
-    }
+    // One call per fin with its constant axes, so that the zeros of the "+" layout fold away.
+    fin(inp, motion, section, 0, &mut total, &mut eta[0]);
+    fin(inp, motion, section, 1, &mut total, &mut eta[1]);
+    fin(inp, motion, section, 2, &mut total, &mut eta[2]);
+    fin(inp, motion, section, 3, &mut total, &mut eta[3]);
     (total, eta)
+}
+
+/// Fin `i` of [`fins`]: adds its wrench to `total` and writes its immersion.
+#[inline(always)]
+fn fin(
+    inp: &FinInputs,
+    motion: &BodyMotion,
+    section: &CavitySection,
+    i: usize,
+    total: &mut Wrench,
+    eta: &mut f64,
+) {
+    let e = fin_radial(i);
+    let n = fin_normal(i);
+    let (s_w, root) = wetted_span(inp.radius, inp.span, &e, section);
+    *eta = s_w / inp.span;
+    if s_w <= 0.0 {
+        return;
+    }
+    let r_f = inp.r_t + (root + 0.5 * s_w) * e;
+    let v_f = motion.velocity_at(&r_f);
+    let speed2 = v_f.norm_squared();
+    if speed2 <= 0.0 {
+        return;
+    }
+    let speed = speed2.sqrt();
+    let q_area = 0.5 * inp.rho * speed2 * inp.chord * s_w;
+    let alpha = inp.deltas[i] + v_f.dot(&n) / speed;
+    let mut f = -q_area * inp.lift_slope * alpha * n;
+    if inp.drag_coefficient != 0.0 {
+        f -= q_area * inp.drag_coefficient * v_f / speed;
+    }
+    total.force += f;
+    total.moment += r_f.cross(&f);
 }
 
 /// Inputs of the planing force (hssv-model 2.5).

@@ -20,7 +20,7 @@ use super::PlantError;
 use super::cavity::{self, CavityMode, CavitySection, StationQuery, dcm_body_to_earth};
 use super::forces::{self, BodyMotion, FinInputs, PlaningInputs, PlaningState};
 use super::params::{Derived, PlantParams};
-use super::rigid_body::{Attitude, MassProperties, rigid_body_derivatives_at};
+use super::rigid_body::{Attitude, AttitudeBase, MassProperties, rigid_body_derivatives_at};
 use crate::integrate::{Dp5Step, History, dopri5_step, rk4_step, step_factor, substeps};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -242,6 +242,9 @@ pub fn check_validity(x: &[f64; NX], e: &Evaluation) -> Result<(), PlantError> {
 
 /// Checks the rigid state against the validity domain (finite values, forward speed).
 pub fn check_state(x: &[f64; 12]) -> Result<(), PlantError> {
+    if x.iter().all(|v| v.is_finite()) && x[0] >= MIN_FORWARD_SPEED {
+        return Ok(());
+    }
     for (k, xi) in x.iter().enumerate() {
         if !xi.is_finite() {
             let name = super::rigid_body::RIGID_STATE_NAMES[k];
@@ -483,6 +486,9 @@ pub struct Plant {
     /// and for the outputs. Derived data: rebuilt identically when absent.
     #[serde(skip)]
     cached: Option<Cached>,
+    /// The cavity profile at the transom for the last sigma (a cache).
+    #[serde(skip)]
+    memo: cavity::ProfileMemo,
 }
 
 /// The plant evaluated at its present point (see [`Plant`]).
@@ -516,7 +522,11 @@ pub const ERROR_SCALE: [f64; NX] = [1.0; NX];
 /// collapse; a 1 ms communication step takes one or two).
 pub const MAX_ATTEMPTS: usize = 100_000;
 
-fn check_inputs(p: &PlantParams, u: &PlantInputs) -> Result<(), PlantError> {
+fn check_inputs(
+    p: &PlantParams,
+    u: &PlantInputs,
+    memo: &cavity::ProfileMemo,
+) -> Result<(), PlantError> {
     for (name, val) in INPUT_NAMES.iter().zip(u.to_array()) {
         if !val.is_finite() {
             return Err(PlantError::new(
@@ -527,7 +537,7 @@ fn check_inputs(p: &PlantParams, u: &PlantInputs) -> Result<(), PlantError> {
     }
     // The profile validates sigma (positive, cavity reaching the transom) and the section formed
     // now must clear the transom when it gets there (hssv-model 1.4 validity: R' > 0).
-    let (r_c, _) = cavity::profile(p, p.length, u.sigma)?;
+    let (r_c, _) = memo.profile(p, p.length, u.sigma)?;
     if r_c.is_nan() || r_c <= p.radius {
         return Err(PlantError::new(
             "sigma",
@@ -553,7 +563,7 @@ impl Plant {
     ) -> Result<Self, PlantError> {
         let vehicle = Vehicle::new(params)?;
         check_state(x0)?;
-        check_inputs(&vehicle.params, inputs)?;
+        check_inputs(&vehicle.params, inputs, &cavity::ProfileMemo::default())?;
         let mut x = [0.0; NX];
         x[..12].copy_from_slice(x0);
         let dm = vehicle.params.delta_max;
@@ -581,6 +591,7 @@ impl Plant {
             next_sample: 1,
             h_next: 0.0,
             cached: None,
+            memo: cavity::ProfileMemo::default(),
         };
         // Fail now, not at the first step, if the initial point is outside the domain.
         plant.evaluate(t0, &plant.x, inputs)?;
@@ -650,11 +661,37 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
+        self.evaluate_at(t, x, inputs, None)
+    }
+
+    /// [`Plant::evaluate`] as the adaptive integrator evaluates its inner stages: the attitude's
+    /// trig from that of the step's start `base` by angle addition ([`Attitude::near`]; a few ulp
+    /// from [`Plant::evaluate`], three sine-cosine pairs cheaper).
+    pub fn evaluate_near(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: &AttitudeBase,
+    ) -> Result<(Evaluation, [f64; NX]), PlantError> {
+        self.evaluate_at(t, x, inputs, Some(base))
+    }
+
+    fn evaluate_at(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: Option<&AttitudeBase>,
+    ) -> Result<(Evaluation, [f64; NX]), PlantError> {
         let mut xr = [0.0; 12];
         xr.copy_from_slice(&x[..12]);
         let mut defl = [0.0; 6];
         defl.copy_from_slice(&x[IDX_ACT..IDX_ACT + 6]);
-        let att = Attitude::of(&xr);
+        let att = match base {
+            Some(b) => Attitude::near(b, &xr),
+            None => Attitude::of(&xr),
+        };
         let q = transom_query_at(
             &self.vehicle,
             t,
@@ -663,7 +700,7 @@ impl Plant {
             inputs.sigma,
             &att.dcm_be,
         );
-        let section = cavity::section(&self.vehicle.params, self.mode(), &q)?;
+        let section = cavity::section_with(&self.vehicle.params, &self.memo, self.mode(), &q)?;
         let e = rigid_rhs_at(
             &self.vehicle,
             &xr,
@@ -727,7 +764,7 @@ impl Plant {
                 ),
             ));
         }
-        check_inputs(&self.vehicle.params, inputs)?;
+        check_inputs(&self.vehicle.params, inputs, &self.memo)?;
         self.inputs = *inputs;
         self.cached = None;
         self.h_next = 0.0;
@@ -825,7 +862,7 @@ impl Plant {
                 format!("history_step must be finite and > 0, got {hs}"),
             ));
         }
-        check_inputs(&self.vehicle.params, inputs)?;
+        check_inputs(&self.vehicle.params, inputs, &self.memo)?;
         self.inputs = *inputs;
         let t_end = self.t + h;
         if h == 0.0 {
@@ -940,15 +977,30 @@ impl Plant {
     ) -> Result<(Dp5Step<NX>, Evaluation), PlantError> {
         let mut failure: Option<PlantError> = None;
         let mut last: Option<Evaluation> = None;
+        let mut xr = [0.0; 12];
+        xr.copy_from_slice(&self.x[..12]);
+        let base = AttitudeBase::of(&xr);
+        let mut calls = 0;
         let step = {
-            let mut f = |tt: f64, xx: &[f64; NX]| match self.evaluate(tt, xx, inputs) {
-                Ok((e, d)) => {
-                    last = Some(e);
-                    d
-                }
-                Err(e) => {
-                    failure.get_or_insert(e);
-                    [0.0; NX]
+            let mut f = |tt: f64, xx: &[f64; NX]| {
+                calls += 1;
+                // The inner stages from the step's attitude; the last one (at the new point, the
+                // next step's first stage and the outputs) exactly as `evaluate`, so that it
+                // depends on the new state alone (a restored FMU state continues bit for bit).
+                let r = if calls < 6 {
+                    self.evaluate_near(tt, xx, inputs, &base)
+                } else {
+                    self.evaluate(tt, xx, inputs)
+                };
+                match r {
+                    Ok((e, d)) => {
+                        last = Some(e);
+                        d
+                    }
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        [0.0; NX]
+                    }
                 }
             };
             dopri5_step(&mut f, self.t, &self.x, k1, h)
@@ -1042,13 +1094,18 @@ impl Plant {
         let mut xr = [0.0; 12];
         xr.copy_from_slice(&x[..12]);
         let q = transom_query(&self.vehicle, t, &xr, x[IDX_PATH], sigma);
-        cavity::section(&self.vehicle.params, self.mode(), &q)
+        cavity::section_with(&self.vehicle.params, &self.memo, self.mode(), &q)
     }
 
     /// Pushes the history samples of the grid `t_start + k hs` that fall in the accepted step
     /// ending at `t_new`, from its continuous extension.
     fn sample_history(&mut self, step: &Dp5Step<NX>, t_new: f64, sigma: f64, hs: f64) {
         let newest = self.history.newest_time();
+        // The Euler angles' sines and cosines at the step's start; the samples' follow by the
+        // angle-addition formulas (the angles move by |omega| h, milliradians, over a step).
+        let mut x0 = [0.0; 12];
+        x0.copy_from_slice(&self.x[..12]);
+        let base = AttitudeBase::of(&x0);
         loop {
             let tk = self.t_start + self.next_sample as f64 * hs;
             if tk <= newest {
@@ -1064,7 +1121,10 @@ impl Plant {
             } else {
                 step.dense(theta)
             };
-            self.push_history(tk, &x, &dx, sigma);
+            let mut xr = [0.0; 12];
+            xr.copy_from_slice(&x[..12]);
+            let dcm = Attitude::near(&base, &xr).dcm_be;
+            self.push_history_with(tk, &x, &dx, sigma, &dcm);
             self.next_sample += 1;
         }
     }
@@ -1072,6 +1132,18 @@ impl Plant {
     /// Logs the cavitator position, velocity (with acceleration), path length and sigma.
     fn push_history(&mut self, t: f64, x: &[f64; NX], dx: &[f64; NX], sigma: f64) {
         let dcm = dcm_body_to_earth(x[9], x[10], x[11]);
+        self.push_history_with(t, x, dx, sigma, &dcm);
+    }
+
+    /// [`Plant::push_history`] with the body-to-Earth DCM of `x` given.
+    fn push_history_with(
+        &mut self,
+        t: f64,
+        x: &[f64; NX],
+        dx: &[f64; NX],
+        sigma: f64,
+        dcm: &Matrix3<f64>,
+    ) {
         let r_c = self.vehicle.derived.r_c();
         let v = Vector3::new(x[0], x[1], x[2]);
         let om = Vector3::new(x[3], x[4], x[5]);
@@ -1096,7 +1168,7 @@ impl Plant {
     /// Every output at the present state with other inputs (e.g. inputs just set by a master:
     /// `V_dot` depends on the thrust and sigma without delay).
     pub fn outputs_for(&self, inputs: &PlantInputs) -> Result<PlantOutputs, PlantError> {
-        check_inputs(&self.vehicle.params, inputs)?;
+        check_inputs(&self.vehicle.params, inputs, &self.memo)?;
         let (e, _) = self.present(inputs)?;
         let mut applied = [0.0; 6];
         applied.copy_from_slice(&self.x[IDX_ACT..IDX_ACT + 6]);

@@ -63,6 +63,55 @@ impl Attitude {
     }
 }
 
+impl Attitude {
+    /// The attitude of rigid state `x` from that of a nearby state `base` (within a step of
+    /// it): the sines and cosines by the angle-addition formulas ([`sin_cos_near`]), a few ulp from
+    /// [`Attitude::of`] and a fraction of its cost.
+    pub fn near(base: &AttitudeBase, x: &[f64; 12]) -> Attitude {
+        let t: [(f64, f64); 3] =
+            std::array::from_fn(|i| sin_cos_near(base.trig[i], base.angles[i], x[9 + i]));
+        Attitude {
+            phi: t[0],
+            theta: t[1],
+            dcm_be: dcm_from_trig(t[0], t[1], t[2]),
+        }
+    }
+}
+
+/// The Euler angles of a state and their `(sin, cos)`: the base of [`Attitude::near`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeBase {
+    /// `phi`, `theta`, `psi` \[rad\].
+    pub angles: [f64; 3],
+    /// Their `(sin, cos)`.
+    pub trig: [(f64, f64); 3],
+}
+
+impl AttitudeBase {
+    /// The base at rigid state `x`.
+    pub fn of(x: &[f64; 12]) -> AttitudeBase {
+        let angles = [x[9], x[10], x[11]];
+        AttitudeBase {
+            angles,
+            trig: angles.map(f64::sin_cos),
+        }
+    }
+}
+
+/// `(sin b, cos b)` from `(sin a, cos a)` of a nearby angle `a` by the angle-addition formulas,
+/// with `sin d` and `cos d` of `d = b - a` from their Taylor series when `|d| <= 0.01` rad
+/// (truncation below 1e-23, round-off a few ulp); `b.sin_cos()` otherwise.
+pub fn sin_cos_near((sa, ca): (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    let d = b - a;
+    if d.abs() > 0.01 {
+        return b.sin_cos();
+    }
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (sa * cd + ca * sd, ca * cd - sa * sd)
+}
+
 /// The time derivative of the 12 rigid-body states under the wrench `w` (body axes, about the
 /// c.g.). Errors name `theta` at the Euler singularity.
 pub fn rigid_body_derivatives(
