@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{87ae31f3-ac3e-86e6-871a-6f8d7cc98e2f}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{f5766157-9d43-8155-8508-720d95e3fa6c}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -109,6 +109,10 @@
     <ScalarVariable name="delta_f4" valueReference="25" description="Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="exact_zoh" valueReference="1" description="Discretize exactly (zero-order hold, one matrix exponential) at every scheduling point; false (default): exact at the corners of a sub-cell of the grid (64 per cell and parameter) and blended multilinearly, within 1e-6 of the exact closed loop" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -120,12 +124,12 @@
       <Unknown index="19" dependencies="2 3 4 8 9"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="14" dependencies="2 3 4 8 9"/>
-      <Unknown index="15" dependencies="2 3 4 8 9"/>
-      <Unknown index="16" dependencies="2 3 4 8 9"/>
-      <Unknown index="17" dependencies="2 3 4 8 9"/>
-      <Unknown index="18" dependencies="2 3 4 8 9"/>
-      <Unknown index="19" dependencies="2 3 4 8 9"/>
+      <Unknown index="14" dependencies="2 3 4 8 9 20"/>
+      <Unknown index="15" dependencies="2 3 4 8 9 20"/>
+      <Unknown index="16" dependencies="2 3 4 8 9 20"/>
+      <Unknown index="17" dependencies="2 3 4 8 9 20"/>
+      <Unknown index="18" dependencies="2 3 4 8 9 20"/>
+      <Unknown index="19" dependencies="2 3 4 8 9 20"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{40fe5028-554c-8b29-87b1-7e839c023ee7}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{fdd43dd2-562f-83d7-8f94-9b9a2612b5c2}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvPlant" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -281,98 +281,110 @@
       <Real unit="m/s" start="75.0"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="internal_step" valueReference="120" description="Internal fixed RK4 step (also the cavity history sampling step)" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.0001"/>
+    <ScalarVariable name="internal_step" valueReference="120" description="Upper bound of the internal integration step (integrator 1); the fixed RK4 step and cavity history sampling step (integrator 2)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.001"/>
     </ScalarVariable>
     <!-- index 60 -->
+    <ScalarVariable name="tolerance" valueReference="121" description="Relative tolerance of the adaptive integrator&apos;s local error estimate (integrator 1)" causality="parameter" variability="fixed">
+      <Real unit="1" min="1e-14" max="0.01" start="1e-9"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="history_step" valueReference="122" description="Spacing of the cavity-history samples, independent of the integration step (integrator 1)" causality="parameter" variability="fixed">
+      <Real unit="s" min="1e-6" max="0.005" start="0.00025"/>
+    </ScalarVariable>
+    <!-- index 62 -->
     <ScalarVariable name="u_0" valueReference="150" description="Initial body x velocity of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m/s" start="75.0"/>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 63 -->
     <ScalarVariable name="v_0" valueReference="151" description="Initial body y velocity of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 64 -->
     <ScalarVariable name="w_0" valueReference="152" description="Initial body z velocity of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 65 -->
     <ScalarVariable name="p_0" valueReference="153" description="Initial roll rate (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 66 -->
     <ScalarVariable name="q_0" valueReference="154" description="Initial pitch rate (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 67 -->
     <ScalarVariable name="r_0" valueReference="155" description="Initial yaw rate (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 68 -->
     <ScalarVariable name="x_n_0" valueReference="156" description="Initial North position of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 69 -->
     <ScalarVariable name="y_e_0" valueReference="157" description="Initial East position of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 70 -->
     <ScalarVariable name="z_d_0" valueReference="158" description="Initial Down position of the c.g. (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 71 -->
     <ScalarVariable name="phi_0" valueReference="159" description="Initial roll angle (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 72 -->
     <ScalarVariable name="theta_0" valueReference="160" description="Initial pitch angle (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 73 -->
     <ScalarVariable name="psi_0" valueReference="161" description="Initial heading (start_trimmed = false)" causality="parameter" variability="fixed">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 74 -->
     <ScalarVariable name="mass" valueReference="200" description="Mass of the cone+cylinder body times mass_scale" causality="calculatedParameter" variability="fixed">
       <Real unit="kg"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 75 -->
     <ScalarVariable name="x_g" valueReference="201" description="Centre of gravity aft of the cavitator, (17/28) L" causality="calculatedParameter" variability="fixed">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 76 -->
     <ScalarVariable name="I_xx" valueReference="202" description="Roll moment of inertia about the c.g." causality="calculatedParameter" variability="fixed">
       <Real unit="kg.m2"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 77 -->
     <ScalarVariable name="I_cg" valueReference="203" description="Pitch = yaw moment of inertia about the c.g." causality="calculatedParameter" variability="fixed">
       <Real unit="kg.m2"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 78 -->
     <ScalarVariable name="fin_lift_slope" valueReference="204" description="Calibrated fin lift slope C_La,f cos(sweep) (hssv-model 2.4)" causality="calculatedParameter" variability="fixed">
       <Real unit="1/rad"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 79 -->
     <ScalarVariable name="cavity_variant" valueReference="1" description="Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; hssv-model 1.4, RECONSTRUCTED" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 80 -->
     <ScalarVariable name="cavitator_model" valueReference="2" description="Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; hssv-model 2.3" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 81 -->
+    <ScalarVariable name="integrator" valueReference="3" description="Plant integrator: 1 adaptive Dormand-Prince 5(4) with located kinks (default), 2 fixed-step RK4 at internal_step" causality="parameter" variability="fixed">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- index 82 -->
     <ScalarVariable name="memory_effect" valueReference="1" description="Cavity memory on (sections centred where the cavitator passed) or a straight tube along -v_c" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 83 -->
     <ScalarVariable name="start_trimmed" valueReference="2" description="Start at the zero-incidence level trim at V0 and the start sigma (else from the *_0 parameters)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 84 -->
     <ScalarVariable name="planing_drag" valueReference="3" description="Optional planing drag along body -x at the transom; RECONSTRUCTED, default off" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 85 -->
     <ScalarVariable name="buoyant_drift" valueReference="4" description="Optional buoyant rise g tau^2/2 of the cavity sections; RECONSTRUCTED, default off" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
@@ -410,40 +422,40 @@
       <Unknown index="38" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="10" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="11" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="12" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="13" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="14" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="15" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="16" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="17" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="18" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="19" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="20" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="21" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="22" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="23" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="24" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="25" dependencies="2 3 4 5 6 7 8 9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="26" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="27" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="28" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="29" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="30" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="31" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="32" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="33" dependencies="2 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="34" dependencies="3 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="35" dependencies="4 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="36" dependencies="5 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="37" dependencies="6 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="38" dependencies="7 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="72" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="73" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="74" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="75" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
-      <Unknown index="76" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 77 78 79 80 81 82"/>
+      <Unknown index="10" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="11" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="12" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="13" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="14" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="15" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="16" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="17" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="18" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="19" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="20" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="21" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="22" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="23" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="24" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="25" dependencies="2 3 4 5 6 7 8 9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="26" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="27" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="28" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="29" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="30" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="31" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="32" dependencies="9 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="33" dependencies="2 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="34" dependencies="3 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="35" dependencies="4 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="36" dependencies="5 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="37" dependencies="6 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="38" dependencies="7 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="74" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="75" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="76" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="77" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
+      <Unknown index="78" dependencies="39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 79 80 81 82 83 84 85"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -93,7 +93,9 @@ fn compare(name: &str, fast: &Table, reference: &Table) -> (f64, String) {
         if ratio > worst.0 {
             worst = (ratio, col.clone());
         }
-        if !(diff <= bound) {
+        // A NaN difference fails too.
+        let within = diff <= bound;
+        if !within {
             failures.push(format!(
                 "{col}: |Δ| = {diff:.3e} at t = {} > {bound:.3e} (range {:.3e})",
                 reference.rows[k][0],

@@ -981,8 +981,8 @@ impl Master {
         let loop_start = Instant::now();
         'steps: for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
-            for u in 0..self.units.len() {
-                self.set_step_inputs(u, k, t, e.order, &mut merged[u])?;
+            for (u, merged) in merged.iter_mut().enumerate() {
+                self.set_step_inputs(u, k, t, e.order, merged)?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {

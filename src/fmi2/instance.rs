@@ -817,23 +817,17 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2GetReal (`out` at least as long as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_real_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_real_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// fmi2GetInteger.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_integer_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_integer_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// fmi2GetBoolean.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        self.get_boolean_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_boolean_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// Checks one write: the variable exists, may be set in this state, and the value is finite and
@@ -906,12 +900,11 @@ impl<M: FmuModel> Instance<M> {
                 );
             }
         }
-        if self.core.state == State::StepComplete {
-            if self.core.model.inputs_changed()
-                && let Some(s) = self.non_finite_output(function)
-            {
-                return s;
-            }
+        if self.core.state == State::StepComplete
+            && self.core.model.inputs_changed()
+            && let Some(s) = self.non_finite_output(function)
+        {
+            return s;
         }
         Status::Ok
     }
@@ -981,17 +974,17 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2SetReal (`values` at least as long as `vrs`).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.set_real_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_real_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.set_integer_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_integer_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        self.set_boolean_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_boolean_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2GetString / fmi2SetString: the models have no String variables, so any value reference is

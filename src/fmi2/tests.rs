@@ -369,7 +369,7 @@ fn a_lying_length_is_never_trusted_past_the_first_unknown_reference() {
     };
     let only_first = |k: usize| assert_eq!(k, 0, "element {k} was touched");
     let (mut i, msgs) = initialized(None);
-    let s = i.get_real_with(HUGE, &vr_at, &mut |k, _| only_first(k));
+    let s = i.get_real_with(HUGE, vr_at, &mut |k, _| only_first(k));
     assert_eq!(s, Status::Error);
     assert!(
         msgs.borrow()
@@ -381,17 +381,17 @@ fn a_lying_length_is_never_trusted_past_the_first_unknown_reference() {
     for call in 0..5 {
         let (mut i, msgs) = initialized(None);
         let s = match call {
-            0 => i.get_integer_with(HUGE, &vr_at, &mut |k, _| only_first(k)),
-            1 => i.get_boolean_with(HUGE, &vr_at, &mut |k, _| only_first(k)),
-            2 => i.set_real_with(HUGE, &vr_at, &|k| {
+            0 => i.get_integer_with(HUGE, vr_at, &mut |k, _| only_first(k)),
+            1 => i.get_boolean_with(HUGE, vr_at, &mut |k, _| only_first(k)),
+            2 => i.set_real_with(HUGE, vr_at, |k| {
                 only_first(k);
                 1.0
             }),
-            3 => i.set_integer_with(HUGE, &vr_at, &|k| {
+            3 => i.set_integer_with(HUGE, vr_at, |k| {
                 only_first(k);
                 1
             }),
-            _ => i.set_boolean_with(HUGE, &vr_at, &|k| {
+            _ => i.set_boolean_with(HUGE, vr_at, |k| {
                 only_first(k);
                 true
             }),
@@ -412,11 +412,11 @@ fn a_lying_length_is_never_trusted_past_the_first_unknown_reference() {
     let (mut i, _) = instance();
     let s = i.set_real_with(
         HUGE,
-        &|k| {
+        |k| {
             assert_eq!(k, 0);
             1
         },
-        &|k| {
+        |k| {
             assert_eq!(k, 0);
             -1.0
         },

@@ -39,6 +39,12 @@ pub const DEFAULT_TOLERANCE: f64 = 1e-9;
 /// converged reference: worst output at 0.15 of the 1e-6-of-range bound with 1e-4 s, 0.17 with
 /// 2.5e-4 s, 1.8 (failing) with 5e-4 s; 2.5e-4 s costs 4 samples per 1 ms step instead of 10.
 pub const DEFAULT_HISTORY_STEP: f64 = 2.5e-4;
+/// Domain of `tolerance` \[-\]: from near round-off (below it the error estimate is noise) to
+/// 1e-2 (a project choice).
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-14, 1e-2);
+/// Domain of `history_step` \[s\]: at least 1e-6 s (a 1 ms step then pushes 1000 samples; a
+/// smaller spacing only costs), at most 5e-3 s (a fifth of the delay L/V at 75 m/s).
+pub const HISTORY_STEP_RANGE: (f64, f64) = (1e-6, 5e-3);
 /// `integrator` value of the adaptive Dormand-Prince integrator (the default).
 pub const INTEGRATOR_ADAPTIVE: i32 = 1;
 /// `integrator` value of the fixed-step RK4 integrator of the first releases.
@@ -622,7 +628,8 @@ impl FmuModel for HssvPlant {
             DEFAULT_TOLERANCE,
             "1",
             "Relative tolerance of the adaptive integrator's local error estimate (integrator 1)",
-        ));
+        )
+        .bounds(Some(TOLERANCE_RANGE.0), Some(TOLERANCE_RANGE.1)));
         v.push(param(
             "history_step",
             122,
@@ -631,7 +638,8 @@ impl FmuModel for HssvPlant {
             DEFAULT_HISTORY_STEP,
             "s",
             "Spacing of the cavity-history samples, independent of the integration step (integrator 1)",
-        ));
+        )
+        .bounds(Some(HISTORY_STEP_RANGE.0), Some(HISTORY_STEP_RANGE.1)));
         const X0_NAMES: [(&str, &str, &str); 12] = [
             (
                 "u_0",
@@ -876,15 +884,17 @@ impl FmuModel for HssvPlant {
                 self.internal_step
             ));
         }
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+        let (tl, th) = TOLERANCE_RANGE;
+        if !(self.tolerance >= tl && self.tolerance <= th) {
             return Err(format!(
-                "parameter tolerance must be > 0, got {}",
+                "parameter tolerance must be in [{tl:e}, {th:e}], got {}",
                 self.tolerance
             ));
         }
-        if !(self.history_step.is_finite() && self.history_step > 0.0) {
+        let (hl, hh) = HISTORY_STEP_RANGE;
+        if !(self.history_step >= hl && self.history_step <= hh) {
             return Err(format!(
-                "parameter history_step must be > 0, got {}",
+                "parameter history_step must be in [{hl:e}, {hh:e}] s, got {}",
                 self.history_step
             ));
         }

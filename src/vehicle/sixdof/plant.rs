@@ -856,10 +856,12 @@ impl Plant {
             ));
         }
         let hs = settings.history_step;
-        if !(hs.is_finite() && hs > 0.0) {
+        // At least 1e-9 s: a smaller spacing would push more than a million samples per
+        // millisecond (a hang, not a result).
+        if !(hs.is_finite() && hs >= 1e-9) {
             return Err(PlantError::new(
                 "history_step",
-                format!("history_step must be finite and > 0, got {hs}"),
+                format!("history_step must be finite and >= 1e-9 s, got {hs}"),
             ));
         }
         check_inputs(&self.vehicle.params, inputs, &self.memo)?;
@@ -902,7 +904,9 @@ impl Plant {
             }
             let (step, e1) = self.trial(inputs, &k1, hi)?;
             let err = step.error_norm(&self.x, &atol, settings.tolerance);
-            if !(err <= 1.0) {
+            // NaN compares false: a non-finite error norm is a rejection too.
+            let accepted = err <= 1.0;
+            if !accepted {
                 hn = hi * step_factor(err).min(0.9);
                 event_step = None;
                 if hn < 1e-14 * self.t.abs().max(1.0) {
