@@ -266,8 +266,10 @@ fn native_run_commands_the_trim_and_follows_inputs() {
         let want = trim(80.0, 0.03)[i] + dm[(i, 1)] * 0.1;
         assert!((out[i] - want).abs() < 1e-15, "{i}: {} vs {want}", out[i]);
     }
-    // A sweep in V with a varying step: the same as the runtime stepped directly.
+    // A sweep in V with a varying step: the same as the runtime stepped directly (in the FMU's
+    // default discretization, the interpolated one).
     let mut direct = LpvController::new(d).unwrap();
+    direct.set_exact(false);
     let mut t = 1e-3;
     for k in 0..200 {
         let v = 62.0 + 0.13 * k as f64;
