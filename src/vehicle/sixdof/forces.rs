@@ -246,12 +246,11 @@ fn fin(
     }
     let r_f = inp.r_t + (root + 0.5 * s_w) * e;
     let v_f = motion.velocity_at(&r_f);
-    let speed2 = v_f.norm_squared();
-    if speed2 <= 0.0 {
+    let speed = v_f.norm();
+    if speed <= 0.0 {
         return;
     }
-    let speed = speed2.sqrt();
-    let q_area = 0.5 * inp.rho * speed2 * inp.chord * s_w;
+    let q_area = 0.5 * inp.rho * speed * speed * inp.chord * s_w;
     let alpha = inp.deltas[i] + v_f.dot(&n) / speed;
     let mut f = -q_area * inp.lift_slope * alpha * n;
     if inp.drag_coefficient != 0.0 {
