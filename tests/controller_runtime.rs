@@ -485,3 +485,51 @@ fn data_file_round_trips_through_its_hash() {
         }
     }
 }
+
+/// The interpolated discretization (the FMU's default) is the exact one at the nodes of its
+/// sub-grid, by construction (one corner of weight 1): at breakpoints a run of steps matches the
+/// exact path bit for bit; at sub-cell corners inside a cell to the round-off of locating the
+/// point in its cell (a fraction of 1e-16 on the neighbouring corner); between nodes it differs.
+#[test]
+fn the_interpolated_discretization_is_exact_at_its_nodes() {
+    use hssv::lpv::runtime::SUBDIVISIONS;
+    let d = data(6, true);
+    let (v0, v1) = (V_BP[0], V_BP[1]);
+    let (s0, s1) = (S_BP[0], S_BP[1]);
+    let node = |k: usize, kk: usize| {
+        (
+            v0 + (v1 - v0) * (k as f64 / SUBDIVISIONS as f64),
+            s0 + (s1 - s0) * (kk as f64 / SUBDIVISIONS as f64),
+        )
+    };
+    let run = |exact: bool, v: f64, s: f64| {
+        let mut c = LpvController::new(d.clone()).unwrap();
+        c.set_exact(exact);
+        assert_eq!(c.is_exact(), exact);
+        let inp = inputs([0.0, 0.1, 0.0, 0.0, 0.02, -0.01], v, s);
+        for _ in 0..20 {
+            c.step(&inp, 1e-3, &mut |_| {}).unwrap();
+        }
+        (c.state().to_vec(), c.command(&inp).u)
+    };
+    for (v, s) in [(v0, s0), (v1, s1)] {
+        assert_eq!(
+            run(true, v, s),
+            run(false, v, s),
+            "at the breakpoint ({v}, {s})"
+        );
+    }
+    for (v, s) in [node(3, 0), node(17, 40), node(0, 63)] {
+        let ((xe, ue), (xi, ui)) = (run(true, v, s), run(false, v, s));
+        let scale = xe.iter().chain(&ue).fold(0.0f64, |m, x| m.max(x.abs()));
+        for (a, b) in xe.iter().chain(&ue).zip(xi.iter().chain(&ui)) {
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "at the node ({v}, {s}): {a} vs {b}"
+            );
+        }
+    }
+    let (v, s) = node(17, 40);
+    let off = (v + 0.3 * (v1 - v0) / SUBDIVISIONS as f64, s);
+    assert_ne!(run(true, off.0, off.1).0, run(false, off.0, off.1).0);
+}
