@@ -217,18 +217,63 @@ impl<M> Core<M> {
 pub struct VarTable<M> {
     /// The model's variables, in `modelDescription.xml` order.
     pub vars: Vec<Variable<M>>,
-    index: HashMap<(BaseType, u32), usize>,
+    index: VrIndex,
+}
+
+/// Value reference → variable index, per base type: a dense table (the models number their
+/// references from 0 in the hundreds), so that a get or set costs an array read, not a hash of
+/// every reference (SipHash was a third of the closed loop's master overhead, issue 11).
+/// References above [`VrIndex::DENSE_MAX`] go to a map.
+#[derive(Debug, Default)]
+struct VrIndex {
+    /// Per base type, `dense[vr]` = variable index + 1, 0 for none.
+    dense: [Vec<u32>; 3],
+    sparse: HashMap<(BaseType, u32), usize>,
+}
+
+impl VrIndex {
+    const DENSE_MAX: u32 = 4096;
+
+    fn slot(ty: BaseType) -> usize {
+        match ty {
+            BaseType::Real => 0,
+            BaseType::Integer => 1,
+            BaseType::Boolean => 2,
+        }
+    }
+
+    fn insert(&mut self, ty: BaseType, vr: u32, i: usize) {
+        if vr <= Self::DENSE_MAX {
+            let d = &mut self.dense[Self::slot(ty)];
+            if d.len() <= vr as usize {
+                d.resize(vr as usize + 1, 0);
+            }
+            d[vr as usize] = i as u32 + 1;
+        } else {
+            self.sparse.insert((ty, vr), i);
+        }
+    }
+
+    fn get(&self, ty: BaseType, vr: u32) -> Option<usize> {
+        if vr <= Self::DENSE_MAX {
+            match self.dense[Self::slot(ty)].get(vr as usize) {
+                Some(&i) if i > 0 => Some(i as usize - 1),
+                _ => None,
+            }
+        } else {
+            self.sparse.get(&(ty, vr)).copied()
+        }
+    }
 }
 
 impl<M: FmuModel> VarTable<M> {
     /// Builds the table of `M`.
     pub fn new() -> Self {
         let vars = M::variables();
-        let index = vars
-            .iter()
-            .enumerate()
-            .map(|(i, v)| ((v.access.base_type(), v.vr), i))
-            .collect();
+        let mut index = VrIndex::default();
+        for (i, v) in vars.iter().enumerate() {
+            index.insert(v.access.base_type(), v.vr, i);
+        }
         VarTable { vars, index }
     }
 }
@@ -242,7 +287,7 @@ impl<M: FmuModel> Default for VarTable<M> {
 impl<M> VarTable<M> {
     /// The variable with value reference `vr` of type `ty`.
     pub fn find(&self, ty: BaseType, vr: u32) -> Option<&Variable<M>> {
-        self.index.get(&(ty, vr)).map(|&i| &self.vars[i])
+        self.index.get(ty, vr).map(|i| &self.vars[i])
     }
 
     /// The variable called `name`.
@@ -631,8 +676,8 @@ impl<M: FmuModel> Instance<M> {
     }
 
     fn lookup(&mut self, function: &str, ty: BaseType, vr: u32) -> Result<usize, Status> {
-        match self.table.index.get(&(ty, vr)) {
-            Some(&i) => Ok(i),
+        match self.table.index.get(ty, vr) {
+            Some(i) => Ok(i),
             None => {
                 let msg = format!("{function}: no {ty:?} variable has value reference {vr}");
                 Err(self.error(msg))
@@ -649,10 +694,10 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         (function, ty): (&str, BaseType),
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, T),
-        read: fn(&Access<M>, &M) -> Option<T>,
-        as_f64: fn(&T) -> f64,
+        vr_at: impl Fn(usize) -> u32,
+        mut put: impl FnMut(usize, T),
+        read: impl Fn(&Access<M>, &M) -> Option<T>,
+        as_f64: impl Fn(&T) -> f64,
     ) -> Status {
         for k in 0..n {
             let vr = vr_at(k);
@@ -714,8 +759,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_real_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, f64),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, f64),
     ) -> Status {
         self.get_values(
             ("fmi2GetReal", BaseType::Real),
@@ -734,8 +779,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_integer_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, i32),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, i32),
     ) -> Status {
         self.get_values(
             ("fmi2GetInteger", BaseType::Integer),
@@ -754,8 +799,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn get_boolean_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        put: &mut dyn FnMut(usize, bool),
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, bool),
     ) -> Status {
         self.get_values(
             ("fmi2GetBoolean", BaseType::Boolean),
@@ -772,23 +817,17 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2GetReal (`out` at least as long as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_real_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_real_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// fmi2GetInteger.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
-        self.get_integer_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_integer_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// fmi2GetBoolean.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Status {
-        self.get_boolean_with(vrs.len().min(out.len()), &|k| vrs[k], &mut |k, x| {
-            out[k] = x
-        })
+        self.get_boolean_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
     /// Checks one write: the variable exists, may be set in this state, and the value is finite and
@@ -842,10 +881,10 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         (function, ty): (&str, BaseType),
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> T,
-        as_f64: fn(T) -> f64,
-        write: fn(&Access<M>, &mut M, T),
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> T,
+        as_f64: impl Fn(T) -> f64,
+        write: impl Fn(&Access<M>, &mut M, T),
     ) -> Status {
         for k in 0..n {
             if let Err(s) = self.check_write(function, ty, vr_at(k), as_f64(value_at(k))) {
@@ -853,7 +892,7 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         for k in 0..n {
-            if let Some(&i) = self.table.index.get(&(ty, vr_at(k))) {
+            if let Some(i) = self.table.index.get(ty, vr_at(k)) {
                 write(
                     &self.table.vars[i].access,
                     &mut self.core.model,
@@ -861,11 +900,11 @@ impl<M: FmuModel> Instance<M> {
                 );
             }
         }
-        if self.core.state == State::StepComplete {
-            self.core.model.inputs_changed();
-            if let Some(s) = self.non_finite_output(function) {
-                return s;
-            }
+        if self.core.state == State::StepComplete
+            && self.core.model.inputs_changed()
+            && let Some(s) = self.non_finite_output(function)
+        {
+            return s;
         }
         Status::Ok
     }
@@ -874,8 +913,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_real_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> f64,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> f64,
     ) -> Status {
         self.set_values(
             ("fmi2SetReal", BaseType::Real),
@@ -895,8 +934,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_integer_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> i32,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> i32,
     ) -> Status {
         self.set_values(
             ("fmi2SetInteger", BaseType::Integer),
@@ -916,8 +955,8 @@ impl<M: FmuModel> Instance<M> {
     pub fn set_boolean_with(
         &mut self,
         n: usize,
-        vr_at: &dyn Fn(usize) -> u32,
-        value_at: &dyn Fn(usize) -> bool,
+        vr_at: impl Fn(usize) -> u32,
+        value_at: impl Fn(usize) -> bool,
     ) -> Status {
         self.set_values(
             ("fmi2SetBoolean", BaseType::Boolean),
@@ -935,17 +974,17 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2SetReal (`values` at least as long as `vrs`).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        self.set_real_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_real_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2SetInteger.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
-        self.set_integer_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_integer_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2SetBoolean.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Status {
-        self.set_boolean_with(vrs.len().min(values.len()), &|k| vrs[k], &|k| values[k])
+        self.set_boolean_with(vrs.len().min(values.len()), |k| vrs[k], |k| values[k])
     }
 
     /// fmi2GetString / fmi2SetString: the models have no String variables, so any value reference is

@@ -181,6 +181,7 @@ impl HssvLpvController {
             time: 0.0,
             envelope_warned: false,
         };
+        m.ctrl.set_exact(false);
         m.refresh();
         Ok(m)
     }
@@ -460,6 +461,19 @@ impl FmuModel for HssvLpvController {
                 |m| m.out[5],
                 "Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited",
             ),
+            Variable::boolean(
+                "exact_zoh",
+                1,
+                Causality::Parameter,
+                Variability::Fixed,
+                |m: &M| m.ctrl.is_exact(),
+            )
+            .boolean_setter(|m, x| m.ctrl.set_exact(x), false)
+            .describe(
+                "Discretize exactly (zero-order hold, one matrix exponential) at every scheduling point; \
+                 false (default): exact at the corners of a sub-cell of the grid (64 per cell and \
+                 parameter) and blended multilinearly, within 1e-6 of the exact closed loop",
+            ),
         ]
     }
 
@@ -499,16 +513,19 @@ impl FmuModel for HssvLpvController {
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError> {
         self.check_envelope(t, log);
         let inp = self.inputs();
-        self.ctrl
+        let cmd = self
+            .ctrl
             .step(&inp, h, &mut |m| log.log(LogCategory::Warning, m))
             .map_err(|e| StepError::Error(format!("step from t = {t} s over {h} s: {e}")))?;
         self.time = t + h;
-        self.refresh();
+        // The command at the new state, formed by the step (what `refresh` computes).
+        self.out = cmd.u;
         Ok(())
     }
 
-    fn inputs_changed(&mut self) {
+    fn inputs_changed(&mut self) -> bool {
         self.refresh();
+        true
     }
 
     fn directional_derivative(

@@ -30,6 +30,7 @@ use super::PlantError;
 use super::params::{CavityVariant, PlantParams};
 use crate::integrate::History;
 use nalgebra::{Matrix3, Vector3};
+use std::cell::Cell;
 
 /// Number of history channels (see the module documentation).
 pub const HIST_WIDTH: usize = 8;
@@ -80,7 +81,8 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     let k1a = k1.abs();
     // 2/kappa = 40/17, 2/kappa - 1 = 23/17, 1/kappa = 20/17.
     let e2 = 2.0 / KAPPA;
-    let arg = 1.0 - a * k1a.powf(e2);
+    let k1a_e2 = k1a.powf(e2);
+    let arg = 1.0 - a * k1a_e2;
     if arg.is_nan() || arg <= 0.0 {
         return Err(PlantError::new(
             "sigma",
@@ -92,8 +94,44 @@ pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), Plant
     }
     let k2 = arg.sqrt();
     let r_c = r_k * k2;
-    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a.powf(e2 - 1.0) / (l_c * k2);
+    // |K1|^(2/kappa - 1) = |K1|^(2/kappa) / |K1| (one power; |K1| = 0 gives slope 0).
+    let k1a_e2m1 = if k1a > 0.0 { k1a_e2 / k1a } else { 0.0 };
+    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a_e2m1 / (l_c * k2);
     Ok((r_c, dr))
+}
+
+/// The last [`profile`] evaluated, for one parameter set: the plant asks for the profile at the
+/// transom with the same sigma over and over (a constant input stored in the history), and each
+/// evaluation costs two transcendental functions. A cache only: clones start empty, and it never
+/// makes two plants unequal.
+#[derive(Debug, Clone)]
+pub struct ProfileMemo(Cell<[f64; 4]>);
+
+impl Default for ProfileMemo {
+    fn default() -> Self {
+        // NaN keys match nothing.
+        ProfileMemo(Cell::new([f64::NAN; 4]))
+    }
+}
+
+impl PartialEq for ProfileMemo {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl ProfileMemo {
+    /// [`profile`]`(p, xi, sigma)`, from the memo when `(xi, sigma)` are those of the last call.
+    /// `p` must be the same parameter set at every call.
+    pub fn profile(&self, p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), PlantError> {
+        let [mx, ms, r, dr] = self.0.get();
+        if mx == xi && ms == sigma {
+            return Ok((r, dr));
+        }
+        let (r, dr) = profile(p, xi, sigma)?;
+        self.0.set([xi, sigma, r, dr]);
+        Ok((r, dr))
+    }
 }
 
 /// The cavity cross-section at a body station, as the force models see it.
@@ -128,9 +166,15 @@ pub enum CavityMode<'a> {
 
 /// 3-2-1 direction cosine matrix from body to Earth axes (`x_E_dot = DCM_BE v_B`).
 pub fn dcm_body_to_earth(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
+    dcm_from_trig(phi.sin_cos(), theta.sin_cos(), psi.sin_cos())
+}
+
+/// [`dcm_body_to_earth`] from the `(sin, cos)` of phi, theta and psi.
+pub fn dcm_from_trig(
+    (sf, cf): (f64, f64),
+    (st, ct): (f64, f64),
+    (sp, cp): (f64, f64),
+) -> Matrix3<f64> {
     Matrix3::new(
         ct * cp,
         sf * st * cp - cf * sp,
@@ -171,9 +215,19 @@ pub fn section(
     mode: CavityMode<'_>,
     q: &StationQuery,
 ) -> Result<CavitySection, PlantError> {
+    section_with(p, &ProfileMemo::default(), mode, q)
+}
+
+/// [`section`] with the profile taken through `memo`.
+pub fn section_with(
+    p: &PlantParams,
+    memo: &ProfileMemo,
+    mode: CavityMode<'_>,
+    q: &StationQuery,
+) -> Result<CavitySection, PlantError> {
     match mode {
         CavityMode::Frozen => {
-            let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
+            let (radius, dradius_dxi) = memo.profile(p, q.xi, q.sigma)?;
             Ok(CavitySection {
                 radius,
                 dradius_dxi,
@@ -182,7 +236,7 @@ pub fn section(
             })
         }
         CavityMode::Tube => {
-            let (radius, dradius_dxi) = profile(p, q.xi, q.sigma)?;
+            let (radius, dradius_dxi) = memo.profile(p, q.xi, q.sigma)?;
             let vc = q.v_c.norm();
             if !vc.is_finite() {
                 return Err(PlantError::new(
@@ -210,12 +264,13 @@ pub fn section(
         CavityMode::Memory {
             history,
             oldest_valid,
-        } => memory_section(p, history, oldest_valid, q),
+        } => memory_section(p, memo, history, oldest_valid, q),
     }
 }
 
 fn memory_section(
     p: &PlantParams,
+    memo: &ProfileMemo,
     history: &History,
     oldest_valid: f64,
     q: &StationQuery,
@@ -280,7 +335,7 @@ fn memory_section(
             ),
         ));
     }
-    history.eval(t_f, &mut ch);
+    // `ch` holds the channels at the converged t_f (the loop breaks right after evaluating them).
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
@@ -296,7 +351,7 @@ fn memory_section(
         ));
     }
     let sigma_f = ch[7];
-    let (radius, dradius_dxi) = profile(p, q.xi, sigma_f)?;
+    let (radius, dradius_dxi) = memo.profile(p, q.xi, sigma_f)?;
     // Body-axis point at the station, Earth axes.
     let axis = q.x_e + q.dcm_be * (q.r_c - q.xi * Vector3::x());
     let dcm_eb = q.dcm_be.transpose();

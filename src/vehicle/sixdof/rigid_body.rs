@@ -15,9 +15,9 @@
 //! supercavitating vehicle never flies there (the cavity model is invalid long before).
 
 use super::PlantError;
-use super::cavity::dcm_body_to_earth;
+use super::cavity::dcm_from_trig;
 use super::forces::Wrench;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 /// Guard of the Euler singularity: `|cos theta|` below this is an error (theta within about 0.06 deg
 /// of +-90 deg).
@@ -37,6 +37,81 @@ pub struct MassProperties {
     pub inertia: [f64; 3],
 }
 
+/// The attitude of a rigid state: the sines and cosines of its 3-2-1 Euler angles and the
+/// body-to-Earth DCM, computed once per evaluation of the right-hand side.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attitude {
+    /// `sin phi`, `cos phi`.
+    pub phi: (f64, f64),
+    /// `sin theta`, `cos theta`.
+    pub theta: (f64, f64),
+    /// Body-to-Earth DCM ([`super::cavity::dcm_body_to_earth`]).
+    pub dcm_be: Matrix3<f64>,
+}
+
+impl Attitude {
+    /// The attitude of rigid state `x` (angles at indices 9..12).
+    pub fn of(x: &[f64; 12]) -> Attitude {
+        let (sf, cf) = x[9].sin_cos();
+        let (st, ct) = x[10].sin_cos();
+        let (sp, cp) = x[11].sin_cos();
+        Attitude {
+            phi: (sf, cf),
+            theta: (st, ct),
+            dcm_be: dcm_from_trig((sf, cf), (st, ct), (sp, cp)),
+        }
+    }
+}
+
+impl Attitude {
+    /// The attitude of rigid state `x` from that of a nearby state `base` (within a step of
+    /// it): the sines and cosines by the angle-addition formulas ([`sin_cos_near`]), a few ulp from
+    /// [`Attitude::of`] and a fraction of its cost.
+    pub fn near(base: &AttitudeBase, x: &[f64; 12]) -> Attitude {
+        let t: [(f64, f64); 3] =
+            std::array::from_fn(|i| sin_cos_near(base.trig[i], base.angles[i], x[9 + i]));
+        Attitude {
+            phi: t[0],
+            theta: t[1],
+            dcm_be: dcm_from_trig(t[0], t[1], t[2]),
+        }
+    }
+}
+
+/// The Euler angles of a state and their `(sin, cos)`: the base of [`Attitude::near`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeBase {
+    /// `phi`, `theta`, `psi` \[rad\].
+    pub angles: [f64; 3],
+    /// Their `(sin, cos)`.
+    pub trig: [(f64, f64); 3],
+}
+
+impl AttitudeBase {
+    /// The base at rigid state `x`.
+    pub fn of(x: &[f64; 12]) -> AttitudeBase {
+        let angles = [x[9], x[10], x[11]];
+        AttitudeBase {
+            angles,
+            trig: angles.map(f64::sin_cos),
+        }
+    }
+}
+
+/// `(sin b, cos b)` from `(sin a, cos a)` of a nearby angle `a` by the angle-addition formulas,
+/// with `sin d` and `cos d` of `d = b - a` from their Taylor series when `|d| <= 0.01` rad
+/// (truncation below 1e-23, round-off a few ulp); `b.sin_cos()` otherwise.
+pub fn sin_cos_near((sa, ca): (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    let d = b - a;
+    if d.abs() > 0.01 {
+        return b.sin_cos();
+    }
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
+    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    (sa * cd + ca * sd, ca * cd - sa * sd)
+}
+
 /// The time derivative of the 12 rigid-body states under the wrench `w` (body axes, about the
 /// c.g.). Errors name `theta` at the Euler singularity.
 pub fn rigid_body_derivatives(
@@ -44,10 +119,20 @@ pub fn rigid_body_derivatives(
     x: &[f64; 12],
     w: &Wrench,
 ) -> Result<[f64; 12], PlantError> {
+    rigid_body_derivatives_at(mp, x, w, &Attitude::of(x))
+}
+
+/// [`rigid_body_derivatives`] with the attitude of `x` already computed.
+pub fn rigid_body_derivatives_at(
+    mp: &MassProperties,
+    x: &[f64; 12],
+    w: &Wrench,
+    att: &Attitude,
+) -> Result<[f64; 12], PlantError> {
     let v = Vector3::new(x[0], x[1], x[2]);
     let om = Vector3::new(x[3], x[4], x[5]);
-    let (phi, theta, psi) = (x[9], x[10], x[11]);
-    let (st, ct) = theta.sin_cos();
+    let theta = x[10];
+    let (st, ct) = att.theta;
     if ct.abs() < COS_THETA_MIN {
         return Err(PlantError::new(
             "theta",
@@ -60,8 +145,8 @@ pub fn rigid_body_derivatives(
     let h = i.component_mul(&om);
     let v_dot = w.force / mp.mass - om.cross(&v);
     let om_dot = (w.moment - om.cross(&h)).component_div(&i);
-    let pos_dot = dcm_body_to_earth(phi, theta, psi) * v;
-    let (sf, cf) = phi.sin_cos();
+    let pos_dot = att.dcm_be * v;
+    let (sf, cf) = att.phi;
     let qs_rc = x[4] * sf + x[5] * cf;
     Ok([
         v_dot.x,
