@@ -42,9 +42,11 @@ use std::path::Path;
 const GAMMA_STAR_TOL: f64 = 1e-3;
 
 /// Slack on "at most backoff * gamma*" and "norm below gamma": the certified g is the solver's
-/// variable, exact up to its primal feasibility tolerance (1e-8), and the Hamiltonian norm is
-/// computed to the report's relative tolerance (`hinf_tol`, 1e-6).
-const BOUND_SLACK: f64 = 1e-6;
+/// variable, its bound g >= 1 / (backoff gamma*) met to the solver's feasibility tolerance (1e-8
+/// when it reports Solved, clarabel's `reduced_tol_feas` 1e-4 when it stops AlmostSolved or at a
+/// NumericalError: the LPVTools regression's back-off ended at 1.0200040 gamma* on one machine),
+/// and the Hamiltonian norm is computed to the report's relative tolerance (`hinf_tol`, 1e-6).
+const BOUND_SLACK: f64 = 1e-4;
 
 /// One synthesis run's figures as the report records them.
 struct Run {

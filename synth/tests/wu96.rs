@@ -52,9 +52,14 @@ fn wu96_matches_lpvtools_tutorial() {
         "{:?}",
         syn.returned_stage()
     );
+    // The back-off's bound g >= 1 / (1.02 gamma*) is one of the solver's constraints, met to its
+    // feasibility tolerance: 1e-8 when it reports Solved, clarabel's `reduced_tol_feas` (1e-4)
+    // when it stops AlmostSolved or at a NumericalError with its last iterate (seen: 1.0200040
+    // gamma* on one machine, stage 2 NumericalError). The certificate is at the g it returned.
+    let slack = 1e-4;
     assert!(
-        syn.gamma_star <= syn.gamma * (1.0 + 1e-6)
-            && syn.gamma <= 1.02 * syn.gamma_star * (1.0 + 1e-6),
+        syn.gamma_star <= syn.gamma * (1.0 + slack)
+            && syn.gamma <= 1.02 * syn.gamma_star * (1.0 + slack),
         "gamma {} outside [gamma*, 1.02 gamma*] (gamma* {})",
         syn.gamma,
         syn.gamma_star
