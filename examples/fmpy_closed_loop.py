@@ -5,7 +5,7 @@ API (FMU2Slave), stepped and connected here, flying a scenario file of examples/
     .venv/bin/python examples/fmpy_closed_loop.py examples/scenarios/reference.toml
 
 The loop reproduces the in-repo master's Gauss-Seidel order exactly (src/cosim/master.rs), so the
-two give the same trajectories to the project's agreement tolerance (interfaces.md 7):
+two give the same trajectories to the project's agreement tolerance (docs/interfaces.md 7):
 - communication points t_k = k h, the last one the stop time;
 - initialization: start values of non-inputs before fmi2EnterInitializationMode, of inputs after
   it, then the scenario inputs at t = 0; connected inputs from the sources' initial outputs, plant

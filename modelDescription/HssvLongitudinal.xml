@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{eef9210f-947d-8f64-a52c-64cf83191d83}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLongitudinal" guid="{3d8a6fe6-6557-8b61-bf8e-50862bb3eb70}" description="Longitudinal (pitch-plane) Dzielski-Kurdila benchmark of a supercavitating vehicle at constant speed, reference point the cavitator (nose), with planing at the transom and optional cavity memory (delay L/V). Open-loop unstable: the DefaultExperiment starts at the trim with w0 = 0.1 m/s and shows the divergence into tail-slap." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLongitudinal" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -44,11 +44,11 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="delta_f" valueReference="1" description="Fin deflection at the transom (x = L aft of the nose), body frame; positive like a positive angle of attack (fin force upward, -z). Start value: the level trim at the default parameters (hssv-model 1.7)" causality="input" variability="continuous">
+    <ScalarVariable name="delta_f" valueReference="1" description="Fin deflection at the transom (x = L aft of the nose), body frame; positive like a positive angle of attack (fin force upward, -z). Start value: the level trim at the default parameters (docs/model.md 1.7)" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.09932647116454141"/>
     </ScalarVariable>
     <!-- index 3 -->
-    <ScalarVariable name="delta_c" valueReference="2" description="Cavitator deflection at the nose, body frame; positive like a positive angle of attack (cavitator force upward, -z). Start value: the level trim at the default parameters (hssv-model 1.7)" causality="input" variability="continuous">
+    <ScalarVariable name="delta_c" valueReference="2" description="Cavitator deflection at the nose, body frame; positive like a positive angle of attack (cavitator force upward, -z). Start value: the level trim at the default parameters (docs/model.md 1.7)" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.032135034788528104"/>
     </ScalarVariable>
     <!-- index 4 -->
@@ -72,7 +72,7 @@
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="planing_force" valueReference="15" description="Planing force at the transom (x = L aft of the nose), body z axis, down positive: rho*pi*R^2*F_planing (hssv-model 1.5/1.6); zero inside the cavity" causality="output" variability="continuous">
+    <ScalarVariable name="planing_force" valueReference="15" description="Planing force at the transom (x = L aft of the nose), body z axis, down positive: rho*pi*R^2*F_planing (docs/model.md 1.5/1.6); zero inside the cavity" causality="output" variability="continuous">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 10 -->
@@ -80,47 +80,47 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="cavity_radius_transom" valueReference="17" description="Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (hssv-model 1.4)" causality="output" variability="continuous">
+    <ScalarVariable name="cavity_radius_transom" valueReference="17" description="Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (docs/model.md 1.4)" causality="output" variability="continuous">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="V" valueReference="20" description="Forward speed, constant (body x). RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="V" valueReference="20" description="Forward speed, constant (body x). RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="m/s" start="75.0"/>
     </ScalarVariable>
     <!-- index 13 -->
-    <ScalarVariable name="sigma" valueReference="21" description="Cavitation number. RECONSTRUCTED (hssv-model 1.2). Valid below about 0.0369 (cavity must clear the body at the transom, hssv-model 1.4)" causality="parameter" variability="fixed">
+    <ScalarVariable name="sigma" valueReference="21" description="Cavitation number. RECONSTRUCTED (docs/model.md 1.2). Valid below about 0.0369 (cavity must clear the body at the transom, docs/model.md 1.4)" causality="parameter" variability="fixed">
       <Real unit="1" start="0.03"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="L" valueReference="22" description="Body length, cavitator (nose) to transom. RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="L" valueReference="22" description="Body length, cavitator (nose) to transom. RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="m" start="1.8"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="R" valueReference="23" description="Body (cylinder) radius. RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="R" valueReference="23" description="Body (cylinder) radius. RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0508"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="R_n" valueReference="24" description="Cavitator (disk) radius, at the nose. RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="R_n" valueReference="24" description="Cavitator (disk) radius, at the nose. RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="m" start="0.0191"/>
     </ScalarVariable>
     <!-- index 17 -->
-    <ScalarVariable name="n" valueReference="25" description="Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="n" valueReference="25" description="Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="1" start="0.5"/>
     </ScalarVariable>
     <!-- index 18 -->
-    <ScalarVariable name="density_ratio" valueReference="26" description="Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="density_ratio" valueReference="26" description="Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="1" start="2.0"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="C_x0" valueReference="27" description="Disk drag coefficient at sigma = 0; C_x = C_x0 (1 + sigma). RECONSTRUCTED for the benchmark (value VERIFIED in third-party code, hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="C_x0" valueReference="27" description="Disk drag coefficient at sigma = 0; C_x = C_x0 (1 + sigma). RECONSTRUCTED for the benchmark (value VERIFIED in third-party code, docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="1" start="0.82"/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="rho" valueReference="28" description="Water density, for the dimensional planing force only (cancels from the normalised equations). Project decision (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="rho" valueReference="28" description="Water density, for the dimensional planing force only (cancels from the normalised equations). Project decision (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="kg/m3" start="1000.0"/>
     </ScalarVariable>
     <!-- index 21 -->
-    <ScalarVariable name="g" valueReference="29" description="Gravitational acceleration, acting at the c.g. (17/28 L aft of the nose), Earth z down. RECONSTRUCTED (hssv-model 1.2)" causality="parameter" variability="fixed">
+    <ScalarVariable name="g" valueReference="29" description="Gravitational acceleration, acting at the c.g. (17/28 L aft of the nose), Earth z down. RECONSTRUCTED (docs/model.md 1.2)" causality="parameter" variability="fixed">
       <Real unit="m/s2" start="9.81"/>
     </ScalarVariable>
     <!-- index 22 -->
@@ -132,7 +132,7 @@
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="w0" valueReference="32" description="Initial vertical velocity of the cavitator (nose), body z, down positive. Default 0.1: a perturbation of the trim that shows the open-loop divergence (hssv-model 1.7, V11)" causality="parameter" variability="fixed">
+    <ScalarVariable name="w0" valueReference="32" description="Initial vertical velocity of the cavitator (nose), body z, down positive. Default 0.1: a perturbation of the trim that shows the open-loop divergence (docs/model.md 1.7, V11)" causality="parameter" variability="fixed">
       <Real unit="m/s" start="0.1"/>
     </ScalarVariable>
     <!-- index 25 -->
@@ -140,23 +140,23 @@
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="internal_step" valueReference="34" description="Fixed internal RK4 step; 0 &lt; internal_step &lt;= L/(2V). Default 1e-5 s as in the spec&apos;s reference simulation (hssv-model 1.7)" causality="parameter" variability="fixed">
+    <ScalarVariable name="internal_step" valueReference="34" description="Fixed internal RK4 step; 0 &lt; internal_step &lt;= L/(2V). Default 1e-5 s as in the spec&apos;s reference simulation (docs/model.md 1.7)" causality="parameter" variability="fixed">
       <Real unit="s" start="1e-5"/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="planing_coefficient" valueReference="35" description="Leading coefficient of the planing force (multiplies rho*pi*R^2*V^2). Default 1. RECONSTRUCTED (hssv-model 1.5: the pi and 1/2 factors are uncertain)" causality="parameter" variability="fixed">
+    <ScalarVariable name="planing_coefficient" valueReference="35" description="Leading coefficient of the planing force (multiplies rho*pi*R^2*V^2). Default 1. RECONSTRUCTED (docs/model.md 1.5: the pi and 1/2 factors are uncertain)" causality="parameter" variability="fixed">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="cavity_variant" valueReference="100" description="Cavity profile at the transom: 1 = K1 = 1 - x/L_c (recommended default), 2 = K1 = 1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (hssv-model 1.4)" causality="parameter" variability="fixed">
+    <ScalarVariable name="cavity_variant" valueReference="100" description="Cavity profile at the transom: 1 = K1 = 1 - x/L_c (recommended default), 2 = K1 = 1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (docs/model.md 1.4)" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="memory_effect" valueReference="200" description="Planing immersion against the cavity section formed L/V earlier, centred on the nose&apos;s past depth (hssv-model 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED" causality="parameter" variability="fixed">
+    <ScalarVariable name="memory_effect" valueReference="200" description="Planing immersion against the cavity section formed L/V earlier, centred on the nose&apos;s past depth (docs/model.md 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="cavity_buoyancy" valueReference="201" description="With memory_effect: the cavity section formed L/V earlier has risen by g (L/V)^2/2 (buoyant drift, about 2.8 mm at the defaults; hssv-model 1.6, optional term). RECONSTRUCTED" causality="parameter" variability="fixed">
+    <ScalarVariable name="cavity_buoyancy" valueReference="201" description="With memory_effect: the cavity section formed L/V earlier has risen by g (L/V)^2/2 (buoyant drift, about 2.8 mm at the defaults; docs/model.md 1.6, optional term). RECONSTRUCTED" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
   </ModelVariables>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{f5766157-9d43-8155-8508-720d95e3fa6c}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvLpvController" guid="{18150ac8-139f-8ac2-a7eb-603ebbfb4cf7}" description="Gridded LPV angle-rate controller of the supercavitating vehicle (induced-L2 design scheduled on V and sigma), read from resources/controller.json and discretized exactly (zero-order hold) at the communication step. Outputs absolute deflection commands = u_trim + mixer * controller output, limited, with anti-windup." version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvLpvController" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -86,27 +86,27 @@
       <Real unit="rad" min="-3.141592653589793" max="3.141592653589793" start="0.0"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="delta_c_pitch" valueReference="20" description="Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
+    <ScalarVariable name="delta_c_pitch" valueReference="20" description="Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions of docs/model.md 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="delta_c_yaw" valueReference="21" description="Commanded cavitator yaw deflection (absolute), body frame, conventions of hssv-model 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
+    <ScalarVariable name="delta_c_yaw" valueReference="21" description="Commanded cavitator yaw deflection (absolute), body frame, conventions of docs/model.md 2.3; limited to the data file&apos;s limit" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="delta_f1" valueReference="22" description="Commanded deflection of fin 1 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
+    <ScalarVariable name="delta_f1" valueReference="22" description="Commanded deflection of fin 1 (absolute), conventions of docs/model.md 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 17 -->
-    <ScalarVariable name="delta_f2" valueReference="23" description="Commanded deflection of fin 2 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
+    <ScalarVariable name="delta_f2" valueReference="23" description="Commanded deflection of fin 2 (absolute), conventions of docs/model.md 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 18 -->
-    <ScalarVariable name="delta_f3" valueReference="24" description="Commanded deflection of fin 3 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
+    <ScalarVariable name="delta_f3" valueReference="24" description="Commanded deflection of fin 3 (absolute), conventions of docs/model.md 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="delta_f4" valueReference="25" description="Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited" causality="output" variability="continuous">
+    <ScalarVariable name="delta_f4" valueReference="25" description="Commanded deflection of fin 4 (absolute), conventions of docs/model.md 2.4; limited" causality="output" variability="continuous">
       <Real unit="rad"/>
     </ScalarVariable>
     <!-- index 20 -->

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{fdd43dd2-562f-83d7-8f94-9b9a2612b5c2}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="HssvPlant" guid="{761a7965-0c46-8c27-aa2e-39c663481bd4}" description="6-DOF high-speed supercavitating vehicle (Vanek et al. CEP 2010 style) with the Logvinovich cavity memory model, fins with immersion, planing, actuator lags" version="0.1.0" generationTool="hssv 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="HssvPlant" canHandleVariableCommunicationStepSize="true" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="1">
@@ -53,27 +53,27 @@
       <Real unit="s"/>
     </ScalarVariable>
     <!-- index 2 -->
-    <ScalarVariable name="delta_c_pitch" valueReference="1" description="Commanded cavitator pitch deflection (positive: cavitator force up, body -z); hssv-model 2.3" causality="input" variability="continuous">
+    <ScalarVariable name="delta_c_pitch" valueReference="1" description="Commanded cavitator pitch deflection (positive: cavitator force up, body -z); docs/model.md 2.3" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.03213503478860452"/>
     </ScalarVariable>
     <!-- index 3 -->
-    <ScalarVariable name="delta_c_yaw" valueReference="2" description="Commanded cavitator yaw deflection (positive: cavitator force toward body -y); hssv-model 2.3" causality="input" variability="continuous">
+    <ScalarVariable name="delta_c_yaw" valueReference="2" description="Commanded cavitator yaw deflection (positive: cavitator force toward body -y); docs/model.md 2.3" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 4 -->
-    <ScalarVariable name="delta_f1" valueReference="3" description="Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; hssv-model 2.4" causality="input" variability="continuous">
+    <ScalarVariable name="delta_f1" valueReference="3" description="Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; docs/model.md 2.4" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.09932647116477755"/>
     </ScalarVariable>
     <!-- index 5 -->
-    <ScalarVariable name="delta_f2" valueReference="4" description="Commanded deflection of fin 2 (bottom, roll angle 90 deg); hssv-model 2.4" causality="input" variability="continuous">
+    <ScalarVariable name="delta_f2" valueReference="4" description="Commanded deflection of fin 2 (bottom, roll angle 90 deg); docs/model.md 2.4" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 6 -->
-    <ScalarVariable name="delta_f3" valueReference="5" description="Commanded deflection of fin 3 (port, roll angle 180 deg); hssv-model 2.4" causality="input" variability="continuous">
+    <ScalarVariable name="delta_f3" valueReference="5" description="Commanded deflection of fin 3 (port, roll angle 180 deg); docs/model.md 2.4" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="-0.09932647116477755"/>
     </ScalarVariable>
     <!-- index 7 -->
-    <ScalarVariable name="delta_f4" valueReference="6" description="Commanded deflection of fin 4 (top, roll angle 270 deg); hssv-model 2.4" causality="input" variability="continuous">
+    <ScalarVariable name="delta_f4" valueReference="6" description="Commanded deflection of fin 4 (top, roll angle 270 deg); docs/model.md 2.4" causality="input" variability="continuous">
       <Real unit="rad" min="-1.5707963267948966" max="1.5707963267948966" start="0.0"/>
     </ScalarVariable>
     <!-- index 8 -->
@@ -233,7 +233,7 @@
       <Real unit="1" start="2.0"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="calibration_sigma" valueReference="108" description="Cavitation number of the fin lift-slope calibration (hssv-model 2.4); the sigma input never changes it" causality="parameter" variability="fixed">
+    <ScalarVariable name="calibration_sigma" valueReference="108" description="Cavitation number of the fin lift-slope calibration (docs/model.md 2.4); the sigma input never changes it" causality="parameter" variability="fixed">
       <Real unit="1" start="0.03"/>
     </ScalarVariable>
     <!-- index 48 -->
@@ -357,15 +357,15 @@
       <Real unit="kg.m2"/>
     </ScalarVariable>
     <!-- index 78 -->
-    <ScalarVariable name="fin_lift_slope" valueReference="204" description="Calibrated fin lift slope C_La,f cos(sweep) (hssv-model 2.4)" causality="calculatedParameter" variability="fixed">
+    <ScalarVariable name="fin_lift_slope" valueReference="204" description="Calibrated fin lift slope C_La,f cos(sweep) (docs/model.md 2.4)" causality="calculatedParameter" variability="fixed">
       <Real unit="1/rad"/>
     </ScalarVariable>
     <!-- index 79 -->
-    <ScalarVariable name="cavity_variant" valueReference="1" description="Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; hssv-model 1.4, RECONSTRUCTED" causality="parameter" variability="fixed">
+    <ScalarVariable name="cavity_variant" valueReference="1" description="Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; docs/model.md 1.4, RECONSTRUCTED" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- index 80 -->
-    <ScalarVariable name="cavitator_model" valueReference="2" description="Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; hssv-model 2.3" causality="parameter" variability="fixed">
+    <ScalarVariable name="cavitator_model" valueReference="2" description="Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; docs/model.md 2.3" causality="parameter" variability="fixed">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <!-- index 81 -->

@@ -12,8 +12,8 @@ step() { printf '\n==> %s\n' "$*"; }
 
 step "system packages"
 # fonts-dejavu-core: plot labels; libopenblas-dev + libgfortran-12-dev: the SDP solver of the offline
-# synthesis crate (never linked by a shipped FMU, interfaces.md 1); libtbb12: Ecos (ecospy), one of
-# the independent importers of the SSP tests.
+# synthesis crate (never linked by a shipped FMU, docs/interfaces.md 1); libtbb12: Ecos (ecospy),
+# one of the independent importers of the SSP tests.
 missing=()
 for pkg in fonts-dejavu-core libopenblas-dev libgfortran-12-dev libtbb12; do
   dpkg -s "$pkg" >/dev/null 2>&1 || missing+=("$pkg")

@@ -1,11 +1,12 @@
 //! The closed loop: `HssvPlant.fmu` and `HssvLpvController.fmu` connected by name in the in-repo
 //! master and flown through a [`Scenario`]; tracking metrics of the result.
 //!
-//! Stepping order (fmi2-cs 1.7): in the default Gauss-Seidel order the plant steps first, then the
-//! controller receives the plant's new outputs (p, q, r, V at t + h) and steps; the deflections it
-//! computes at t + h reach the plant at its next step. So the measured rates reach the controller
-//! without delay and the commands reach the plant one communication step (1 ms) late, as a sampled
-//! controller with a one-sample computation delay. In Jacobi order both links are one step late.
+//! Stepping order (docs/fmi.md 1.7): in the default Gauss-Seidel order the plant steps first, then
+//! the controller receives the plant's new outputs (p, q, r, V at t + h) and steps; the deflections
+//! it computes at t + h reach the plant at its next step. So the measured rates reach the
+//! controller without delay and the commands reach the plant one communication step (1 ms) late, as
+//! a sampled controller with a one-sample computation delay. In Jacobi order both links are one
+//! step late.
 
 use crate::cosim::master::{Experiment, Master, Order};
 use crate::cosim::{Fmu, InstanceOptions, LogLevel};
@@ -152,7 +153,7 @@ pub struct FlightMetrics {
 /// as diverged (see [`FlightMetrics::stable`]).
 pub const STABLE_RATE_FACTOR: f64 = 10.0;
 
-/// The actuator position limit of the plant by default (`delta_max`, interfaces.md 3) (rad).
+/// The actuator position limit of the plant by default (`delta_max`, docs/interfaces.md 3) (rad).
 pub const DEFAULT_DELTA_MAX: f64 = 0.35;
 
 const RATES: [&str; 3] = ["plant.p", "plant.q", "plant.r"];

@@ -1,6 +1,6 @@
 //! # hssv: a high-speed supercavitating vehicle as FMI 2.0 co-simulation FMUs
 //!
-//! The crate is split along the seams of the system (see `../shared/spec/architecture.md`):
+//! The crate is split along the seams of the system (see `docs/architecture.md`):
 //!
 //! - [`vehicle`]: the physics, pure functions of time, state, inputs and parameters. It knows
 //!   nothing of FMI.

@@ -115,10 +115,10 @@ impl Table {
         Ok(table)
     }
 
-    /// The largest violation of the project's agreement rule (interfaces.md 7) between two tables on
-    /// the columns they share: `|a - b| <= rel * max(range, max|x|) + 1e-12` per signal. Returns the
-    /// worst column and its ratio of difference to allowance (<= 1 means equal), or an error when the
-    /// tables have different lengths or times.
+    /// The largest violation of the project's agreement rule (docs/interfaces.md 7) between two
+    /// tables on the columns they share: `|a - b| <= rel * max(range, max|x|) + 1e-12` per signal.
+    /// Returns the worst column and its ratio of difference to allowance (<= 1 means equal), or an
+    /// error when the tables have different lengths or times.
     pub fn agreement(&self, other: &Table, rel: f64) -> Result<(String, f64, f64), String> {
         if self.rows.len() != other.rows.len() {
             return Err(format!(

@@ -1,6 +1,6 @@
-//! Closed-loop scenarios (interfaces.md 6): a TOML file that says how long to fly, with which step
-//! and stepping order, which start values the plant and the controller get, and which references,
-//! thrust and cavitation number to feed in.
+//! Closed-loop scenarios (docs/interfaces.md 6): a TOML file that says how long to fly, with which
+//! step and stepping order, which start values the plant and the controller get, and which
+//! references, thrust and cavitation number to feed in.
 //!
 //! ```toml
 //! description = "q, r and p steps at 75 m/s"

@@ -1,4 +1,4 @@
-//! The three-way agreement of interfaces.md 7 for both shipped FMUs: the native run
+//! The three-way agreement of docs/interfaces.md 7 for both shipped FMUs: the native run
 //! (`hssv::fmi2::native`, the model driven through the shell's `Instance` in this process), the
 //! packaged FMU through the in-repo master, and the checked-in reference result.
 //! Equal means |d| <= 1e-9·max(range, max|x|) + 1e-12 per signal.
@@ -28,7 +28,7 @@ use hssv::fmus::plant::HssvPlant;
 use hssv::results::Table;
 use std::path::{Path, PathBuf};
 
-/// interfaces.md 7.
+/// docs/interfaces.md 7.
 const REL: f64 = 1e-9;
 
 fn root() -> &'static Path {

@@ -1,4 +1,4 @@
-//! Campaigns (`hssv campaign`, interfaces.md 8): parsing and grid expansion, the samplers,
+//! Campaigns (`hssv campaign`, docs/interfaces.md 8): parsing and grid expansion, the samplers,
 //! determinism (1 job against 2, shards merged against the full table), failing flights as rows,
 //! and the CLI on the shipped quick campaign (what CI runs).
 //!

@@ -1,7 +1,7 @@
-//! A quick timing of one controller doStep with 13 states (lpv-synthesis 4.1) on a 9 x 3 grid, with
-//! the scheduling changing every step (a speed sweep: one matrix exponential per step) and held
-//! (cached discretization). Prints the figures; the only assertion is a generous ceiling so a gross
-//! regression (e.g. a discretization per output evaluation) fails.
+//! A quick timing of one controller doStep with 13 states (docs/synthesis.md 4.1) on a 9 x 3 grid,
+//! with the scheduling changing every step (a speed sweep: one matrix exponential per step) and
+//! held (cached discretization). Prints the figures; the only assertion is a generous ceiling so a
+//! gross regression (e.g. a discretization per output evaluation) fails.
 
 #[path = "controller_support.rs"]
 mod support;

@@ -15,7 +15,8 @@ pub const V_BP: [f64; 3] = [60.0, 70.0, 90.0];
 /// Breakpoints of sigma, non-uniform.
 pub const S_BP: [f64; 3] = [0.02, 0.025, 0.04];
 
-/// The physical mixer of lpv-synthesis 4.1 (elevator f1 = -f3, rudder f2 = -f4, aileron on all four).
+/// The physical mixer of docs/synthesis.md 4.1 (elevator f1 = -f3, rudder f2 = -f4, aileron on all
+/// four).
 pub fn mixer() -> Matrix {
     vec![
         vec![0.0, 1.0, 0.0, 0.0, 0.0],
@@ -43,7 +44,7 @@ pub fn point(v: f64, s: f64, nk: usize, stiff: bool) -> GridPoint {
     let mut ak0 = vec![vec![0.0; nk]; nk];
     for i in 0..nk {
         let pole = if stiff {
-            // 0.1 1/s (the W_p pole) up to 3e4 1/s (lpv-synthesis 4.1: stiff)
+            // 0.1 1/s (the W_p pole) up to 3e4 1/s (docs/synthesis.md 4.1: stiff)
             -0.1 * (3e5f64).powf(i as f64 / (nk.max(2) - 1) as f64)
         } else {
             -(1.0 + i as f64) * vn * vn - 0.5 / sn

@@ -79,7 +79,7 @@ fn csv_inputs_are_interpolated_and_applied_at_the_start_of_each_step_like_fmpy()
     assert_eq!(t.len(), 9);
     let u = |t: f64| if t < 1.0 { t } else { 3.0 };
     // Row 0: u(0) set in initialization mode. Row k+1: y holds u(t_k) (one step late, as fmpy:
-    // Feedthrough with a ramp gives y(0.5) = 0.25 at interval 0.25, fmi2-cs.md 3.1).
+    // Feedthrough with a ramp gives y(0.5) = 0.25 at interval 0.25, docs/fmi.md 3.1).
     assert_eq!(y[0], 0.0);
     assert_eq!(y[2], 0.25);
     let a = (-h).exp();

@@ -191,7 +191,7 @@ fn the_shared_libraries_link_neither_openblas_nor_gfortran() {
         for bad in ["openblas", "gfortran"] {
             assert!(
                 !text.contains(bad),
-                "{id} links {bad} (interfaces.md 1):\n{text}"
+                "{id} links {bad} (docs/interfaces.md 1):\n{text}"
             );
         }
     }

@@ -17,7 +17,7 @@ fn the_native_run_reproduces_the_reference_result() {
         .expect("the reference result is checked in");
     let run = native::simulate::<HssvLongitudinal>(&[], None, None).expect("native run");
     assert!(run.discarded.is_none(), "{:?}", run.discarded);
-    // interfaces.md 7: equal means |d| <= 1e-9 max(range, max|x|) + 1e-12 per signal.
+    // docs/interfaces.md 7: equal means |d| <= 1e-9 max(range, max|x|) + 1e-12 per signal.
     let (column, ratio, diff) = reference.agreement(&run.table, 1e-9).expect("same rows");
     assert!(ratio <= 1.0, "{column} differs by {diff:e}");
     assert_eq!(reference.names, run.table.names);
@@ -25,8 +25,9 @@ fn the_native_run_reproduces_the_reference_result() {
 
 #[test]
 fn the_reference_shows_the_open_loop_divergence_into_tail_slap() {
-    // hssv-model 1.7 / V11: from trim plus w0 = 0.1 m/s the vehicle diverges, reaches the wall after
-    // about 0.23 s, then slaps alternately on the lower and upper walls with growing amplitude.
+    // docs/model.md 1.7 / V11: from trim plus w0 = 0.1 m/s the vehicle diverges, reaches the wall
+    // after about 0.23 s, then slaps alternately on the lower and upper walls with growing
+    // amplitude.
     let reference =
         Table::read_csv(&root().join("tests/reference/HssvLongitudinal_out.csv")).unwrap();
     let t = reference.column("time").unwrap();

@@ -1,5 +1,5 @@
 //! Every FMU's checked-in `modelDescription/<id>.xml` is what the code generates, and every
-//! variable table obeys the rules fmpy does not check for FMI 2 (fmi2-cs 2.4: value references
+//! variable table obeys the rules fmpy does not check for FMI 2 (docs/fmi.md 2.4: value references
 //! unique per base type, exactly one independent variable without start, legal combinations,
 //! starts where required, dependencies naming inputs).
 

@@ -1,8 +1,8 @@
-//! The committed controller data (`data/controller.json`, interfaces.md 5) is sound and not stale:
-//! its content hash and dimensions check, it agrees with its synthesis report, and re-linearizing the
-//! plant at every grid point reproduces the linearizations recorded in the report (1e-8 relative to
-//! each matrix's largest entry). A change of the plant model or its defaults that would invalidate
-//! the design fails here until the synthesis is rerun
+//! The committed controller data (`data/controller.json`, docs/interfaces.md 5) is sound and not
+//! stale: its content hash and dimensions check, it agrees with its synthesis report, and
+//! re-linearizing the plant at every grid point reproduces the linearizations recorded in the
+//! report (1e-8 relative to each matrix's largest entry). A change of the plant model or its
+//! defaults that would invalidate the design fails here until the synthesis is rerun
 //! (`cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/`).
 
 use hssv::lpv::ControllerData;

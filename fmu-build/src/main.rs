@@ -70,10 +70,11 @@ const PRODUCTS: &[Product] = &[
     },
 ];
 
-/// The scenario `HssvManeuver.fmu` and the SSP carry: the reference maneuver (interfaces.md 6).
+/// The scenario `HssvManeuver.fmu` and the SSP carry: the reference maneuver
+/// (docs/interfaces.md 6).
 const MANEUVER_SCENARIO: &str = "examples/scenarios/reference.toml";
 
-/// The committed controller data file, relative to the workspace root (interfaces.md 5).
+/// The committed controller data file, relative to the workspace root (docs/interfaces.md 5).
 const CONTROLLER_DATA: &str = "data/controller.json";
 
 fn main() {
@@ -249,9 +250,9 @@ fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String>
 }
 
 /// The SSP's components with their default parameter set: the start values of
-/// [`MANEUVER_SCENARIO`] (interfaces.md 6). A start value for a parameter goes to that parameter;
-/// `thrust` and `sigma` of the plant become the maneuver's `thrust0` and `sigma0` (the signals
-/// it holds while the scenario has no schedule for them); start values of inputs that a
+/// [`MANEUVER_SCENARIO`] (docs/interfaces.md 6). A start value for a parameter goes to that
+/// parameter; `thrust` and `sigma` of the plant become the maneuver's `thrust0` and `sigma0` (the
+/// signals it holds while the scenario has no schedule for them); start values of inputs that a
 /// connection feeds are dropped (the connection sets them).
 fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
     use hssv::fmus::{controller::HssvLpvController, maneuver::HssvManeuver, plant::HssvPlant};
@@ -345,8 +346,8 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
     eprintln!("fmu-build: wrote {}", path.display());
 
     // The variant for masters that write 0 into every connected input at the first step (fmpy's
-    // simulate_ssp, interfaces.md 7): the plant refuses sigma = 0 (and thrust = 0 would brake the
-    // vehicle for a step), so thrust and sigma are start values there, not connections. Exact
+    // simulate_ssp, docs/interfaces.md 7): the plant refuses sigma = 0 (and thrust = 0 would brake
+    // the vehicle for a step), so thrust and sigma are start values there, not connections. Exact
     // only for a scenario without thrust and sigma schedules.
     let scheduled =
         |n: &str| scenario.inputs.steps.contains_key(n) || scenario.inputs.ramps.contains_key(n);

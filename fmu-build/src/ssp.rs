@@ -1,5 +1,5 @@
 //! `target/fmu/HssvClosedLoop.ssp`: the closed loop as an SSP 1.0 system (System Structure and
-//! Parameterization), portable to fmpy, libcosim, Ecos and OMSimulator (interfaces.md 2, 7).
+//! Parameterization), portable to fmpy, libcosim, Ecos and OMSimulator (docs/interfaces.md 2, 7).
 //!
 //! The archive holds `SystemStructure.ssd` and the FMUs under `resources/`. Portability rules,
 //! each learnt from one importer:
@@ -39,7 +39,7 @@ pub enum Value {
 /// One component of the system: its instance name, its FMU and its variables.
 #[derive(Debug, Clone)]
 pub struct Component {
-    /// Instance name (`plant`, `controller`, `maneuver`; interfaces.md 3).
+    /// Instance name (`plant`, `controller`, `maneuver`; docs/interfaces.md 3).
     pub name: String,
     /// Model identifier: the FMU is `resources/<id>.fmu`.
     pub id: &'static str,

@@ -25,7 +25,7 @@
 //! does not return within `--hang-seconds` makes the watchdog abort the process):
 //! - every status is one of fmi2OK..fmi2Fatal; never fmi2Fatal (it means a panic inside the FMU);
 //! - a call in a state where the standard does not allow it answers fmi2Error (the state table is
-//!   written here from fmi2-cs 1.5, independently of the shell's);
+//!   written here from docs/fmi.md 1.5, independently of the shell's);
 //! - a NULL array with a length above zero, an unknown value reference, a lying length, a foreign,
 //!   freed or never-issued handle or FMU state, a corrupted serialized state answer fmi2Error;
 //! - a non-finite or out-of-domain value is never accepted with fmi2OK;
@@ -241,7 +241,7 @@ fn load_target(path: &PathBuf) -> Target {
     }
 }
 
-/// The call-sequence states of FMI 2.0 CS (fmi2-cs 1.5), as the fuzzer predicts them.
+/// The call-sequence states of FMI 2.0 CS (docs/fmi.md 1.5), as the fuzzer predicts them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum St {
     Instantiated,
@@ -268,8 +268,8 @@ enum Group {
     Status,
 }
 
-/// fmi2-cs 1.5: in which states each group may be called. `None` means the standard's text is not
-/// explicit (the FMU may answer either way; only crash-freedom and messages are checked).
+/// docs/fmi.md 1.5: in which states each group may be called. `None` means the standard's text is
+/// not explicit (the FMU may answer either way; only crash-freedom and messages are checked).
 fn allowed(g: Group, s: St) -> Option<bool> {
     use St::*;
     Some(match g {
@@ -1138,7 +1138,7 @@ impl Seq<'_> {
         }
         if label == "SetFMUstate(own)" && s == Status::Ok {
             // The predicted state is the one recorded when the state was saved (an FMU state holds
-            // the call-sequence state, fmi2-cs 1.8).
+            // the call-sequence state, docs/fmi.md 1.8).
             let i = &mut self.insts[k];
             let p = i.restored.take();
             if let Some(&(_, st, time, experiment, stop)) = i.saved.iter().find(|x| Some(x.0) == p)

@@ -36,9 +36,10 @@ pub struct CampaignArgs {
     /// The controller FMU.
     #[arg(long, default_value = "target/fmu/HssvLpvController.fmu")]
     pub controller: PathBuf,
-    /// Fly the controller FMU with this data file instead of the one it packs (interfaces.md 5):
-    /// the FMU is unpacked into a temporary folder and its `resources/controller.json` replaced,
-    /// e.g. to judge a design of `hssv-synth` before packaging it.
+    /// Fly the controller FMU with this data file instead of the one it packs
+    /// (docs/interfaces.md 5): the FMU is unpacked into a temporary folder and its
+    /// `resources/controller.json` replaced, e.g. to judge a design of `hssv-synth` before
+    /// packaging it.
     #[arg(long, value_name = "FILE.json")]
     pub controller_data: Option<PathBuf>,
     /// With --controller-data of a single-point design (the baseline, `synth/config/

@@ -1,5 +1,5 @@
-//! Flight campaigns (interfaces.md 8): many closed-loop flights over a grid of (V, sigma), Monte
-//! Carlo samples of plant parameters and a list of maneuvers, flown with the one flight and
+//! Flight campaigns (docs/interfaces.md 8): many closed-loop flights over a grid of (V, sigma),
+//! Monte Carlo samples of plant parameters and a list of maneuvers, flown with the one flight and
 //! metrics code of `hssv fly` ([`crate::closed_loop::fly_loaded`],
 //! [`crate::closed_loop::metrics_with_limit`]), in parallel, into one table.
 //!

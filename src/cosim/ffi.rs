@@ -1,7 +1,7 @@
 //! The C side of an FMI 2.0 co-simulation FMU as seen by an importer: platform types, status
 //! constants, the callback struct and the table of the 34 functions a CS FMU exports.
 //!
-//! Written from the FMI 2.0 tables in `shared/spec/fmi2-cs.md` 1.1-1.4. The export side
+//! Written from the FMI 2.0 tables in `docs/fmi.md` 1.1-1.4. The export side
 //! (`crate::fmi2`) has its own types; the master deliberately shares nothing with it, so that it
 //! stays an ordinary importer of anyone's FMU.
 

@@ -9,7 +9,7 @@
 //!   (plant-then-controller: the controller computes u(t+h) from y(t+h)).
 //! - **Jacobi**: all instances step from the same values, then all links are copied: every link
 //!   is one step late, and connected inputs are 0 (false) during the first step, as in fmpy's SSP
-//!   master (interfaces.md 7).
+//!   master (docs/interfaces.md 7).
 //! - **Jacobi from initialization** (`jacobi-init`): as Jacobi, but the connected inputs get their
 //!   sources' initial outputs at initialization (as in Gauss-Seidel) and keep them for the first
 //!   step instead of 0: the order libcosim and Ecos use (measured on `HssvClosedLoop.ssp`).
@@ -946,7 +946,7 @@ impl Master {
         for u in 0..self.units.len() {
             match e.order {
                 // Connected inputs keep their start values through initialization and are written
-                // as 0.0 at the first step, as fmpy's SSP master does (interfaces.md 7).
+                // as 0.0 at the first step, as fmpy's SSP master does (docs/interfaces.md 7).
                 Order::Jacobi => {}
                 Order::GaussSeidel | Order::JacobiInit => {
                     let l = &self.links[u];

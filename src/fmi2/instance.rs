@@ -419,8 +419,8 @@ fn percent_decode(s: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
-/// Tolerance within which a master's time is taken as the expected one (fmi2-cs 1.7): the smaller
-/// of 1e-9 relative (at least 1e-9 absolute) and a thousandth of the step.
+/// Tolerance within which a master's time is taken as the expected one (docs/fmi.md 1.7): the
+/// smaller of 1e-9 relative (at least 1e-9 absolute) and a thousandth of the step.
 fn time_tolerance(t: f64, h: f64) -> f64 {
     (1e-9 * t.abs().max(1.0)).min(1e-3 * h)
 }
@@ -689,7 +689,8 @@ impl<M: FmuModel> Instance<M> {
     /// element `k - 1` was answered, through `vr_at` and `put`, so a length that lies (`nvr` far
     /// beyond the array) is never trusted past the first unknown value reference, and nothing is
     /// allocated in proportion to it. A Real that is not finite is never handed out with fmi2OK: the
-    /// call answers fmi2Error naming the variable (the model's state is then a fault, fmi2-cs 1.7).
+    /// call answers fmi2Error naming the variable (the model's state is then a fault,
+    /// docs/fmi.md 1.7).
     fn get_values<T>(
         &mut self,
         (function, ty): (&str, BaseType),
@@ -834,7 +835,7 @@ impl<M: FmuModel> Instance<M> {
     /// within its declared domain (`min`/`max` of the model description). Returns the variable's
     /// index or the status to answer with: fmi2Error for an unknown reference or a variable that
     /// cannot be set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
-    /// variable keeps its value, the instance stays usable, fmi2-cs 1.7).
+    /// variable keeps its value, the instance stays usable, docs/fmi.md 1.7).
     fn check_write(
         &mut self,
         function: &str,

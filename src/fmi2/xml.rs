@@ -303,10 +303,11 @@ pub fn model_description<M: FmuModel>() -> String {
     write::<M>(&guid::<M>()).expect("writing XML to memory cannot fail")
 }
 
-/// Checks a variable table against the rules fmpy does not check for FMI 2 (fmi2-cs 2.4) and those
-/// it does: unique names, value references unique per base type, exactly one independent variable
-/// without start, legal causality/variability/initial combinations, start values where required and
-/// only where allowed, known units, outputs' dependencies naming inputs. Returns every problem found.
+/// Checks a variable table against the rules fmpy does not check for FMI 2 (docs/fmi.md 2.4) and
+/// those it does: unique names, value references unique per base type, exactly one independent
+/// variable without start, legal causality/variability/initial combinations, start values where
+/// required and only where allowed, known units, outputs' dependencies naming inputs. Returns every
+/// problem found.
 pub fn check_table<M>(vars: &[Variable<M>]) -> Vec<String> {
     use super::model::Variability as V;
     let mut problems = Vec::new();

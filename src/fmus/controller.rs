@@ -1,18 +1,18 @@
-//! `HssvLpvController`: the gridded LPV angle-rate controller (lpv-synthesis 1.4, 3.3, 4.1) as an
-//! FMI 2.0 co-simulation model, variables exactly as interfaces.md 3 names them.
+//! `HssvLpvController`: the gridded LPV angle-rate controller (docs/synthesis.md 1.4, 3.3, 4.1) as
+//! an FMI 2.0 co-simulation model, variables exactly as docs/interfaces.md 3 names them.
 //!
 //! The controller itself is [`crate::lpv::runtime`] (interpolation, exact ZOH, mixer, limits,
 //! anti-windup, derivatives); this file maps the FMI variables onto it and loads
-//! `resources/controller.json` (interfaces.md 5) in [`FmuModel::new`]. The variable table, and with
-//! it `modelDescription.xml` and the GUID, does not depend on the data file: a user may drop in
-//! another synthesized controller.
+//! `resources/controller.json` (docs/interfaces.md 5) in [`FmuModel::new`]. The variable table, and
+//! with it `modelDescription.xml` and the GUID, does not depend on the data file: a user may drop
+//! in another synthesized controller.
 //!
 //! Value references (Real): `time` 0; inputs `p_ref` 1, `q_ref` 2, `r_ref` 3, `p` 4, `q` 5, `r` 6,
 //! `V` 7, `sigma` 8, `V_dot` 9, `sigma_dot` 10, `alpha` 11, `beta` 12; outputs `delta_c_pitch` 20, `delta_c_yaw` 21,
 //! `delta_f1` … `delta_f4` 22..25.
 //!
-//! Timing (fmi2-cs 1.7): doStep(t, h) advances the controller state over [t, t + h] with the inputs
-//! set before the call held (zero-order hold); afterwards the outputs are
+//! Timing (docs/fmi.md 1.7): doStep(t, h) advances the controller state over [t, t + h] with the
+//! inputs set before the call held (zero-order hold); afterwards the outputs are
 //! `clamp(u_trim(ρ) + mixer·(CK x_K(t+h) + DK y))` with y and ρ the inputs currently set, and they
 //! follow every later fmi2SetReal of a reference, of V or of sigma (direct feedthrough, declared in
 //! ModelStructure); the measured rates act only through the state ([`FEEDTHROUGH`]).
@@ -29,13 +29,13 @@ use std::path::Path;
 
 /// The data file's name inside `resources/`.
 pub const DATA_FILE: &str = "controller.json";
-/// Start value of the speed input V (m/s): the benchmark's 75 m/s (interfaces.md 3).
+/// Start value of the speed input V (m/s): the benchmark's 75 m/s (docs/interfaces.md 3).
 pub const DEFAULT_V: f64 = 75.0;
-/// Start value of the cavitation-number input (interfaces.md 3).
+/// Start value of the cavitation-number input (docs/interfaces.md 3).
 pub const DEFAULT_SIGMA: f64 = 0.03;
 /// DefaultExperiment stop time (s).
 pub const DEFAULT_STOP_TIME: f64 = 1.0;
-/// DefaultExperiment communication step (s): 1 ms, the closed-loop step of lpv-synthesis 4.2.
+/// DefaultExperiment communication step (s): 1 ms, the closed-loop step of docs/synthesis.md 4.2.
 pub const DEFAULT_STEP: f64 = 1e-3;
 
 /// Value reference of the first output; outputs follow in [`PHYSICAL_CHANNELS`] order.
@@ -43,7 +43,7 @@ const VR_OUT0: u32 = 20;
 /// The scheduling inputs the FMU offers, in value-reference order 7, 8 (rates 9, 10).
 const SCHEDULING_INPUTS: [&str; 2] = ["V", "sigma"];
 /// The inputs every output depends on at the same instant (ModelStructure `dependencies`, fixed
-/// so that the description and the GUID never depend on the data file, interfaces.md 5): the
+/// so that the description and the GUID never depend on the data file, docs/interfaces.md 5): the
 /// references through mixer·DK, and V and sigma through the interpolation of u_trim, CK and DK.
 ///
 /// The rule: **the controller is strictly proper from the measurements** p, q, r, alpha, beta
@@ -428,38 +428,38 @@ impl FmuModel for HssvLpvController {
                 VR_OUT0,
                 |m| m.out[0],
                 "Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions \
-                 of hssv-model 2.3; limited to the data file's limit",
+                 of docs/model.md 2.3; limited to the data file's limit",
             ),
             output(
                 "delta_c_yaw",
                 VR_OUT0 + 1,
                 |m| m.out[1],
-                "Commanded cavitator yaw deflection (absolute), body frame, conventions of hssv-model 2.3; \
+                "Commanded cavitator yaw deflection (absolute), body frame, conventions of docs/model.md 2.3; \
                  limited to the data file's limit",
             ),
             output(
                 "delta_f1",
                 VR_OUT0 + 2,
                 |m| m.out[2],
-                "Commanded deflection of fin 1 (absolute), conventions of hssv-model 2.4; limited",
+                "Commanded deflection of fin 1 (absolute), conventions of docs/model.md 2.4; limited",
             ),
             output(
                 "delta_f2",
                 VR_OUT0 + 3,
                 |m| m.out[3],
-                "Commanded deflection of fin 2 (absolute), conventions of hssv-model 2.4; limited",
+                "Commanded deflection of fin 2 (absolute), conventions of docs/model.md 2.4; limited",
             ),
             output(
                 "delta_f3",
                 VR_OUT0 + 4,
                 |m| m.out[4],
-                "Commanded deflection of fin 3 (absolute), conventions of hssv-model 2.4; limited",
+                "Commanded deflection of fin 3 (absolute), conventions of docs/model.md 2.4; limited",
             ),
             output(
                 "delta_f4",
                 VR_OUT0 + 5,
                 |m| m.out[5],
-                "Commanded deflection of fin 4 (absolute), conventions of hssv-model 2.4; limited",
+                "Commanded deflection of fin 4 (absolute), conventions of docs/model.md 2.4; limited",
             ),
             Variable::boolean(
                 "exact_zoh",

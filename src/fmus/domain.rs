@@ -23,9 +23,9 @@ pub const THRUST_MAX: f64 = 1e5;
 /// an infinite cavity, and sigma < 0 has no meaning.
 pub const SIGMA_MIN: f64 = 1e-3;
 /// Largest cavitation number (-): 0.25, below the 0.2857 at which the Logvinovich profile factor
-/// a = 1 - 4.5 sigma/(1 + sigma) of hssv-model 1.4 vanishes. Whether the cavity clears the body at
-/// the transom (sigma below about 0.037 for the default geometry) is the plant's own check at the
-/// step, with its own message.
+/// a = 1 - 4.5 sigma/(1 + sigma) of docs/model.md 1.4 vanishes. Whether the cavity clears the body
+/// at the transom (sigma below about 0.037 for the default geometry) is the plant's own check at
+/// the step, with its own message.
 pub const SIGMA_MAX: f64 = 0.25;
 
 /// Smallest speed (m/s): a speed is a magnitude.

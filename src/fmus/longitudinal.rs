@@ -1,12 +1,12 @@
-//! `HssvLongitudinal`: the Dzielski-Kurdila benchmark plant (hssv-model section 1) as an FMI 2.0
-//! co-simulation model. Variable names are those of interfaces.md section 3.
+//! `HssvLongitudinal`: the Dzielski-Kurdila benchmark plant (docs/model.md 1) as an FMI 2.0
+//! co-simulation model. Variable names are those of docs/interfaces.md 3.
 //!
 //! The physics is [`crate::vehicle::benchmark`]; this file holds the variable table, the parameter
 //! checks and the stepping: classical RK4 at a fixed `internal_step` (default 1e-5 s, the spec's
 //! reference simulation), the communication interval split by [`substeps`], and the cavity memory kept
 //! in a [`History`] of `[z, θ, w]` with their derivatives, sampled after every internal step and read
 //! at `t − τ` (τ = L/V) by cubic Hermite interpolation. The initial history is constant,
-//! `x(t) = x(t0)` for `t < t0` (hssv-model 1.6, normative).
+//! `x(t) = x(t0)` for `t < t0` (docs/model.md 1.6, normative).
 //!
 //! All states refer to the cavitator (nose): `z` its depth (Earth frame, down +), `θ` the pitch angle
 //! (nose up +), `w` its vertical velocity in body axes (body z, down +), `q` the pitch rate.
@@ -30,10 +30,10 @@ use std::path::Path;
 pub const DEFAULT_STOP_TIME: f64 = 0.6;
 /// DefaultExperiment communication step (s).
 pub const DEFAULT_STEP: f64 = 1e-3;
-/// Default internal RK4 step (s), the spec's reference simulation (hssv-model 1.7).
+/// Default internal RK4 step (s), the spec's reference simulation (docs/model.md 1.7).
 pub const DEFAULT_INTERNAL_STEP: f64 = 1e-5;
 /// Default initial nose vertical velocity `w0` (m/s): a small perturbation of the trim so that the
-/// DefaultExperiment shows the open-loop divergence into tail-slap (hssv-model 1.7, V11).
+/// DefaultExperiment shows the open-loop divergence into tail-slap (docs/model.md 1.7, V11).
 pub const DEFAULT_W0: f64 = 0.1;
 
 /// Column names of the rows returned by [`simulate`]: time, then the outputs in table order.
@@ -317,8 +317,8 @@ impl FmuModel for HssvLongitudinal {
         use Causality::{Independent, Input, Output, Parameter};
         use Variability::{Continuous, Fixed};
         let defaults = BenchmarkParams::default();
-        // Input start values: the trim at the default parameters (hssv-model 1.7, V4). The defaults
-        // are valid, so the trim exists; the fallback is never used.
+        // Input start values: the trim at the default parameters (docs/model.md 1.7, V4). The
+        // defaults are valid, so the trim exists; the fallback is never used.
         let trim = Benchmark::new(defaults.clone())
             .and_then(|b| b.trim())
             .unwrap_or([0.0; 2]);
@@ -344,7 +344,7 @@ impl FmuModel for HssvLongitudinal {
                 .describe(
                     "Fin deflection at the transom (x = L aft of the nose), body frame; positive like a \
                      positive angle of attack (fin force upward, -z). Start value: the level trim at the default \
-                     parameters (hssv-model 1.7)",
+                     parameters (docs/model.md 1.7)",
                 ),
             Variable::<Self>::real("delta_c", 2, Input, Continuous, |m| m.input[1])
                 .real_setter(|m, v| m.input[1] = v, trim[1])
@@ -353,7 +353,7 @@ impl FmuModel for HssvLongitudinal {
                 .describe(
                     "Cavitator deflection at the nose, body frame; positive like a positive angle of attack \
                      (cavitator force upward, -z). Start value: the level trim at the default parameters \
-                     (hssv-model 1.7)",
+                     (docs/model.md 1.7)",
                 ),
             out("z", 10, |m| m.state[0], "m", "Depth of the cavitator (nose), Earth frame, down positive"),
             out("theta", 11, |m| m.state[1], "rad", "Pitch angle of the body axis, nose up positive"),
@@ -378,7 +378,7 @@ impl FmuModel for HssvLongitudinal {
                 |m| m.planing_force_newton(),
                 "N",
                 "Planing force at the transom (x = L aft of the nose), body z axis, down positive: \
-                 rho*pi*R^2*F_planing (hssv-model 1.5/1.6); zero inside the cavity",
+                 rho*pi*R^2*F_planing (docs/model.md 1.5/1.6); zero inside the cavity",
             ),
             out(
                 "immersion",
@@ -392,68 +392,68 @@ impl FmuModel for HssvLongitudinal {
                 17,
                 |m| m.model.cavity().r_c,
                 "m",
-                "Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (hssv-model 1.4)",
+                "Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (docs/model.md 1.4)",
             ),
             par("V", 20, |m| m.params.v, |m, v| m.params.v = v, defaults.v, "m/s",
-                "Forward speed, constant (body x). RECONSTRUCTED (hssv-model 1.2)"),
+                "Forward speed, constant (body x). RECONSTRUCTED (docs/model.md 1.2)"),
             par("sigma", 21, |m| m.params.sigma, |m, v| m.params.sigma = v, defaults.sigma, "1",
-                "Cavitation number. RECONSTRUCTED (hssv-model 1.2). Valid below about 0.0369 (cavity must clear \
-                 the body at the transom, hssv-model 1.4)"),
+                "Cavitation number. RECONSTRUCTED (docs/model.md 1.2). Valid below about 0.0369 (cavity must clear \
+                 the body at the transom, docs/model.md 1.4)"),
             par("L", 22, |m| m.params.l, |m, v| m.params.l = v, defaults.l, "m",
-                "Body length, cavitator (nose) to transom. RECONSTRUCTED (hssv-model 1.2)"),
+                "Body length, cavitator (nose) to transom. RECONSTRUCTED (docs/model.md 1.2)"),
             par("R", 23, |m| m.params.r, |m, v| m.params.r = v, defaults.r, "m",
-                "Body (cylinder) radius. RECONSTRUCTED (hssv-model 1.2)"),
+                "Body (cylinder) radius. RECONSTRUCTED (docs/model.md 1.2)"),
             par("R_n", 24, |m| m.params.r_n, |m, v| m.params.r_n = v, defaults.r_n, "m",
-                "Cavitator (disk) radius, at the nose. RECONSTRUCTED (hssv-model 1.2)"),
+                "Cavitator (disk) radius, at the nose. RECONSTRUCTED (docs/model.md 1.2)"),
             par("n", 25, |m| m.params.n, |m, v| m.params.n = v, defaults.n, "1",
-                "Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (hssv-model 1.2)"),
+                "Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (docs/model.md 1.2)"),
             par("density_ratio", 26, |m| m.params.density_ratio, |m, v| m.params.density_ratio = v,
                 defaults.density_ratio, "1",
-                "Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (hssv-model 1.2)"),
+                "Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (docs/model.md 1.2)"),
             par("C_x0", 27, |m| m.params.c_x0, |m, v| m.params.c_x0 = v, defaults.c_x0, "1",
                 "Disk drag coefficient at sigma = 0; C_x = C_x0 (1 + sigma). RECONSTRUCTED for the benchmark \
-                 (value VERIFIED in third-party code, hssv-model 1.2)"),
+                 (value VERIFIED in third-party code, docs/model.md 1.2)"),
             par("rho", 28, |m| m.params.rho, |m, v| m.params.rho = v, defaults.rho, "kg/m3",
                 "Water density, for the dimensional planing force only (cancels from the normalised \
-                 equations). Project decision (hssv-model 1.2)"),
+                 equations). Project decision (docs/model.md 1.2)"),
             par("g", 29, |m| m.params.g, |m, v| m.params.g = v, defaults.g, "m/s2",
                 "Gravitational acceleration, acting at the c.g. (17/28 L aft of the nose), Earth z down. \
-                 RECONSTRUCTED (hssv-model 1.2)"),
+                 RECONSTRUCTED (docs/model.md 1.2)"),
             par("z0", 30, |m| m.initial_state[0], |m, v| m.initial_state[0] = v, 0.0, "m",
                 "Initial depth of the cavitator (nose), Earth frame, down positive"),
             par("theta0", 31, |m| m.initial_state[1], |m, v| m.initial_state[1] = v, 0.0, "rad",
                 "Initial pitch angle, nose up positive"),
             par("w0", 32, |m| m.initial_state[2], |m, v| m.initial_state[2] = v, DEFAULT_W0, "m/s",
                 "Initial vertical velocity of the cavitator (nose), body z, down positive. Default 0.1: a \
-                 perturbation of the trim that shows the open-loop divergence (hssv-model 1.7, V11)"),
+                 perturbation of the trim that shows the open-loop divergence (docs/model.md 1.7, V11)"),
             par("q0", 33, |m| m.initial_state[3], |m, v| m.initial_state[3] = v, 0.0, "rad/s",
                 "Initial pitch rate, body frame, nose up positive"),
             par("internal_step", 34, |m| m.internal_step, |m, v| m.internal_step = v, DEFAULT_INTERNAL_STEP,
                 "s",
                 "Fixed internal RK4 step; 0 < internal_step <= L/(2V). Default 1e-5 s as in the spec's \
-                 reference simulation (hssv-model 1.7)"),
+                 reference simulation (docs/model.md 1.7)"),
             par("planing_coefficient", 35, |m| m.params.planing_coefficient,
                 |m, v| m.params.planing_coefficient = v, defaults.planing_coefficient, "1",
                 "Leading coefficient of the planing force (multiplies rho*pi*R^2*V^2). Default 1. \
-                 RECONSTRUCTED (hssv-model 1.5: the pi and 1/2 factors are uncertain)"),
+                 RECONSTRUCTED (docs/model.md 1.5: the pi and 1/2 factors are uncertain)"),
             Variable::<Self>::integer("cavity_variant", 100, Parameter, Fixed, |m| m.params.cavity_variant)
                 .integer_setter(|m, v| m.params.cavity_variant = v, defaults.cavity_variant)
                 .bounds(Some(1.0), Some(2.0))
                 .describe(
                     "Cavity profile at the transom: 1 = K1 = 1 - x/L_c (recommended default), 2 = K1 = \
-                     1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (hssv-model 1.4)",
+                     1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (docs/model.md 1.4)",
                 ),
             Variable::<Self>::boolean("memory_effect", 200, Parameter, Fixed, |m| m.params.memory_effect)
                 .boolean_setter(|m, v| m.params.memory_effect = v, defaults.memory_effect)
                 .describe(
                     "Planing immersion against the cavity section formed L/V earlier, centred on the nose's \
-                     past depth (hssv-model 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED",
+                     past depth (docs/model.md 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED",
                 ),
             Variable::<Self>::boolean("cavity_buoyancy", 201, Parameter, Fixed, |m| m.params.cavity_buoyancy)
                 .boolean_setter(|m, v| m.params.cavity_buoyancy = v, defaults.cavity_buoyancy)
                 .describe(
                     "With memory_effect: the cavity section formed L/V earlier has risen by g (L/V)^2/2 \
-                     (buoyant drift, about 2.8 mm at the defaults; hssv-model 1.6, optional term). RECONSTRUCTED",
+                     (buoyant drift, about 2.8 mm at the defaults; docs/model.md 1.6, optional term). RECONSTRUCTED",
                 ),
         ]
     }
@@ -511,8 +511,8 @@ impl FmuModel for HssvLongitudinal {
                 x0[1]
             ));
         }
-        // Constant initial history x(t) = x(t0) for t < t0 (hssv-model 1.6, normative). Its first
-        // sample's derivative is set by refresh_derivative below.
+        // Constant initial history x(t) = x(t0) for t < t0 (docs/model.md 1.6, normative). Its
+        // first sample's derivative is set by refresh_derivative below.
         let keep = tau + 4.0 * dt;
         self.history = History::new(start_time, &x0[..3], &[0.0; 3], &[0.0; 3], keep);
         self.model = model;
@@ -589,7 +589,7 @@ impl super::Documented for HssvLongitudinal {
 
 #[cfg(test)]
 mod tests {
-    //! Reference numbers cite hssv-model (section / V-number); tolerances are stated per check.
+    //! Reference numbers cite docs/model.md (section / V-number); tolerances are stated per check.
     use super::*;
     use crate::fmi2::{BaseType, NoLog, units};
     use std::collections::HashSet;
@@ -625,9 +625,9 @@ mod tests {
             .collect()
     }
 
-    /// interfaces.md 3: exactly the normative names (plus time, internal_step and the two extra
-    /// RECONSTRUCTED switches), unique value references per base type, units from the unit table,
-    /// descriptions everywhere, parameters fixed.
+    /// docs/interfaces.md 3: exactly the normative names (plus time, internal_step and the two
+    /// extra RECONSTRUCTED switches), unique value references per base type, units from the unit
+    /// table, descriptions everywhere, parameters fixed.
     #[test]
     fn variable_table_matches_the_interface() {
         let vars = HssvLongitudinal::variables();
@@ -707,8 +707,8 @@ mod tests {
         assert_eq!(int.access.base_type(), BaseType::Integer);
     }
 
-    /// V4 (hssv-model 1.7): input start values are the trim, δ_f = 0.09933, δ_c = 0.03214 rad; and
-    /// `new` applies every start value (w0 = 0.1 m/s).
+    /// V4 (docs/model.md 1.7): input start values are the trim, δ_f = 0.09933, δ_c = 0.03214 rad;
+    /// and `new` applies every start value (w0 = 0.1 m/s).
     #[test]
     fn start_values_are_the_trim() {
         let vars = HssvLongitudinal::variables();
@@ -796,7 +796,7 @@ mod tests {
         assert_eq!(m.history.newest_time(), time);
     }
 
-    /// V11 (hssv-model 1.7): the DefaultExperiment diverges, reaches the wall near 0.23 s (tolerance
+    /// V11 (docs/model.md 1.7): the DefaultExperiment diverges, reaches the wall near 0.23 s (tolerance
     /// ±0.01 s; measured 0.2249 s) and then slaps on the lower and upper walls alternately, with growing
     /// amplitude, without leaving validity.
     #[test]
@@ -973,11 +973,12 @@ mod tests {
         assert!(m.do_step(0.0, 1e-3, &mut NoLog).is_ok());
     }
 
-    /// V12 (hssv-model 1.7, smoke test, not a paper value): the LQR with Q = diag(100, 100, 1, 1),
-    /// R = diag(10, 10) has closed-loop poles {−392.5, −51.2, −11.76 ± 11.91j} (tolerance 0.1 1/s), and
-    /// from w0 = 2.5 m/s, with planing and memory, it brings the vehicle back to trim within about
-    /// 0.5 s. The gain comes from integrating the Riccati equation to steady state; the feedback
-    /// u = u_trim − K x is applied at a 1e-4 s communication step.
+    /// V12 (docs/model.md 1.7, smoke test, not a paper value): the LQR with
+    /// Q = diag(100, 100, 1, 1), R = diag(10, 10) has closed-loop poles
+    /// {−392.5, −51.2, −11.76 ± 11.91j} (tolerance 0.1 1/s), and from w0 = 2.5 m/s, with planing
+    /// and memory, it brings the vehicle back to trim within about 0.5 s. The gain comes from
+    /// integrating the Riccati equation to steady state; the feedback u = u_trim − K x is applied at
+    /// a 1e-4 s communication step.
     #[test]
     fn v12_lqr_smoke_test() {
         use nalgebra::{Matrix2, Matrix4};

@@ -1,7 +1,7 @@
 //! `HssvManeuver`: the references (and the thrust and sigma schedules) of a closed-loop scenario
 //! as outputs of an FMI 2.0 co-simulation FMU, so that tools without system-level connectors
 //! (libcosim, Ecos) can fly the closed loop from an SSP whose every connection joins two
-//! components (interfaces.md 2, 7).
+//! components (docs/interfaces.md 2, 7).
 //!
 //! The FMU reads `resources/scenario.toml` with [`Scenario::load`] and builds its signals with
 //! [`Scenario::input_table`], the same code `hssv fly` feeds its master from: one interpretation of
@@ -32,9 +32,9 @@ use std::path::Path;
 /// The scenario file's name inside `resources/`.
 pub const SCENARIO_FILE: &str = "scenario.toml";
 /// The output signals, in value-reference order (10..14): the signals a scenario may schedule
-/// (interfaces.md 6).
+/// (docs/interfaces.md 6).
 pub const SIGNALS: [&str; 5] = ["p_ref", "q_ref", "r_ref", "thrust", "sigma"];
-/// DefaultExperiment stop time (s): the reference maneuver's (interfaces.md 6).
+/// DefaultExperiment stop time (s): the reference maneuver's (docs/interfaces.md 6).
 pub const DEFAULT_STOP_TIME: f64 = 2.5;
 /// DefaultExperiment communication step (s).
 pub const DEFAULT_STEP: f64 = 1e-3;

@@ -1,5 +1,5 @@
-//! `HssvPlant`: the 6-DOF plant (hssv-model 2) as an FMI 2.0 co-simulation model
-//! (interfaces.md 3).
+//! `HssvPlant`: the 6-DOF plant (docs/model.md 2) as an FMI 2.0 co-simulation model
+//! (docs/interfaces.md 3).
 //!
 //! The struct holds the parameters, the inputs, the start-state parameters and, after
 //! initialization, the [`Plant`] with its cavity history; `Clone` and serde make the whole instance
@@ -34,10 +34,10 @@ pub const DEFAULT_INTERNAL_STEP: f64 = 1e-3;
 pub const DEFAULT_TOLERANCE: f64 = 1e-9;
 /// Default spacing of the cavity-history samples \[s\] (a project choice, issue 11). The samples
 /// come from the integrator's fourth-order continuous extension, with their derivatives, and are
-/// interpolated by cubic Hermite polynomials; hssv-model 1.6 asks for <= 1e-4 s of the benchmark's
-/// ring buffer with linear or Hermite interpolation. Measured on the planing maneuver against the
-/// converged reference: worst output at 0.15 of the 1e-6-of-range bound with 1e-4 s, 0.17 with
-/// 2.5e-4 s, 1.8 (failing) with 5e-4 s; 2.5e-4 s costs 4 samples per 1 ms step instead of 10.
+/// interpolated by cubic Hermite polynomials; docs/model.md 1.6 asks for <= 1e-4 s of the
+/// benchmark's ring buffer with linear or Hermite interpolation. Measured on the planing maneuver
+/// against the converged reference: worst output at 0.15 of the 1e-6-of-range bound with 1e-4 s,
+/// 0.17 with 2.5e-4 s, 1.8 (failing) with 5e-4 s; 2.5e-4 s costs 4 samples per 1 ms step, not 10.
 pub const DEFAULT_HISTORY_STEP: f64 = 2.5e-4;
 /// Domain of `tolerance` \[-\]: from near round-off (below it the error estimate is noise) to
 /// 1e-2 (a project choice).
@@ -189,9 +189,10 @@ impl FmuModel for HssvPlant {
             .unit("s")
             .describe("Simulation time"),
         ];
-        // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03, interfaces.md 4).
-        // Every input carries its physical domain (super::domain): deflections within a quarter
-        // turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the shell refuses values outside).
+        // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03,
+        // docs/interfaces.md 4). Every input carries its physical domain (super::domain):
+        // deflections within a quarter turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the
+        // shell refuses values outside).
         let inp = |name, vr, get: fn(&M) -> f64, set: fn(&mut M, f64), start, unit, d| {
             let (lo, hi) = match name {
                 "thrust" => (domain::THRUST_MIN, domain::THRUST_MAX),
@@ -205,11 +206,11 @@ impl FmuModel for HssvPlant {
                 .describe(d)
         };
         v.push(inp("delta_c_pitch", 1, |m| m.inputs.delta_c_pitch, |m, x| m.inputs.delta_c_pitch = x, u0.delta_c_pitch, "rad",
-            "Commanded cavitator pitch deflection (positive: cavitator force up, body -z); hssv-model 2.3"));
+            "Commanded cavitator pitch deflection (positive: cavitator force up, body -z); docs/model.md 2.3"));
         v.push(inp("delta_c_yaw", 2, |m| m.inputs.delta_c_yaw, |m, x| m.inputs.delta_c_yaw = x, u0.delta_c_yaw, "rad",
-            "Commanded cavitator yaw deflection (positive: cavitator force toward body -y); hssv-model 2.3"));
+            "Commanded cavitator yaw deflection (positive: cavitator force toward body -y); docs/model.md 2.3"));
         v.push(inp("delta_f1", 3, |m| m.inputs.delta_f[0], |m, x| m.inputs.delta_f[0] = x, u0.delta_f[0], "rad",
-            "Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; hssv-model 2.4"));
+            "Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; docs/model.md 2.4"));
         v.push(inp(
             "delta_f2",
             4,
@@ -217,7 +218,7 @@ impl FmuModel for HssvPlant {
             |m, x| m.inputs.delta_f[1] = x,
             u0.delta_f[1],
             "rad",
-            "Commanded deflection of fin 2 (bottom, roll angle 90 deg); hssv-model 2.4",
+            "Commanded deflection of fin 2 (bottom, roll angle 90 deg); docs/model.md 2.4",
         ));
         v.push(inp(
             "delta_f3",
@@ -226,7 +227,7 @@ impl FmuModel for HssvPlant {
             |m, x| m.inputs.delta_f[2] = x,
             u0.delta_f[2],
             "rad",
-            "Commanded deflection of fin 3 (port, roll angle 180 deg); hssv-model 2.4",
+            "Commanded deflection of fin 3 (port, roll angle 180 deg); docs/model.md 2.4",
         ));
         v.push(inp(
             "delta_f4",
@@ -235,7 +236,7 @@ impl FmuModel for HssvPlant {
             |m, x| m.inputs.delta_f[3] = x,
             u0.delta_f[3],
             "rad",
-            "Commanded deflection of fin 4 (top, roll angle 270 deg); hssv-model 2.4",
+            "Commanded deflection of fin 4 (top, roll angle 270 deg); docs/model.md 2.4",
         ));
         v.push(inp(
             "thrust",
@@ -457,7 +458,7 @@ impl FmuModel for HssvPlant {
             "Applied deflection of fin 4 (lag and limit)",
         ));
 
-        // Parameters (defaults and provenance: hssv-model 1.2, 2.2-2.7).
+        // Parameters (defaults and provenance: docs/model.md 1.2, 2.2-2.7).
         v.push(param(
             "rho",
             100,
@@ -524,7 +525,7 @@ impl FmuModel for HssvPlant {
             "Body density over water density; RECONSTRUCTED (benchmark)",
         ));
         v.push(param("calibration_sigma", 108, |m| m.params.calibration_sigma, |m, x| m.params.calibration_sigma = x,
-            p0.calibration_sigma, "1", "Cavitation number of the fin lift-slope calibration (hssv-model 2.4); the sigma input never changes it"));
+            p0.calibration_sigma, "1", "Cavitation number of the fin lift-slope calibration (docs/model.md 2.4); the sigma input never changes it"));
         v.push(param(
             "mass_scale",
             109,
@@ -722,7 +723,7 @@ impl FmuModel for HssvPlant {
                 d,
             ));
         }
-        // Calculated parameters (COMPUTED from the geometry, hssv-model 1.2, 2.4).
+        // Calculated parameters (COMPUTED from the geometry, docs/model.md 1.2, 2.4).
         v.push(calculated(
             "mass",
             200,
@@ -756,7 +757,7 @@ impl FmuModel for HssvPlant {
             204,
             |m| derived(m, |d| d.fin_lift_slope_cos_sweep),
             "1/rad",
-            "Calibrated fin lift slope C_La,f cos(sweep) (hssv-model 2.4)",
+            "Calibrated fin lift slope C_La,f cos(sweep) (docs/model.md 2.4)",
         ));
 
         // Integer and Boolean parameters.
@@ -765,7 +766,7 @@ impl FmuModel for HssvPlant {
         })
         .integer_setter(|m, x| m.params.cavity_variant = if x == 2 { CavityVariant::Variant2 } else { CavityVariant::Variant1 }, 1)
         .bounds(Some(1.0), Some(2.0))
-        .describe("Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; hssv-model 1.4, RECONSTRUCTED"));
+        .describe("Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; docs/model.md 1.4, RECONSTRUCTED"));
         v.push(
             Variable::integer(
                 "cavitator_model",
@@ -789,7 +790,7 @@ impl FmuModel for HssvPlant {
             )
             .bounds(Some(1.0), Some(2.0))
             .describe(
-                "Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; hssv-model 2.3",
+                "Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; docs/model.md 2.3",
             ),
         );
         v.push(
@@ -828,10 +829,11 @@ impl FmuModel for HssvPlant {
         v.push(Variable::boolean("buoyant_drift", 4, Causality::Parameter, Variability::Fixed, |m: &M| m.params.buoyant_drift)
             .boolean_setter(|m, x| m.params.buoyant_drift = x, false)
             .describe("Optional buoyant rise g tau^2/2 of the cavity sections; RECONSTRUCTED, default off"));
-        // InitialUnknowns (fmi2-cs 2.5): at initialization the actuator states start at the clamped
-        // commanded deflections, so each applied deflection depends on its command and V_dot (from
-        // the state derivatives, with the fin and cavitator forces) on all of them, thrust and
-        // sigma; with start_trimmed the rigid-body state is the trim at the t0 value of sigma.
+        // InitialUnknowns (docs/fmi.md 2.5): at initialization the actuator states start at the
+        // clamped commanded deflections, so each applied deflection depends on its command and
+        // V_dot (from the state derivatives, with the fin and cavitator forces) on all of them,
+        // thrust and sigma; with start_trimmed the rigid-body state is the trim at the t0 value of
+        // sigma.
         for var in &mut v {
             if var.causality != Causality::Output {
                 continue;
@@ -1077,7 +1079,7 @@ mod tests {
         }
         let time = vars.iter().find(|v| v.name == "time").unwrap();
         assert_eq!((time.vr, time.causality), (0, Causality::Independent));
-        // Every plant output and input of interfaces.md 3 is present.
+        // Every plant output and input of docs/interfaces.md 3 is present.
         let out = PlantOutputs::default().named();
         for (n, _) in out {
             assert!(names.contains(n), "missing output {n}");

@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// The past of a vector signal of fixed width, sampled at (possibly non-uniform) times with its time
 /// derivative, and interpolated with cubic Hermite polynomials (Kirschner 2006 recommends Hermite
-/// history interpolation for supercavity delay equations; hssv-model 1.6).
+/// history interpolation for supercavity delay equations; docs/model.md 1.6).
 ///
 /// Before the first sample the signal is extrapolated linearly with a given pre-history slope
 /// (`0` for the benchmark's constant initial history, the initial velocity for a straight past path).

@@ -1,6 +1,6 @@
-//! The controller data file (`resources/controller.json`, written by `hssv synth`; interfaces.md 5,
-//! normative): a versioned JSON file with the gridded continuous-time LPV controller in original
-//! signals, the mixer, the limits and a content hash.
+//! The controller data file (`resources/controller.json`, written by `hssv synth`;
+//! docs/interfaces.md 5, normative): a versioned JSON file with the gridded continuous-time LPV
+//! controller in original signals, the mixer, the limits and a content hash.
 //!
 //! `content_sha256` is the SHA-256 of the file's exact bytes with its own 64 hex digits replaced by
 //! zeros, so the check involves no re-serialization: [`ControllerData::to_json`] writes the file with
@@ -22,8 +22,8 @@ pub const PHYSICAL_CHANNELS: [&str; 6] = [
     "delta_f4",
 ];
 
-/// Virtual controls, in the normative order (lpv-synthesis 4.1): elevator, cavitator pitch, rudder,
-/// cavitator yaw, aileron (rad).
+/// Virtual controls, in the normative order (docs/synthesis.md 4.1): elevator, cavitator pitch,
+/// rudder, cavitator yaw, aileron (rad).
 pub const VIRTUAL_CONTROLS: [&str; 5] = ["delta_e", "delta_c_p", "delta_r", "delta_c_y", "delta_a"];
 
 /// Controller inputs, in the normative order (rad/s): references and measured body rates.

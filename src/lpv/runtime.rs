@@ -1,6 +1,6 @@
-//! The LPV controller runtime shipped in `HssvLpvController.fmu` (interfaces.md 3 and 5,
-//! lpv-synthesis 1.4, 3.3, 4.1). Pure Rust, no FMI: the adapter in `crate::fmus::controller` only
-//! maps variables onto [`Inputs`] and [`Command`].
+//! The LPV controller runtime shipped in `HssvLpvController.fmu` (docs/interfaces.md 3 and 5,
+//! docs/synthesis.md 1.4, 3.3, 4.1). Pure Rust, no FMI: the adapter in `crate::fmus::controller`
+//! only maps variables onto [`Inputs`] and [`Command`].
 //!
 //! What it evaluates, with ρ the scheduling parameters (data-file order), ρ̇ their rates and
 //! y = (p_ref, q_ref, r_ref, p, q, r, alpha, beta) (a rate-only data file has no alpha and beta
@@ -16,17 +16,17 @@
 //! - **Interpolation.** Every gridded quantity is interpolated multilinearly in ρ on the (possibly
 //!   non-uniform) breakpoints; ρ is clamped to the gridded box first, so nothing is extrapolated
 //!   (the first clamp of each parameter is reported once through the step's callback). The mixer is
-//!   constant, so mixer·CK and mixer·DK are formed once per grid point at load time and interpolated
-//!   (interpolation commutes with the constant product). u_trim scales as 1/V² (interfaces.md 3):
-//!   when a parameter is named `V`, V²·u_trim is interpolated and divided by V² of the clamped V.
-//!   ρ̇ enters only when the data file has `AK_rho_dot`; it is clamped to the rate bounds
-//!   (lpv-synthesis 1.4: never extrapolate beyond the rate box).
+//!   constant, so mixer·CK and mixer·DK are formed once per grid point at load time and
+//!   interpolated (interpolation commutes with the constant product). u_trim scales as 1/V²
+//!   (docs/interfaces.md 3): when a parameter is named `V`, V²·u_trim is interpolated and divided
+//!   by V² of the clamped V. ρ̇ enters only when the data file has `AK_rho_dot`; it is clamped to
+//!   the rate bounds (docs/synthesis.md 1.4: never extrapolate beyond the rate box).
 //! - **Discretization.** The state is advanced by the exact zero-order-hold solution over the
 //!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
 //!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`). The controller is stiff
-//!   (‖AK‖ ≈ 3-6·10⁴ 1/s, lpv-synthesis 4.1), so explicit integration would be unusable; the exact
-//!   ZOH is stable for every h. Φ and Γ are cached and recomputed only when h (beyond round-off,
-//!   [`SAME_STEP`]), the clamped ρ or the
+//!   (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1), so explicit integration would be unusable; the
+//!   exact ZOH is stable for every h. Φ and Γ are cached and recomputed only when h (beyond
+//!   round-off, [`SAME_STEP`]), the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
 //!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
 //! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 30-50

@@ -1,4 +1,4 @@
-//! The longitudinal Dzielski-Kurdila benchmark (hssv-model section 1), as pure functions.
+//! The longitudinal Dzielski-Kurdila benchmark (docs/model.md 1), as pure functions.
 //!
 //! Pitch-plane motion at constant forward speed `V`; the body is a cone (length L/3) followed by a
 //! cylinder (2L/3) of radius `R`, with a disk cavitator of radius `R_n` at the nose and the fins at the
@@ -7,7 +7,7 @@
 //! the nose, m/s, body z down +; pitch rate, rad/s) and the input `u = [δ_f, δ_c]` (fin and cavitator
 //! deflection, rad).
 //!
-//! Equations (hssv-model 1.3), everything divided by `m̄ ρ π R² L`:
+//! Equations (docs/model.md 1.3), everything divided by `m̄ ρ π R² L`:
 //!
 //! ```text
 //! ż = w − V θ
@@ -20,7 +20,7 @@
 //! With `memory_effect` the immersion is measured against the cavity section formed τ = L/V earlier
 //! (1.6), so the right-hand side needs the delayed state `[z, θ, w](t − τ)`.
 //!
-//! Provenance tags (hssv-model section 0): VERIFIED, RECONSTRUCTED, COMPUTED. Every RECONSTRUCTED
+//! Provenance tags (docs/model.md 0): VERIFIED, RECONSTRUCTED, COMPUTED. Every RECONSTRUCTED
 //! number is either a field of [`BenchmarkParams`] or a named constant of this module.
 //!
 //! Nothing here knows FMI; the FMU adapter is `crate::fmus::longitudinal`.
@@ -28,32 +28,32 @@
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2};
 use serde::{Deserialize, Serialize};
 
-/// Logvinovich's cavity-profile exponent κ (RECONSTRUCTED, hssv-model 1.4): the profile exponent is
-/// `2/κ = 40/17`.
+/// Logvinovich's cavity-profile exponent κ (RECONSTRUCTED, docs/model.md 1.4): the profile exponent
+/// is `2/κ = 40/17`.
 pub const PROFILE_KAPPA: f64 = 0.85;
 /// Ratio `R_1/R_n ≈ 1.92` of the cavity radius at the start of the profile to the cavitator radius;
-/// also the `1.92` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, hssv-model 1.4).
+/// also the `1.92` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, docs/model.md 1.4).
 pub const PROFILE_R1_RATIO: f64 = 1.92;
-/// The `3` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, hssv-model 1.4).
+/// The `3` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, docs/model.md 1.4).
 pub const PROFILE_LENGTH_OFFSET: f64 = 3.0;
-/// The `4.5` of `a = 1 − 4.5 σ/(1 + σ)` (RECONSTRUCTED, hssv-model 1.4).
+/// The `4.5` of `a = 1 − 4.5 σ/(1 + σ)` (RECONSTRUCTED, docs/model.md 1.4).
 pub const PROFILE_A_FACTOR: f64 = 4.5;
 /// The largest `|w|/V` and `|θ|` (rad) for which the small-angle, linear-lift model is used.
 ///
 /// Project choice (not from the spec): beyond 0.3 rad (17°) the linear lift laws and `cos θ ≈ 1` of
-/// hssv-model 1.1 are no longer defensible, so a step that goes there is discarded.
+/// docs/model.md 1.1 are no longer defensible, so a step that goes there is discarded.
 pub const MAX_ANGLE: f64 = 0.3;
 
-/// Every constant of the benchmark (hssv-model table 1.2) plus the modelling switches.
+/// Every constant of the benchmark (docs/model.md table 1.2) plus the modelling switches.
 ///
 /// SI units. The defaults are the benchmark values; they are RECONSTRUCTED from memory of
-/// Dzielski & Kurdila (2003) and not yet checked against the paper (hssv-model 6, item 1).
+/// Dzielski & Kurdila (2003) and not yet checked against the paper (docs/model.md 6, item 1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BenchmarkParams {
     /// Forward speed `V` (m/s), constant. Default 75. RECONSTRUCTED.
     pub v: f64,
     /// Cavitation number `σ` (-). Default 0.03. RECONSTRUCTED. Valid below about 0.0369 at the
-    /// benchmark geometry (hssv-model 1.4, validity).
+    /// benchmark geometry (docs/model.md 1.4, validity).
     pub sigma: f64,
     /// Body length `L` (m), cavitator to transom. Default 1.8. RECONSTRUCTED.
     pub l: f64,
@@ -67,25 +67,26 @@ pub struct BenchmarkParams {
     /// Density ratio `m̄ = ρ_m/ρ` (-) of the uniform body. Default 2. RECONSTRUCTED.
     pub density_ratio: f64,
     /// Disk drag coefficient at σ = 0, `C_x0` (-). Default 0.82. RECONSTRUCTED for the benchmark
-    /// (the same value is VERIFIED as a flat-disk constant in third-party code, hssv-model 1.2).
+    /// (the same value is VERIFIED as a flat-disk constant in third-party code, docs/model.md 1.2).
     pub c_x0: f64,
     /// Water density `ρ` (kg/m³), only for dimensional outputs (mass, forces). Default 1000.
-    /// Project decision (hssv-model 1.2); it cancels from the normalised equations.
+    /// Project decision (docs/model.md 1.2); it cancels from the normalised equations.
     pub rho: f64,
     /// Gravitational acceleration `g` (m/s²). Default 9.81. RECONSTRUCTED (benchmark table).
     pub g: f64,
-    /// Cavity-profile variant (hssv-model 1.4): `1` = `K1 = 1 − x/L_c` (recommended default),
+    /// Cavity-profile variant (docs/model.md 1.4): `1` = `K1 = 1 − x/L_c` (recommended default),
     /// `2` = `K1 = 1 − (x − 2R_n)/L_c` (Semenenko's 2R_n offset). The choice is RECONSTRUCTED.
     pub cavity_variant: i32,
-    /// Memory (delay) form of the planing immersion (hssv-model 1.6) instead of the memoryless
+    /// Memory (delay) form of the planing immersion (docs/model.md 1.6) instead of the memoryless
     /// benchmark form (1.5). Default true. RECONSTRUCTED.
     pub memory_effect: bool,
     /// Leading coefficient of the planing force, multiplying `ρπR²V²` (-). Default 1. The structure
     /// is VERIFIED in third-party code, the leading coefficient (π, ½) is RECONSTRUCTED and kept
-    /// configurable as hssv-model 1.5 asks.
+    /// configurable as docs/model.md 1.5 asks.
     pub planing_coefficient: f64,
-    /// Optional buoyant drift of the cavity axis in the memory form (hssv-model 1.6): the section
-    /// formed τ earlier has risen by `g τ²/2` (≈ 2.8 mm at the defaults). Default false. RECONSTRUCTED.
+    /// Optional buoyant drift of the cavity axis in the memory form (docs/model.md 1.6): the
+    /// section formed τ earlier has risen by `g τ²/2` (≈ 2.8 mm at the defaults). Default false.
+    /// RECONSTRUCTED.
     pub cavity_buoyancy: bool,
 }
 
@@ -110,7 +111,7 @@ impl Default for BenchmarkParams {
     }
 }
 
-/// The cavity at one station `x` aft of the cavitator (hssv-model 1.4).
+/// The cavity at one station `x` aft of the cavitator (docs/model.md 1.4).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CavitySection {
     /// Maximum cavity radius `R_k = R_n sqrt(C_x/σ)` (m).
@@ -134,7 +135,7 @@ pub struct CavitySection {
     pub clearance: f64,
 }
 
-/// The planing force and the quantities it is computed from (hssv-model 1.5, 1.6).
+/// The planing force and the quantities it is computed from (docs/model.md 1.5, 1.6).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Planing {
     /// Normalised planing force `F_planing` (m²/s²), body z (down +), acting at the transom; the
@@ -168,7 +169,7 @@ impl BenchmarkParams {
     ///
     /// Refuses non-finite values, non-positive lengths, speed, `n`, `density_ratio`, `C_x0`, `ρ`,
     /// negative `g` or planing coefficient, an unknown `cavity_variant`, and a `σ` for which the cavity
-    /// profile or the planing law is invalid at the transom (hssv-model 1.4, validity).
+    /// profile or the planing law is invalid at the transom (docs/model.md 1.4, validity).
     pub fn validate(&self) -> Result<(), String> {
         for (name, value) in [
             ("V", self.v),
@@ -207,7 +208,7 @@ impl BenchmarkParams {
         self.c_x0 * (1.0 + self.sigma)
     }
 
-    /// Lift constant `C = ½ C_x (R_n/R)²` (-) (hssv-model 1.2).
+    /// Lift constant `C = ½ C_x (R_n/R)²` (-) (docs/model.md 1.2).
     pub fn lift_constant(&self) -> f64 {
         0.5 * self.c_x() * (self.r_n / self.r).powi(2)
     }
@@ -238,7 +239,7 @@ impl BenchmarkParams {
         self.i_nose() - self.mass() * self.x_g().powi(2)
     }
 
-    /// Cavity advection delay `τ = L/V` (s) (hssv-model 1.2, V8).
+    /// Cavity advection delay `τ = L/V` (s) (docs/model.md 1.2, V8).
     pub fn tau(&self) -> f64 {
         self.l / self.v
     }
@@ -286,7 +287,7 @@ impl BenchmarkParams {
         )
     }
 
-    /// The cavity at `x` (m aft of the cavitator), hssv-model 1.4:
+    /// The cavity at `x` (m aft of the cavitator), docs/model.md 1.4:
     ///
     /// ```text
     /// R_k = R_n sqrt(C_x/σ),  L_c = R_n (1.92/σ − 3),  a = 1 − 4.5 σ/(1+σ)
@@ -344,8 +345,8 @@ impl BenchmarkParams {
     }
 
     /// The cavity at the transom (x = L), also requiring the planing law's limit `R' > 0`
-    /// (hssv-model 1.4: otherwise the transom is wetted in straight flight and the planing bracket
-    /// divides by zero).
+    /// (docs/model.md 1.4: otherwise the transom is wetted in straight flight and the planing
+    /// bracket divides by zero).
     pub fn transom_cavity(&self) -> Result<CavitySection, String> {
         let c = self.cavity_profile(self.l)?;
         if c.clearance.is_nan() || c.clearance <= 0.0 {
@@ -411,7 +412,7 @@ impl Benchmark {
         &self.cavity
     }
 
-    /// The planing law shared by both immersion forms (hssv-model 1.5):
+    /// The planing law shared by both immersion forms (docs/model.md 1.5):
     /// `F = −c_p V² [1 − (R'/(h' + R'))²] (1 + h')/(1 + 2h') α_p` with `h' = h/R`, zero for `h ≤ 0`.
     fn planing_law(&self, immersion: f64, alpha_p: f64, lower_wall: bool) -> Planing {
         if immersion.is_nan() || immersion <= 0.0 {
@@ -432,7 +433,7 @@ impl Benchmark {
         }
     }
 
-    /// Memoryless planing (benchmark form, hssv-model 1.5) at nose velocity `w` (m/s):
+    /// Memoryless planing (benchmark form, docs/model.md 1.5) at nose velocity `w` (m/s):
     ///
     /// ```text
     /// h' = (L/R)|w|/V − R'  if positive, else 0
@@ -445,7 +446,7 @@ impl Benchmark {
         self.planing_law(immersion, alpha_p, w > 0.0)
     }
 
-    /// Memory-form planing (hssv-model 1.6) from the present `(z, θ)` and the delayed
+    /// Memory-form planing (docs/model.md 1.6) from the present `(z, θ)` and the delayed
     /// `[z, θ, w](t − τ)`:
     ///
     /// ```text
@@ -474,7 +475,7 @@ impl Benchmark {
         }
     }
 
-    /// The right-hand side `ẋ = f(x, u, x(t − τ))` of hssv-model 1.3 for `x = [z, θ, w, q]`,
+    /// The right-hand side `ẋ = f(x, u, x(t − τ))` of docs/model.md 1.3 for `x = [z, θ, w, q]`,
     /// `u = [δ_f, δ_c]`, `delayed = [z, θ, w](t − τ)`; also returns the planing it used.
     pub fn rhs(&self, x: &[f64; 4], u: &[f64; 2], delayed: &[f64; 3]) -> ([f64; 4], Planing) {
         let pl = self.planing(x, delayed);
@@ -493,7 +494,7 @@ impl Benchmark {
     }
 
     /// Straight, level trim with `w = q = 0` and no planing: the `[δ_f, δ_c]` (rad) solving
-    /// `B u = −G` (hssv-model 1.7, V4).
+    /// `B u = −G` (docs/model.md 1.7, V4).
     pub fn trim(&self) -> Result<[f64; 2], String> {
         let p = &self.params;
         let u = p
@@ -507,7 +508,7 @@ impl Benchmark {
     /// Linearisation about any planing-free point (the model is linear there):
     /// `ẋ = A x + B u + const` for `x = [z, θ, w, q]`, `u = [δ_f, δ_c]`, with
     /// `A = [[0, −V, 1, 0], [0, 0, 0, 1], [0, 0, M⁻¹A], [0, 0, M⁻¹A]]` and `B = [0; 0; M⁻¹B]`
-    /// (hssv-model 1.7, V5).
+    /// (docs/model.md 1.7, V5).
     pub fn linearize(&self) -> (Matrix4<f64>, Matrix4x2<f64>) {
         let mut a = Matrix4::zeros();
         a[(0, 1)] = -self.params.v;
@@ -526,8 +527,8 @@ impl Benchmark {
 
 #[cfg(test)]
 mod tests {
-    //! Reference numbers are COMPUTED values of hssv-model (section and V-number cited per test);
-    //! the tolerance is half a unit of the last printed digit unless stated.
+    //! Reference numbers are COMPUTED values of docs/model.md (section and V-number cited per
+    //! test); the tolerance is half a unit of the last printed digit unless stated.
     use super::*;
 
     fn bench() -> Benchmark {

@@ -1,7 +1,7 @@
 """The closed loop (plant + LPV controller) through fmpy, against the in-repo master.
 
 - examples/fmpy_closed_loop.py flies the reference maneuver with fmpy's FMU2Slave API in the
-  master's Gauss-Seidel order: the trajectories must agree with `hssv fly` to interfaces.md 7
+  master's Gauss-Seidel order: the trajectories must agree with `hssv fly` to docs/interfaces.md 7
   (|d| <= 1e-9 max(range, max|x|) + 1e-12 per signal).
 - The SSP (plant, controller and the maneuver FMU) in fmpy's SSP master, libcosim and Ecos:
   tests/python/test_ssp_tools.py.

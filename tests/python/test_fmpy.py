@@ -3,8 +3,8 @@
 Each shipped FMU must
 - validate with no problems (fmpy.validation.validate_fmu: XSD, variable rules, ModelStructure);
 - simulate its DefaultExperiment to the checked-in reference result, to the project's agreement
-  tolerance (interfaces.md 7: |d| <= 1e-9 max(range, max|x|) + 1e-12 per signal), and pass fmpy's own
-  band check (validate_result);
+  tolerance (docs/interfaces.md 7: |d| <= 1e-9 max(range, max|x|) + 1e-12 per signal), and pass
+  fmpy's own band check (validate_result);
 - give the same result as the in-repo Rust master (`hssv cosim`), with the same tolerance;
 - save, serialize, deserialize and restore its FMU state mid-run and continue bit for bit;
 - refuse a wrong GUID at instantiation.
@@ -51,7 +51,7 @@ def reference(name):
 
 
 def assert_agree(result, ref, what):
-    """The agreement rule of interfaces.md 7, on every column the reference has."""
+    """The agreement rule of docs/interfaces.md 7, on every column the reference has."""
     assert len(result) == len(ref), f"{what}: {len(result)} rows against {len(ref)}"
     worst = 0.0
     for col in ref.dtype.names:

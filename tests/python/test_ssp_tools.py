@@ -1,6 +1,6 @@
 """The closed loop's SSP and the three FMUs in independent importers: fmpy's SSP master, libcosim
 (libcosimpy) and Ecos (ecospy), each against the in-repo master (src/cosim/) in the tool's
-coupling order, to interfaces.md 7 (|d| <= 1e-9 max(range, max|x|) + 1e-12 per signal).
+coupling order, to docs/interfaces.md 7 (|d| <= 1e-9 max(range, max|x|) + 1e-12 per signal).
 
 Coupling orders, measured on these FMUs (README, "Other tools"):
 - fmpy's simulate_ssp: Jacobi, connected inputs 0 at the first step, row k labelled with the step's

@@ -1,8 +1,8 @@
-//! The cavity: the steady Logvinovich profile (hssv-model 1.4) and the cavity section at a body
-//! station, with memory (hssv-model 2.6), as a straight tube, or frozen (d = 0, for trim and
+//! The cavity: the steady Logvinovich profile (docs/model.md 1.4) and the cavity section at a body
+//! station, with memory (docs/model.md 2.6), as a straight tube, or frozen (d = 0, for trim and
 //! linearization).
 //!
-//! # The memory model (hssv-model 2.6; principle VERIFIED, implementation RECONSTRUCTED)
+//! # The memory model (docs/model.md 2.6; principle VERIFIED, implementation RECONSTRUCTED)
 //!
 //! The plant logs the inertial cavitator path in a [`History`] whose channels are
 //! [`HIST_WIDTH`] = 8 values per sample:
@@ -36,21 +36,22 @@ use std::cell::Cell;
 pub const HIST_WIDTH: usize = 8;
 
 /// Logvinovich profile: `L_c = R_n (LC_NUMERATOR / sigma - LC_OFFSET)`, the distance scale to the
-/// maximum-radius section (hssv-model 1.4, RECONSTRUCTED: Semenenko RTO-EN-010 form).
+/// maximum-radius section (docs/model.md 1.4, RECONSTRUCTED: Semenenko RTO-EN-010 form).
 pub const LC_NUMERATOR: f64 = 1.92;
 /// See [`LC_NUMERATOR`].
 pub const LC_OFFSET: f64 = 3.0;
 /// Logvinovich profile: `a = 1 - A_FACTOR sigma / (1 + sigma)` (`= 1 - R_1^2/R_k^2` with
-/// `R_1 = 1.92 R_n`), hssv-model 1.4, RECONSTRUCTED.
+/// `R_1 = 1.92 R_n`), docs/model.md 1.4, RECONSTRUCTED.
 pub const A_FACTOR: f64 = 4.5;
 /// Logvinovich profile exponent `kappa` (`K2 = sqrt(1 - a |K1|^(2/kappa))`, `2/kappa = 40/17`),
-/// hssv-model 1.4, RECONSTRUCTED.
+/// docs/model.md 1.4, RECONSTRUCTED.
 pub const KAPPA: f64 = 0.85;
-/// Variant 2 offset of the profile abscissa in cavitator radii (`x1 = x - 2 R_n`), hssv-model 1.4.
+/// Variant 2 offset of the profile abscissa in cavitator radii (`x1 = x - 2 R_n`),
+/// docs/model.md 1.4.
 pub const VARIANT2_OFFSET_RN: f64 = 2.0;
 
 /// The steady cavity profile `(R_c, dR_c/dxi)` at a distance `xi` aft of the cavitator for
-/// cavitation number `sigma` (hssv-model 1.4, RECONSTRUCTED, Logvinovich/Semenenko form).
+/// cavitation number `sigma` (docs/model.md 1.4, RECONSTRUCTED, Logvinovich/Semenenko form).
 ///
 /// `R_c` in m, `dR_c/dxi` dimensionless (the wall contraction rate seen by a body station moving at
 /// speed `V` is `V dR_c/dxi`). Errors name `sigma` when the profile does not exist (sigma not in
@@ -150,17 +151,17 @@ pub struct CavitySection {
 /// How the cavity section is obtained.
 #[derive(Debug, Clone, Copy)]
 pub enum CavityMode<'a> {
-    /// Memory (hssv-model 2.6): from the logged cavitator path.
+    /// Memory (docs/model.md 2.6): from the logged cavitator path.
     Memory {
         /// The logged path (channels in the module documentation).
         history: &'a History,
         /// Formation times earlier than this are no longer stored (pruned).
         oldest_valid: f64,
     },
-    /// No memory: a straight tube along `-v_c` from the cavitator (interfaces.md 3).
+    /// No memory: a straight tube along `-v_c` from the cavitator (docs/interfaces.md 3).
     Tube,
     /// Memory frozen: offset d = 0, tangent `-x`, radius at the current sigma (linearization and
-    /// trim, interfaces.md 4).
+    /// trim, docs/interfaces.md 4).
     Frozen,
 }
 
@@ -339,7 +340,7 @@ fn memory_section(
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
-        // Buoyant rise of the section: up = -z in Earth axes (hssv-model 2.6 step 3).
+        // Buoyant rise of the section: up = -z in Earth axes (docs/model.md 2.6 step 3).
         centre.z -= 0.5 * p.g * tau * tau;
     }
     let vel = Vector3::new(ch[3], ch[4], ch[5]);
@@ -366,8 +367,8 @@ fn memory_section(
     })
 }
 
-/// The normative initial history (hssv-model 2.6 step 6): the level straight past path through the
-/// cavitator position `p_c0` (Earth axes) at speed `speed0 = |v(0)|` on heading `psi0`, with
+/// The normative initial history (docs/model.md 2.6 step 6): the level straight past path through
+/// the cavitator position `p_c0` (Earth axes) at speed `speed0 = |v(0)|` on heading `psi0`, with
 /// path length 0 and cavitation number `sigma0` at `t0`.
 pub fn initial_history(
     t0: f64,

@@ -1,9 +1,9 @@
 //! Force and moment subsystems. Each takes typed inputs and returns a [`Wrench`]: a force and a
 //! moment **in body axes, about the c.g.** (moments as `r x F` with `r` from the c.g. to the point
 //! of application; the seed's "force x arm" form with arms pointing to the c.g. is the same thing,
-//! hssv-model 2.1).
+//! docs/model.md 2.1).
 //!
-//! Assembly order (hssv-model 2.1 eq. 5-6, the order of [`super::plant::rigid_rhs`]): thrust,
+//! Assembly order (docs/model.md 2.1 eq. 5-6, the order of [`super::plant::rigid_rhs`]): thrust,
 //! cavitator, fins 1..4, planing, gravity.
 
 use super::cavity::CavitySection;
@@ -64,7 +64,7 @@ impl BodyMotion {
     }
 }
 
-/// Thrust `f_t = [T, 0, 0]` along body x through the c.g. (hssv-model 2.7): no moment.
+/// Thrust `f_t = [T, 0, 0]` along body x through the c.g. (docs/model.md 2.7): no moment.
 pub fn thrust(t: f64) -> Wrench {
     Wrench {
         force: Vector3::new(t, 0.0, 0.0),
@@ -72,7 +72,7 @@ pub fn thrust(t: f64) -> Wrench {
     }
 }
 
-/// Inputs of the cavitator force (hssv-model 2.3).
+/// Inputs of the cavitator force (docs/model.md 2.3).
 #[derive(Debug, Clone, Copy)]
 pub struct CavitatorInputs {
     /// Force model.
@@ -91,7 +91,7 @@ pub struct CavitatorInputs {
     pub delta_yaw: f64,
 }
 
-/// The cavitator wrench (hssv-model 2.3), applied at `r_c`.
+/// The cavitator wrench (docs/model.md 2.3), applied at `r_c`.
 ///
 /// `BenchmarkLift`: `f_c = -q_c A C_x [1, alpha_y, alpha_p]` with `alpha_p = w_c/|v_c| + delta_p`,
 /// `alpha_y = v_c/|v_c| + delta_y`. `DiskNormal`: `f_c = -q_c A C_x cos(alpha_c) n` with the disk
@@ -120,7 +120,7 @@ pub fn cavitator(inp: &CavitatorInputs, motion: &BodyMotion) -> Wrench {
 }
 
 /// Roll angle `phi_i` of fin `i` (0-based) in the "+" layout, measured from +y toward +z
-/// (hssv-model 2.4): fin 1 starboard (0), fin 2 bottom (90 deg), fin 3 port, fin 4 top.
+/// (docs/model.md 2.4): fin 1 starboard (0), fin 2 bottom (90 deg), fin 3 port, fin 4 top.
 pub const FIN_ROLL_ANGLES: [f64; 4] = [0.0, 0.5 * PI, PI, 1.5 * PI];
 
 /// Radial unit vector `e_i = [0, cos phi_i, sin phi_i]` of fin `i`, body axes. Exact zeros are
@@ -142,8 +142,8 @@ pub fn fin_normal(i: usize) -> Vector3<f64> {
     Vector3::x().cross(&fin_radial(i))
 }
 
-/// Wetted span of a fin (hssv-model 2.4): `s_w = clamp(R + s - max(R, r*), 0, s)` with the radius
-/// `r* = e.d + sqrt(R_c^2 - |d|^2 + (e.d)^2)` at which the fin leaves the cavity. Returns
+/// Wetted span of a fin (docs/model.md 2.4): `s_w = clamp(R + s - max(R, r*), 0, s)` with the
+/// radius `r* = e.d + sqrt(R_c^2 - |d|^2 + (e.d)^2)` at which the fin leaves the cavity. Returns
 /// `(s_w, max(R, r*))`. Fully wetted (`s_w = s`, root at `R`) when the root of the square root is
 /// not positive or the body axis lies outside the section (`|d| >= R_c`): a documented
 /// simplification. The clamps are the seed's slope discontinuities.
@@ -171,7 +171,7 @@ pub const N_SWITCH: usize = 9;
 
 /// The switching functions of the force models at a section: where one of them changes sign, a
 /// force is continuous but its slope jumps (a kink), so an integrator step must end there rather
-/// than integrate across it (hssv-model 2.4-2.5). In order: the planing immersion
+/// than integrate across it (docs/model.md 2.4-2.5). In order: the planing immersion
 /// `h = |d| + R - R_c` (planing iff > 0, [`planing`]); then per fin `r* - R` (the fin root leaves
 /// the cavity wall: the `max(R, r*)` of [`wetted_span`]) and `R + s - r*` (the fin tip leaves it:
 /// the clamp at 0). `r*` as in [`wetted_span`], with a negative square-root argument taken as 0.
@@ -190,7 +190,7 @@ pub fn switching_functions(radius: f64, span: f64, section: &CavitySection) -> [
     g
 }
 
-/// Inputs of the fin forces (hssv-model 2.4).
+/// Inputs of the fin forces (docs/model.md 2.4).
 #[derive(Debug, Clone, Copy)]
 pub struct FinInputs {
     /// Water density \[kg/m^3\].
@@ -260,7 +260,7 @@ fn fin(
     total.moment += r_f.cross(&f);
 }
 
-/// Inputs of the planing force (hssv-model 2.5).
+/// Inputs of the planing force (docs/model.md 2.5).
 #[derive(Debug, Clone, Copy)]
 pub struct PlaningInputs {
     /// Water density \[kg/m^3\].
@@ -286,7 +286,7 @@ pub struct PlaningState {
     pub force: f64,
 }
 
-/// The planing wrench at the transom (hssv-model 2.5). With `n = -d_t/|d_t|` (body axes, the
+/// The planing wrench at the transom (docs/model.md 2.5). With `n = -d_t/|d_t|` (body axes, the
 /// direction of immersion), `a` the aft-pointing cavity tangent (body axes) and `R' = (R_c - R)/R`:
 /// `alpha_p = -n.a - Rdot_c/|v|` (with `Rdot_c/|v| = dR_c/dxi`) and
 /// `f_p = -c rho pi R^2 |v|^2 [1 - (R'/(h'+R'))^2] (1+h')/(1+2h') alpha_p n`, radial and applied on
@@ -335,8 +335,8 @@ pub fn planing(inp: &PlaningInputs, speed: f64, section: &CavitySection) -> (Wre
     )
 }
 
-/// Gravity `f_g = DCM_EB [0, 0, m g]` at the c.g. (hssv-model 2.7, VERIFIED): no moment. Buoyancy
-/// is zero (the body is in gas).
+/// Gravity `f_g = DCM_EB [0, 0, m g]` at the c.g. (docs/model.md 2.7, VERIFIED): no moment.
+/// Buoyancy is zero (the body is in gas).
 pub fn gravity(mass: f64, g: f64, dcm_be: &Matrix3<f64>) -> Wrench {
     Wrench {
         force: dcm_be.transpose() * Vector3::new(0.0, 0.0, mass * g),

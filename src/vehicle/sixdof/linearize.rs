@@ -1,14 +1,15 @@
 //! Jacobian linearization `(A, B, C, D)` of the 6-DOF plant about the zero-incidence level trim
-//! (interfaces.md 4, normative; hssv-model 3 and V10, V13).
+//! (docs/interfaces.md 4, normative; docs/model.md 3 and V10, V13).
 //!
 //! - The cavity memory is frozen: the offset is `d = 0` at every station
 //!   ([`CavityMode::Frozen`]), so there is no planing and no delay in the linear model.
 //! - The actuator lags are left out: `B` is with respect to the *applied* deflections, and
 //!   `tau_act` is reported beside the matrices.
 //! - States: the 12 rigid-body states `u v w p q r x_n y_e z_d phi theta psi`; inputs: the plant
-//!   inputs of interfaces.md 3 (`delta_c_pitch delta_c_yaw delta_f1..4 thrust sigma`); outputs:
-//!   every plant output except `planing_force` and `transom_offset` (both identically zero with the
-//!   memory frozen, and not differentiable there, being magnitudes), see [`LINEAR_OUTPUTS`].
+//!   inputs of docs/interfaces.md 3 (`delta_c_pitch delta_c_yaw delta_f1..4 thrust sigma`);
+//!   outputs: every plant output except `planing_force` and `transom_offset` (both identically zero
+//!   with the memory frozen, and not differentiable there, being magnitudes), see
+//!   [`LINEAR_OUTPUTS`].
 //!
 //! Derivatives: central differences with one Richardson extrapolation,
 //! `D = (4 D(h/2) - D(h))/3` (error `O(h^4)`), with `h = 1e-4` times a per-variable scale
@@ -26,7 +27,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
-/// The outputs of the linear model, by plant FMU variable name (interfaces.md 3).
+/// The outputs of the linear model, by plant FMU variable name (docs/interfaces.md 3).
 pub const LINEAR_OUTPUTS: [&str; 27] = [
     "u",
     "v",
@@ -87,7 +88,7 @@ pub struct TrimPoint {
     pub input: NamedValues,
 }
 
-/// One linearization point; serializes to exactly the per-point JSON of interfaces.md 4, plus
+/// One linearization point; serializes to exactly the per-point JSON of docs/interfaces.md 4, plus
 /// `tau_act` beside.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Linearization {
@@ -155,7 +156,7 @@ impl Linearization {
     pub fn output_index(&self, name: &str) -> Option<usize> {
         self.outputs.iter().position(|s| s == name)
     }
-    /// The JSON text of interfaces.md 4.
+    /// The JSON text of docs/interfaces.md 4.
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).expect("a linearization always serializes")
     }
@@ -178,7 +179,7 @@ pub fn perturbation_scale(speed: f64, inputs: &PlantInputs) -> ([f64; 12], [f64;
 /// The cavity a linearization sees.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LinearCavity {
-    /// The memory frozen: offset `d = 0` at every station (interfaces.md 4, the normative
+    /// The memory frozen: offset `d = 0` at every station (docs/interfaces.md 4, the normative
     /// linearization).
     Frozen,
     /// Quasi-steady: the cavity is the straight tube along the cavitator's present velocity
@@ -290,7 +291,8 @@ pub fn linearize_with_step(
 }
 
 /// The linearization at the zero-incidence level trim with the given cavity (the trim itself is
-/// always the frozen-memory trim of interfaces.md 4; at zero incidence both cavities coincide).
+/// always the frozen-memory trim of docs/interfaces.md 4; at zero incidence both cavities
+/// coincide).
 pub fn linearize_with_cavity(
     params: &PlantParams,
     speed: f64,
@@ -367,7 +369,7 @@ fn linearize_general(
     })
 }
 
-/// The linearization at the zero-incidence level trim at `(speed, sigma)` (interfaces.md 4).
+/// The linearization at the zero-incidence level trim at `(speed, sigma)` (docs/interfaces.md 4).
 pub fn linearize(
     params: &PlantParams,
     speed: f64,

@@ -1,13 +1,13 @@
-//! The 6-DOF high-speed supercavitating vehicle (hssv-model section 2): a pure library, free of FMI.
+//! The 6-DOF high-speed supercavitating vehicle (docs/model.md 2): a pure library, free of FMI.
 //!
 //! - [`params`]: every parameter with unit, default and provenance; derived mass properties,
 //!   positions and the calibrated fin lift slope.
 //! - [`rigid_body`]: the 12-state rigid body at the c.g. with 3-2-1 Euler kinematics.
 //! - [`forces`]: thrust, cavitator, fins, planing, gravity, each a body-axes wrench about the c.g.
-//! - [`cavity`]: the Logvinovich profile and the cavity section with memory (hssv-model 2.6).
+//! - [`cavity`]: the Logvinovich profile and the cavity section with memory (docs/model.md 2.6).
 //! - [`plant`]: the plant (rigid body + path length + actuator lags + cavity history), its
-//!   derivatives, RK4 stepping and outputs (interfaces.md 3).
-//! - [`mod@trim`]: the zero-incidence level trim (interfaces.md 4).
+//!   derivatives, RK4 stepping and outputs (docs/interfaces.md 3).
+//! - [`mod@trim`]: the zero-incidence level trim (docs/interfaces.md 4).
 //! - [`mod@linearize`]: the Jacobian linearization about the trim with memory frozen, and its JSON.
 //!
 //! Frames: body axes x forward, y starboard, z down, origin at the c.g.; Earth axes North, East,

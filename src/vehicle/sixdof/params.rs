@@ -1,6 +1,6 @@
 //! Parameters of the 6-DOF plant, their provenance, and the quantities derived from them.
 //!
-//! Provenance tags follow `hssv-model.md` section 0: **VERIFIED** (read in a cited source),
+//! Provenance tags follow `docs/model.md` section 0: **VERIFIED** (read in a cited source),
 //! **RECONSTRUCTED** (literature structure or first principles, not checked against the primary
 //! text), **COMPUTED** (calculated from the spec's formulas), **NOT RECOVERED** (a substitute).
 
@@ -9,17 +9,17 @@ use super::cavity::profile;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// Which form of the cavity profile's `K1` is used (hssv-model 1.4; the benchmark's form is
+/// Which form of the cavity profile's `K1` is used (docs/model.md 1.4; the benchmark's form is
 /// uncertain, RECONSTRUCTED).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CavityVariant {
-    /// `K1 = 1 - x/L_c` (recommended default, hssv-model 1.4).
+    /// `K1 = 1 - x/L_c` (recommended default, docs/model.md 1.4).
     Variant1,
     /// `K1 = 1 - (x - 2 R_n)/L_c` (Semenenko's offset `x1 = 2 R_n`).
     Variant2,
 }
 
-/// The cavitator force model (hssv-model 2.3).
+/// The cavitator force model (docs/model.md 2.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CavitatorModel {
     /// Default: the benchmark's lifting-surface convention `f_c = -q_c A C_x [1, alpha_y, alpha_p]`
@@ -31,12 +31,12 @@ pub enum CavitatorModel {
 
 /// Every parameter of the 6-DOF plant (SI units, radians).
 ///
-/// Defaults reproduce the Dzielski-Kurdila geometry (hssv-model 1.2, 2.2), so that the 6-DOF model
-/// collapses onto the longitudinal benchmark in the pitch plane (V13).
+/// Defaults reproduce the Dzielski-Kurdila geometry (docs/model.md 1.2, 2.2), so that the 6-DOF
+/// model collapses onto the longitudinal benchmark in the pitch plane (V13).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlantParams {
-    /// Water density `rho` \[kg/m^3\]. Default 1000: a project decision (hssv-model 1.2; the benchmark
-    /// is normalised and does not fix it).
+    /// Water density `rho` \[kg/m^3\]. Default 1000: a project decision (docs/model.md 1.2; the
+    /// benchmark is normalised and does not fix it).
     pub rho: f64,
     /// Gravity `g` \[m/s^2\]. Default 9.81, RECONSTRUCTED (benchmark table).
     pub g: f64,
@@ -47,56 +47,58 @@ pub struct PlantParams {
     /// Cavitator (disk) radius `R_n` \[m\]. Default 0.0191, RECONSTRUCTED (benchmark).
     pub cavitator_radius: f64,
     /// Fin span `s`, radial, from the body surface \[m\]. Default `2 R` = 0.1016: NOT RECOVERED,
-    /// **arbitrary** substitute (hssv-model 2.2).
+    /// **arbitrary** substitute (docs/model.md 2.2).
     pub fin_span: f64,
-    /// Fin chord `c` \[m\]. Default `R` = 0.0508: NOT RECOVERED, **arbitrary** substitute (hssv-model
-    /// 2.2). It enters only through the wetted area `c s_w` and is absorbed by the lift-slope
-    /// calibration at the reference point.
+    /// Fin chord `c` \[m\]. Default `R` = 0.0508: NOT RECOVERED, **arbitrary** substitute
+    /// (docs/model.md 2.2). It enters only through the wetted area `c s_w` and is absorbed by the
+    /// lift-slope calibration at the reference point.
     pub fin_chord: f64,
     /// Density ratio `m_bar = rho_m / rho` \[-\]. Default 2, RECONSTRUCTED (benchmark).
     pub density_ratio: f64,
-    /// Cavity profile variant (hssv-model 1.4). Default [`CavityVariant::Variant1`], RECONSTRUCTED.
+    /// Cavity profile variant (docs/model.md 1.4). Default [`CavityVariant::Variant1`],
+    /// RECONSTRUCTED.
     pub cavity_variant: CavityVariant,
     /// Cavitation number at which the fin lift slope is calibrated \[-\]. Default 0.03 (the benchmark's
-    /// sigma, RECONSTRUCTED). The sigma *input* never changes the calibration (interfaces.md 3).
+    /// sigma, RECONSTRUCTED). The sigma *input* never changes the calibration
+    /// (docs/interfaces.md 3).
     pub calibration_sigma: f64,
     /// Multiplier on the geometric mass \[-\]. Default 1 (mass from the cone+cylinder geometry).
     pub mass_scale: f64,
     /// Multiplier on the geometric moments of inertia \[-\]. Default 1.
     pub inertia_scale: f64,
     /// Disk drag coefficient at sigma = 0, `C_x0` \[-\]. Default 0.82, RECONSTRUCTED for the benchmark
-    /// (the value is VERIFIED as a constant in third-party code, hssv-model 1.2).
+    /// (the value is VERIFIED as a constant in third-party code, docs/model.md 1.2).
     pub c_x0: f64,
     /// Fin effectiveness `n` (fin lift / cavitator lift coefficient) \[-\]. Default 0.5,
-    /// RECONSTRUCTED (benchmark). The fin lift slope is calibrated from it (hssv-model 2.4).
+    /// RECONSTRUCTED (benchmark). The fin lift slope is calibrated from it (docs/model.md 2.4).
     pub fin_effectiveness: f64,
-    /// Cavitator force model (hssv-model 2.3). Default [`CavitatorModel::BenchmarkLift`].
+    /// Cavitator force model (docs/model.md 2.3). Default [`CavitatorModel::BenchmarkLift`].
     pub cavitator_model: CavitatorModel,
-    /// Cavity memory on (sections centred where the cavitator passed, hssv-model 2.6; the principle
-    /// is VERIFIED, the implementation RECONSTRUCTED) or off (a straight tube along `-v_c` from the
-    /// cavitator). Default true.
+    /// Cavity memory on (sections centred where the cavitator passed, docs/model.md 2.6; the
+    /// principle is VERIFIED, the implementation RECONSTRUCTED) or off (a straight tube along
+    /// `-v_c` from the cavitator). Default true.
     pub memory_effect: bool,
     /// Fin sweepback angle `Lambda` \[rad\]. Default 0, NOT RECOVERED. The normative calibration fixes
     /// the product `C_La,f cos(Lambda)`, so under that calibration the sweep changes only the
-    /// reported `C_La,f`, not the forces (hssv-model 2.4: "the calibration absorbs cos Lambda").
+    /// reported `C_La,f`, not the forces (docs/model.md 2.4: "the calibration absorbs cos Lambda").
     pub fin_sweep: f64,
-    /// Fin profile drag coefficient `C_D0,f` \[-\]. Default 0 (hssv-model 2.4: non-zero breaks the
-    /// benchmark collapse), NOT RECOVERED.
+    /// Fin profile drag coefficient `C_D0,f` \[-\]. Default 0 (docs/model.md 2.4: non-zero breaks
+    /// the benchmark collapse), NOT RECOVERED.
     pub fin_drag_coefficient: f64,
-    /// Optional planing drag `|f_p| |alpha_p|` along `-x` at the transom (hssv-model 2.5).
+    /// Optional planing drag `|f_p| |alpha_p|` along `-x` at the transom (docs/model.md 2.5).
     /// Default false, RECONSTRUCTED.
     pub planing_drag: bool,
-    /// Optional buoyant rise of the cavity sections, `-g tau^2/2` along Earth z (hssv-model 1.6,
+    /// Optional buoyant rise of the cavity sections, `-g tau^2/2` along Earth z (docs/model.md 1.6,
     /// 2.6 step 3). Default false, RECONSTRUCTED.
     pub buoyant_drift: bool,
     /// Leading coefficient of the planing force, multiplying `rho pi R^2 |v|^2` \[-\]. Default 1,
-    /// RECONSTRUCTED (hssv-model 1.5 asks that it be configurable: third-party code omits pi or
+    /// RECONSTRUCTED (docs/model.md 1.5 asks that it be configurable: third-party code omits pi or
     /// uses 1/2).
     pub planing_coefficient: f64,
     /// Actuator time constant `tau_act` \[s\] of every deflection (first-order lag). Default 0.01,
-    /// interfaces.md 3 (a design choice, NOT RECOVERED for the vehicle).
+    /// docs/interfaces.md 3 (a design choice, NOT RECOVERED for the vehicle).
     pub tau_act: f64,
-    /// Actuator position limit `delta_max` \[rad\], symmetric. Default 0.35, interfaces.md 3.
+    /// Actuator position limit `delta_max` \[rad\], symmetric. Default 0.35, docs/interfaces.md 3.
     pub delta_max: f64,
     /// Length of cavitator path kept in the history buffer \[s\]. Default 0.1 s, four times the
     /// delay `L/V` at 75 m/s (memory for speeds down to 18 m/s). A project choice.
@@ -135,7 +137,8 @@ impl Default for PlantParams {
     }
 }
 
-/// Quantities derived from [`PlantParams`] (all COMPUTED from the geometry, hssv-model 1.2, 2.2, 2.4).
+/// Quantities derived from [`PlantParams`] (all COMPUTED from the geometry, docs/model.md 1.2, 2.2,
+/// 2.4).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Derived {
     /// Mass `m` \[kg\]: `(7/9) m_bar rho pi R^2 L`, times `mass_scale` (22.700 kg by default, V3).
@@ -147,16 +150,17 @@ pub struct Derived {
     /// Pitch = yaw inertia about the c.g. `I_cg = I_nose - m x_g^2`, times `inertia_scale` \[kg m^2\]
     /// (3.956 kg m^2 by default, V3).
     pub i_cg: f64,
-    /// Cavitator position from the c.g., body axes \[m\]: `[x_g, 0, 0]` (hssv-model 2.2, normative).
+    /// Cavitator position from the c.g., body axes \[m\]: `[x_g, 0, 0]` (docs/model.md 2.2,
+    /// normative).
     pub r_c: [f64; 3],
-    /// Transom centre from the c.g., body axes \[m\]: `[-(L - x_g), 0, 0]` (hssv-model 2.2).
+    /// Transom centre from the c.g., body axes \[m\]: `[-(L - x_g), 0, 0]` (docs/model.md 2.2).
     pub r_t: [f64; 3],
     /// Wetted fin span in the calibration condition (straight flight, d = 0, sigma =
     /// `calibration_sigma`) \[m\] (0.062225 m by default).
     pub fin_wetted_span_trim: f64,
     /// Relative fin immersion `eta` in the calibration condition \[-\] (0.6124 by default).
     pub fin_immersion_trim: f64,
-    /// Calibrated product `C_La,f cos(Lambda)` \[1/rad\] (hssv-model 2.4 normative calibration:
+    /// Calibrated product `C_La,f cos(Lambda)` \[1/rad\] (docs/model.md 2.4 normative calibration:
     /// `n C_x0 (1 + sigma_cal) pi R_n^2 / (2 c s_w,trim)`, 0.07656 by default).
     pub fin_lift_slope_cos_sweep: f64,
     /// The fin lift slope `C_La,f` itself \[1/rad\] (the product over `cos(Lambda)`).
@@ -248,14 +252,15 @@ impl PlantParams {
         let (l, r) = (self.length, self.radius);
         let pi = std::f64::consts::PI;
         // Cone (length L/3) + cylinder (2L/3) of radius R, uniform density m_bar rho
-        // (hssv-model 1.2, RECONSTRUCTED and re-derived; coefficients 7/9, 17/36, 11/60, 133/405).
+        // (docs/model.md 1.2, RECONSTRUCTED and re-derived; coefficients 7/9, 17/36, 11/60,
+        // 133/405).
         let rho_m_vol = self.density_ratio * self.rho * pi * r * r * l;
         let m_geom = 7.0 / 9.0 * rho_m_vol;
         let x_g = 17.0 / 28.0 * l;
         let i_nose = rho_m_vol * (11.0 / 60.0 * r * r + 133.0 / 405.0 * l * l);
         let i_cg_geom = i_nose - m_geom * x_g * x_g;
         let i_xx_geom = 11.0 / 30.0 * rho_m_vol * r * r;
-        // Fin calibration (hssv-model 2.4, normative).
+        // Fin calibration (docs/model.md 2.4, normative).
         let (rc_cal, _) = profile(self, l, self.calibration_sigma).map_err(|e| {
             PlantError::new(
                 "calibration_sigma",

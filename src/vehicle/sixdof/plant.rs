@@ -1,5 +1,5 @@
 //! The 6-DOF plant: rigid body, cavitator path length, actuator lags and the cavity history, its
-//! derivatives, its two integrators and the outputs of interfaces.md 3.
+//! derivatives, its two integrators and the outputs of docs/interfaces.md 3.
 //!
 //! # Integrators
 //! - [`Plant::step_adaptive`] (the FMU's default): the Dormand-Prince 5(4) pair with error
@@ -13,8 +13,9 @@
 //! `[f64; NX]` with `NX = 19`: the 12 rigid-body states of [`super::rigid_body`] (0..12), the
 //! cumulative cavitator path length `s` \[m\] (12, `s_dot = |v_c|`, used to age the cavity sections),
 //! and the six applied deflections `delta_c_pitch, delta_c_yaw, delta_f1..4` \[rad\] (13..19), each a
-//! first-order lag `delta_dot = (clamp(cmd, +-delta_max) - delta)/tau_act` (interfaces.md 3). The
-//! cavity [`History`] completes the state (hssv-model 2.6): it is cloned and serialized with it.
+//! first-order lag `delta_dot = (clamp(cmd, +-delta_max) - delta)/tau_act` (docs/interfaces.md 3).
+//! The cavity [`History`] completes the state (docs/model.md 2.6): it is cloned and serialized
+//! with it.
 
 use super::PlantError;
 use super::cavity::{self, CavityMode, CavitySection, StationQuery, dcm_body_to_earth};
@@ -38,11 +39,11 @@ pub const MIN_FORWARD_SPEED: f64 = 1.0;
 
 /// Largest angle of attack `|α| = |atan2(w, u)|` and sideslip `|β| = |atan2(v, u)|` of the validity
 /// domain \[rad\] (a project decision, not from the papers): the cavitator and fin force models of
-/// hssv-model 2.3-2.4 are small-angle (linear in the incidence), and the same 0.3 rad bounds the
+/// docs/model.md 2.3-2.4 are small-angle (linear in the incidence), and the same 0.3 rad bounds the
 /// longitudinal benchmark FMU. Beyond it a step ends in an error naming `alpha` or `beta`.
 pub const MAX_INCIDENCE: f64 = 0.3;
 
-/// Names of the plant inputs (interfaces.md 3), in the order of [`PlantInputs::to_array`].
+/// Names of the plant inputs (docs/interfaces.md 3), in the order of [`PlantInputs::to_array`].
 pub const INPUT_NAMES: [&str; 8] = [
     "delta_c_pitch",
     "delta_c_yaw",
@@ -96,8 +97,9 @@ impl Vehicle {
     }
 }
 
-/// Inputs of the plant (interfaces.md 3): commanded deflections (rad, conventions of hssv-model
-/// 2.3-2.4), thrust along body x (N) and the cavitation number (-). Held constant over a step.
+/// Inputs of the plant (docs/interfaces.md 3): commanded deflections (rad, conventions of
+/// docs/model.md 2.3-2.4), thrust along body x (N) and the cavitation number (-). Held constant
+/// over a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlantInputs {
     /// Cavitator pitch deflection command \[rad\] (positive: cavitator force up).
@@ -211,7 +213,7 @@ fn motion_of(x: &[f64; 12]) -> BodyMotion {
 
 /// Checks an accepted state against the limits of the force models: the incidence limits
 /// [`MAX_INCIDENCE`], and the transom's axis inside the cavity section (`|d_t| < R_c(L)`; beyond
-/// it the whole transom is out of the cavity and the thin-layer planing law of hssv-model 2.5 is
+/// it the whole transom is out of the cavity and the thin-layer planing law of docs/model.md 2.5 is
 /// extrapolated far outside its range). Intermediate Runge-Kutta stages are not checked.
 pub fn check_validity(x: &[f64; NX], e: &Evaluation) -> Result<(), PlantError> {
     let (u, v, w) = (x[0], x[1], x[2]);
@@ -269,11 +271,11 @@ pub fn check_state(x: &[f64; 12]) -> Result<(), PlantError> {
 /// The rigid-body right-hand side with every force subsystem, for a given cavity section at the
 /// transom. No heap allocation on success.
 ///
-/// Assembly order (hssv-model 2.1 eqs. 5-6): thrust, cavitator, fins 1..4, planing, gravity; every
-/// wrench in body axes about the c.g. `defl` are the applied deflections in actuator order.
+/// Assembly order (docs/model.md 2.1 eqs. 5-6): thrust, cavitator, fins 1..4, planing, gravity;
+/// every wrench in body axes about the c.g. `defl` are the applied deflections in actuator order.
 /// Errors name the quantity: a state outside the domain, `sigma` when the cavity at the transom is
 /// no wider than the body (`R_c(L) <= R`: the transom is wetted in straight flight and the planing
-/// law has no meaning, hssv-model 1.4 validity), `theta` at the Euler singularity.
+/// law has no meaning, docs/model.md 1.4 validity), `theta` at the Euler singularity.
 pub fn rigid_rhs(
     v: &Vehicle,
     x: &[f64; 12],
@@ -349,7 +351,7 @@ pub fn rigid_rhs_at(
     })
 }
 
-/// Every output of the plant FMU (interfaces.md 3).
+/// Every output of the plant FMU (docs/interfaces.md 3).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlantOutputs {
     /// c.g. velocity, body axes \[m/s\].
@@ -429,7 +431,7 @@ impl PlantOutputs {
         }
     }
 
-    /// `(FMU variable name, value)` of every output (interfaces.md 3).
+    /// `(FMU variable name, value)` of every output (docs/interfaces.md 3).
     pub fn named(&self) -> [(&'static str, f64); N_OUTPUTS] {
         let a = &self.applied;
         let f = &self.fin_immersion;
@@ -467,7 +469,7 @@ impl PlantOutputs {
     }
 }
 
-/// The 6-DOF plant with its cavity memory (hssv-model 2). `Clone` + serde: the history buffer is
+/// The 6-DOF plant with its cavity memory (docs/model.md 2). `Clone` + serde: the history buffer is
 /// part of the state, so a clone or a postcard round-trip continues bit for bit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plant {
@@ -509,7 +511,7 @@ pub struct Adaptive {
     /// Relative tolerance of the local error estimate \[-\]; the absolute tolerance of state `i` is
     /// `tolerance * ERROR_SCALE[i]`.
     pub tolerance: f64,
-    /// Spacing of the cavity-history samples \[s\] (hssv-model 1.6: a fixed step `<= 1e-4` s).
+    /// Spacing of the cavity-history samples \[s\] (docs/model.md 1.6: a fixed step `<= 1e-4` s).
     pub history_step: f64,
 }
 
@@ -536,7 +538,7 @@ fn check_inputs(
         }
     }
     // The profile validates sigma (positive, cavity reaching the transom) and the section formed
-    // now must clear the transom when it gets there (hssv-model 1.4 validity: R' > 0).
+    // now must clear the transom when it gets there (docs/model.md 1.4 validity: R' > 0).
     let (r_c, _) = memo.profile(p, p.length, u.sigma)?;
     if r_c.is_nan() || r_c <= p.radius {
         return Err(PlantError::new(
@@ -554,7 +556,7 @@ fn check_inputs(
 impl Plant {
     /// A plant at time `t0` in rigid state `x0` (layout of [`super::rigid_body`]), with the
     /// actuators at the (clamped) commands of `inputs` and the normative straight level past path
-    /// as cavity history (hssv-model 2.6 step 6).
+    /// as cavity history (docs/model.md 2.6 step 6).
     pub fn new(
         params: PlantParams,
         t0: f64,
@@ -1164,7 +1166,7 @@ impl Plant {
         self.history.push(t, &vals, &ders);
     }
 
-    /// Every output of interfaces.md 3 at the present state and the last inputs.
+    /// Every output of docs/interfaces.md 3 at the present state and the last inputs.
     pub fn outputs(&self) -> Result<PlantOutputs, PlantError> {
         self.outputs_for(&self.inputs)
     }

@@ -1,4 +1,4 @@
-//! The 12-state rigid body at the c.g. (hssv-model 2.1, seed eqs. 1-4, VERIFIED).
+//! The 12-state rigid body at the c.g. (docs/model.md 2.1, seed eqs. 1-4, VERIFIED).
 //!
 //! State layout (indices of `[f64; 12]`): `u v w` (0..3, c.g. velocity, body axes, m/s), `p q r`
 //! (3..6, body rates, rad/s), `x_n y_e z_d` (6..9, c.g. position, Earth axes North-East-Down, m),
@@ -23,7 +23,7 @@ use nalgebra::{Matrix3, Vector3};
 /// of +-90 deg).
 pub const COS_THETA_MIN: f64 = 1e-3;
 
-/// Names of the 12 rigid-body states, as the plant FMU names them (interfaces.md 3).
+/// Names of the 12 rigid-body states, as the plant FMU names them (docs/interfaces.md 3).
 pub const RIGID_STATE_NAMES: [&str; 12] = [
     "u", "v", "w", "p", "q", "r", "x_n", "y_e", "z_d", "phi", "theta", "psi",
 ];

@@ -1,6 +1,6 @@
-//! Tests of the 6-DOF plant. Every reference number cites its source: hssv-model sections and the
-//! V-numbers of its section 5 (COMPUTED values unless said otherwise); tolerances follow
-//! interfaces.md 7 (pitch-plane reduction: 1e-3 relative, 1e-3 1/s absolute at zero).
+//! Tests of the 6-DOF plant. Every reference number cites its source: docs/model.md sections and
+//! the V-numbers of its section 5 (COMPUTED values unless said otherwise); tolerances follow
+//! docs/interfaces.md 7 (pitch-plane reduction: 1e-3 relative, 1e-3 1/s absolute at zero).
 
 use super::cavity::{self, CavityMode, CavitySection, profile};
 use super::forces::{self, PlaningInputs, Wrench};
@@ -30,7 +30,8 @@ fn sub(m: &DMatrix<f64>, rows: &[usize], cols: &[usize]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), cols.len(), |i, j| m[(rows[i], cols[j])])
 }
 
-/// Eigenvalue `e` matches the target within 1e-3 relative (1e-3 absolute at zero), interfaces.md 7.
+/// Eigenvalue `e` matches the target within 1e-3 relative (1e-3 absolute at zero),
+/// docs/interfaces.md 7.
 fn eig_close(e: Complex<f64>, re: f64, im: f64) -> bool {
     let t = Complex::new(re, im);
     let d = (e - t).norm();
@@ -42,28 +43,28 @@ fn eig_close(e: Complex<f64>, re: f64, im: f64) -> bool {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Parameters, mass properties, calibration (hssv-model 1.2, 2.2, 2.4; V3)
+// Parameters, mass properties, calibration (docs/model.md 1.2, 2.2, 2.4; V3)
 
 #[test]
 fn mass_properties_match_v3() {
     let d = PlantParams::default().derive().unwrap();
-    // V3 (COMPUTED, rho = 1000): m = 22.700 kg, x_g = 1.0929 m, I_cg = 3.956 kg m^2; hssv-model
-    // 1.2: I_xx = 0.02762 kg m^2.
+    // V3 (COMPUTED, rho = 1000): m = 22.700 kg, x_g = 1.0929 m, I_cg = 3.956 kg m^2;
+    // docs/model.md 1.2: I_xx = 0.02762 kg m^2.
     assert!(rel(d.mass, 22.700) < 1e-4, "m = {}", d.mass);
     assert!(rel(d.x_g, 1.0929) < 1e-4, "x_g = {}", d.x_g);
     assert!(rel(d.i_cg, 3.956) < 2e-4, "I_cg = {}", d.i_cg);
     assert!(rel(d.i_xx, 0.02762) < 2e-4, "I_xx = {}", d.i_xx);
     // I_nose = I_cg + m x_g^2 = 31.068 (V3).
     assert!(rel(d.i_cg + d.mass * d.x_g * d.x_g, 31.068) < 1e-4);
-    // Positions (hssv-model 2.2, normative).
-    // r_t = -(L - x_g) = -(11/28) L = -0.70714 m (hssv-model 2.2).
+    // Positions (docs/model.md 2.2, normative).
+    // r_t = -(L - x_g) = -(11/28) L = -0.70714 m (docs/model.md 2.2).
     assert!(rel(d.r_t[0], -11.0 / 28.0 * 1.8) < 1e-12);
     assert!((d.r_t[0] * 1e4).round() == -7071.0, "spec value -0.7071 m");
 }
 
 #[test]
 fn fin_lift_slope_calibration_matches_2_4() {
-    // hssv-model 2.4 (normative calibration, COMPUTED): s_w,trim = 0.062225 m, eta = 0.6124,
+    // docs/model.md 2.4 (normative calibration, COMPUTED): s_w,trim = 0.062225 m, eta = 0.6124,
     // C_La,f cos(Lambda) = 0.07656 1/rad; variant 2: eta = 0.5967, 0.07857.
     let d = PlantParams::default().derive().unwrap();
     assert!(rel(d.fin_wetted_span_trim, 0.062225) < 1e-4);
@@ -94,7 +95,7 @@ fn validate_names_the_parameter() {
         ..PlantParams::default()
     };
     assert_eq!(bad.derive().unwrap_err().quantity, "tau_act");
-    // A calibration sigma at which the cavity closes ahead of the transom (hssv-model 1.4:
+    // A calibration sigma at which the cavity closes ahead of the transom (docs/model.md 1.4:
     // sigma < 0.0398 for the profile to exist).
     let bad = PlantParams {
         calibration_sigma: 0.045,
@@ -112,19 +113,19 @@ fn cavity_profile_matches_v6() {
     let (r, dr) = profile(&p, 1.8, 0.03).unwrap();
     assert!(rel(r, 0.09018) < 1e-4, "R_c = {r}");
     assert!(rel(75.0 * dr, -3.2965) < 1e-4, "Rdot = {}", 75.0 * dr);
-    // hssv-model 1.4 validity: no profile at sigma = 0.04.
+    // docs/model.md 1.4 validity: no profile at sigma = 0.04.
     assert_eq!(profile(&p, 1.8, 0.04).unwrap_err().quantity, "sigma");
 }
 
 // ---------------------------------------------------------------------------------------------
-// Trim and the pitch-plane reduction (V13, interfaces.md 4)
+// Trim and the pitch-plane reduction (V13, docs/interfaces.md 4)
 
 #[test]
 fn trim_benchmark_lift_matches_v13() {
     let t = trim(&PlantParams::default(), 75.0, 0.03).unwrap();
     let u = t.inputs;
-    // V13 / hssv-model 1.7: delta_f1 = -delta_f3 = 0.09933, delta_c,p = 0.03214, to 1e-3
-    // (interfaces.md 7). Measured: 0.099330, 0.032135 (the spec's five digits, rounded).
+    // V13 / docs/model.md 1.7: delta_f1 = -delta_f3 = 0.09933, delta_c,p = 0.03214, to 1e-3
+    // (docs/interfaces.md 7). Measured: 0.099330, 0.032135 (the spec's five digits, rounded).
     assert!(
         rel(u.delta_f[0], 0.09933) < 1e-4,
         "delta_f1 = {}",
@@ -141,16 +142,16 @@ fn trim_benchmark_lift_matches_v13() {
         "rounds to the spec's digits"
     );
     assert_eq!((u.delta_c_yaw, u.delta_f[1], u.delta_f[3]), (0.0, 0.0, 0.0));
-    // hssv-model 2.7 / 2.3: thrust = axial drag 1/2 rho V^2 pi R_n^2 C_x0 (1+sigma) = 2722.45 N.
+    // docs/model.md 2.7 / 2.3: thrust = axial drag 1/2 rho V^2 pi R_n^2 C_x0 (1+sigma) = 2722.45 N.
     assert!(rel(u.thrust, 2722.45) < 1e-5, "thrust = {}", u.thrust);
     assert!(t.residual <= 1e-9);
-    // hssv-model 2.4: trim immersion 0.6124.
+    // docs/model.md 2.4: trim immersion 0.6124.
     assert!(rel(t.fin_immersion, 0.6124) < 1e-4);
 }
 
 #[test]
 fn trim_immersion_over_sigma_matches_3() {
-    // hssv-model 3 (COMPUTED): 0.284 at 0.020, 0.434 at 0.025, 0.612 at 0.030, 0.864 at 0.035.
+    // docs/model.md 3 (COMPUTED): 0.284 at 0.020, 0.434 at 0.025, 0.612 at 0.030, 0.864 at 0.035.
     let p = PlantParams::default();
     for (sigma, eta) in [
         (0.020, 0.284),
@@ -167,7 +168,7 @@ fn trim_immersion_over_sigma_matches_3() {
     }
 }
 
-/// The (z, theta, w, q) block with speed held (u and x_n columns dropped), hssv-model 2.3.
+/// The (z, theta, w, q) block with speed held (u and x_n columns dropped), docs/model.md 2.3.
 fn pitch_block(l: &super::Linearization) -> DMatrix<f64> {
     let idx: Vec<usize> = ["z_d", "theta", "w", "q"]
         .iter()
@@ -252,10 +253,10 @@ fn yaw_plane(
 #[test]
 fn fin_only_lateral_control_is_non_minimum_phase_v10() {
     let l = linearize(&PlantParams::default(), 75.0, 0.03).unwrap();
-    // Rudder: delta_f2 = -delta_f4 (hssv-model 2.4).
+    // Rudder: delta_f2 = -delta_f4 (docs/model.md 2.4).
     let (a, b, c, d) = yaw_plane(&l, &[("delta_f2", 1.0), ("delta_f4", -1.0)]);
     let z = siso_zeros(&a, &b, &c, d);
-    // V10 (COMPUTED from hssv-model 1.3): {-45.36, +27.31} 1/s.
+    // V10 (COMPUTED from docs/model.md 1.3): {-45.36, +27.31} 1/s.
     assert!(
         eig_close(z[0], -45.36, 0.0) && eig_close(z[1], 27.31, 0.0),
         "{z:?}"
@@ -277,7 +278,7 @@ fn fin_only_lateral_control_is_non_minimum_phase_v10() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Rigid body check cases (architecture.md lesson 10: torque-free body, ballistic drop)
+// Rigid body check cases (docs/architecture.md lesson 10: torque-free body, ballistic drop)
 
 fn integrate_rigid(
     mp: &MassProperties,
@@ -346,7 +347,7 @@ fn euler_singularity_is_an_error_naming_theta() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Planing (hssv-model 2.5, V9)
+// Planing (docs/model.md 2.5, V9)
 
 #[test]
 fn planing_opposes_immersion_and_has_no_roll_moment_v9() {
@@ -396,7 +397,7 @@ fn planing_opposes_immersion_and_has_no_roll_moment_v9() {
 
 #[test]
 fn memoryless_planing_matches_the_benchmark_table_1_5() {
-    // hssv-model 1.5 (COMPUTED): w = 2 m/s gives -919.9 N at the transom (body z), w = -2 gives
+    // docs/model.md 1.5 (COMPUTED): w = 2 m/s gives -919.9 N at the transom (body z), w = -2 gives
     // +919.9 N; no planing at w = 1.64. The 6-DOF tube uses |v| and w/|v_c| where the table uses
     // V and w/V: O((w/V)^2) = 7e-4 apart.
     let p = PlantParams {
@@ -423,7 +424,7 @@ fn memoryless_planing_matches_the_benchmark_table_1_5() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Mirror symmetries of the "+" fin layout (hssv-model 2.4 conventions)
+// Mirror symmetries of the "+" fin layout (docs/model.md 2.4 conventions)
 
 fn eval_tube(p: &PlantParams, x: &[f64; 12], defl: &[f64; 6]) -> super::plant::Evaluation {
     let v = Vehicle::new(p.clone()).unwrap();
@@ -554,7 +555,7 @@ fn leaving_the_validity_domain_is_an_error_at_the_last_good_step() {
 fn plant_errors_name_the_quantity() {
     let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
     let mut u = *plant.inputs();
-    // hssv-model 1.4 validity: R' > 0 needs sigma < 0.0369; above it the transom is wetted.
+    // docs/model.md 1.4 validity: R' > 0 needs sigma < 0.0369; above it the transom is wetted.
     u.sigma = 0.0375;
     let e = plant.step(0.0, 1e-3, &u, H_INT).unwrap_err();
     assert_eq!(e.quantity, "sigma", "{e}");
@@ -747,7 +748,7 @@ fn step_halving_study_of_the_integrator() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Linearization (interfaces.md 4)
+// Linearization (docs/interfaces.md 4)
 
 #[test]
 fn linearization_steps_agree() {
@@ -814,7 +815,7 @@ fn linearization_json_has_the_interface_layout() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Cavity memory geometry (hssv-model 2.6)
+// Cavity memory geometry (docs/model.md 2.6)
 
 #[test]
 fn memory_on_a_straight_past_path_equals_the_tube_and_ages_sigma() {

@@ -1,4 +1,4 @@
-//! The zero-incidence level trim (interfaces.md 4, normative).
+//! The zero-incidence level trim (docs/interfaces.md 4, normative).
 //!
 //! At `(V, sigma)`: body axis horizontal, `alpha = theta = 0`, `w = v = 0`, `p = q = r = 0`,
 //! `phi = psi = 0`, `u = V`; the cavitator pitch deflection `delta_c_pitch` and the elevator
