@@ -12,6 +12,7 @@
 //!   the controller data file plus a report.
 
 use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
+use crate::lpvsf::{self, Readout, SfSynthesis, replica_controller};
 use crate::lpvsyn::{Basis, BasisFn, GridPlant, Options, Synthesis, synthesize};
 use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
 use hssv::lpv::data::{
@@ -87,6 +88,18 @@ pub struct LyapunovConfig {
     /// retried as a feasibility stage either way.
     #[serde(default = "coupling")]
     pub backoff_objective: String,
+    /// The controller structure: `"output"` (the default: output feedback on the measurements,
+    /// X and Y, lpv-synthesis 1.2-1.4) or `"state"` (state feedback on X alone, 1.6, realized
+    /// without an observer by [`state_readout`]: the rate-loop states read from the gyros and
+    /// the incidence estimate, every other state of the generalized plant run as a replica in
+    /// the controller). With `"state"`, X may depend on rho (`x = "affine"`) at no cost to the
+    /// controller, whose gain does not depend on rho_dot.
+    #[serde(default = "output")]
+    pub feedback: String,
+}
+
+fn output() -> String {
+    "output".into()
 }
 
 fn coupling() -> String {
@@ -181,6 +194,21 @@ pub struct WeightsConfig {
     /// Incidence measured and held (absent: the rate-only design of lpv-synthesis 4.1).
     #[serde(default)]
     pub incidence: Option<IncidenceWeights>,
+    /// The command filter of a state-feedback design (`lyapunov.feedback = "state"`, required
+    /// there): a first-order lag inside the controller between the gain and its output, so that
+    /// the controller is strictly proper from the measurements as the FMU requires
+    /// ([`crate::lpvsf::with_command_filter`]).
+    #[serde(default)]
+    pub command_filter: Option<CommandFilter>,
+}
+
+/// `[weights.command_filter]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CommandFilter {
+    /// Time constant \[s\].
+    pub tau: f64,
+    /// Weight of the filter's input relative to the command weight `e_u` \[1\].
+    pub weight: f64,
 }
 
 /// A weight given once for the three axes (p, q, r) or per axis.
@@ -1022,6 +1050,134 @@ pub struct Report {
     pub total_time: f64,
 }
 
+/// The joint synthesis of either structure ([`LyapunovConfig::feedback`]).
+enum Design {
+    Output(Synthesis),
+    /// The synthesis on the plants with the command filter `(tau, weight)`.
+    State(SfSynthesis, CommandFilter),
+}
+
+impl Design {
+    fn gamma(&self) -> f64 {
+        match self {
+            Design::Output(s) => s.gamma,
+            Design::State(s, _) => s.gamma,
+        }
+    }
+    fn gamma_star(&self) -> f64 {
+        match self {
+            Design::Output(s) => s.gamma_star,
+            Design::State(s, _) => s.gamma_star,
+        }
+    }
+    fn size(&self) -> crate::lmi::Size {
+        match self {
+            Design::Output(s) => s.size,
+            Design::State(s, _) => s.size,
+        }
+    }
+    /// Solve times of stage 1 and the back-off stage \[s\].
+    fn solve_times(&self) -> (f64, f64) {
+        match self {
+            Design::Output(s) => (
+                s.stage1.solve_time,
+                s.stage2().map_or(0.0, |r| r.solve_time),
+            ),
+            Design::State(s, _) => (
+                s.stage1.solve_time,
+                s.stage2.as_ref().map_or(0.0, |r| r.solve_time),
+            ),
+        }
+    }
+    fn run_report(&self, name: &str, npts: usize) -> RunReport {
+        match self {
+            Design::Output(s) => run_report(name, npts, s),
+            Design::State(s, _) => RunReport {
+                name: format!("{name} (state feedback, lpv-synthesis 1.6)"),
+                grid_points: npts,
+                gamma_star: s.gamma_star,
+                gamma: s.gamma,
+                stages: std::iter::once(s.stage1.clone())
+                    .chain(s.stage2.clone())
+                    .collect(),
+                size: s.size,
+                x_basis: s.options.xbasis.names.clone(),
+                y_basis: Vec::new(),
+            },
+        }
+    }
+    /// The controller at a grid point with the (LMI-weighted) plant there.
+    fn controller(
+        &self,
+        rho: &[f64],
+        gp: &GenPlant,
+        w: &WeightsConfig,
+    ) -> Result<crate::lpvsyn::LpvPoint, String> {
+        match self {
+            Design::Output(s) => s.controller(rho, gp),
+            Design::State(s, cf) => {
+                let gf = lpvsf::with_command_filter(gp, cf.tau, cf.weight);
+                let f = s.gain(rho, &gf)?;
+                let k = replica_controller(&gf, &f, &state_readout(&gf, w)?);
+                Ok(crate::lpvsyn::LpvPoint {
+                    k0: lpvsf::filtered_output(&k, gp.nu),
+                    ak_rate: Vec::new(),
+                })
+            }
+        }
+    }
+    fn check_at(&self, grid: &GridPlant) -> Result<crate::lmi::Check, String> {
+        match self {
+            Design::Output(s) => s.check_at(grid),
+            Design::State(s, cf) => s.check_at(&GridPlant {
+                points: grid.points.clone(),
+                plants: grid
+                    .plants
+                    .iter()
+                    .map(|p| lpvsf::with_command_filter(p, cf.tau, cf.weight))
+                    .collect(),
+            }),
+        }
+    }
+}
+
+/// How the state-feedback controller reads the state of [`generalized_plant`] (see
+/// [`LyapunovConfig::feedback`]): the rate-loop states `(w, q, v, r, p)` from the gyros and the
+/// incidence estimate (`[p, q, r, alpha, beta] = C_y x_p`, inverted), the references `r_hat`
+/// from the controller's reference inputs (`R^-1`). Every other state is a filter of known
+/// signals (actuator lags, the delay's Pade state, the ideal model, W_p, the memory-coupling lag)
+/// and runs as a replica; inputs the controller cannot know (the uncertainty channel, noise) are
+/// zero in the replicas. Needs `weights.incidence`.
+pub fn state_readout(gp: &GenPlant, w: &WeightsConfig) -> Result<Readout, String> {
+    if w.incidence.is_none() {
+        return Err(
+            "lyapunov.feedback = \"state\" needs the incidence estimate (weights.incidence)".into(),
+        );
+    }
+    let (n, ny, k) = (gp.n(), gp.ny, RATE_STATES.len());
+    let (c2, d21, b1) = (gp.c2(), gp.d21(), gp.b1());
+    let cy = c2.view((3, 0), (5, k)).into_owned();
+    if c2.view((3, k), (5, n - k)).iter().any(|v| *v != 0.0) {
+        return Err(
+            "state readout: the gyros or the incidence see a state beyond the rate loop".into(),
+        );
+    }
+    let cyi = cy
+        .try_inverse()
+        .ok_or("state readout: [p, q, r, alpha, beta] do not determine (w, q, v, r, p)")?;
+    let mut t = DMatrix::zeros(k, ny);
+    t.view_mut((0, 3), (k, 5)).copy_from(&cyi);
+    // r_hat = R^-1 y_ref: the reference columns of D21 (the first three inputs).
+    let rm = d21.view((0, 0), (3, 3)).into_owned();
+    let rmi = rm
+        .try_inverse()
+        .ok_or("state readout: the reference sizes are singular")?;
+    let mut g = DMatrix::zeros(n - k, ny);
+    g.view_mut((0, 0), (n - k, 3))
+        .copy_from(&(b1.view((k, 0), (n - k, 3)) * rmi));
+    Ok(Readout { k, t, g })
+}
+
 fn opts(cfg: &Config, ybasis: Basis, xbasis: Basis, backoff: Option<f64>) -> Options {
     let mut o = Options::new(xbasis, ybasis, &cfg.scheduling.rate_bounds);
     o.backoff = backoff;
@@ -1093,16 +1249,42 @@ pub fn design(
         yb.names,
         cfg.lyapunov.backoff
     ));
-    let syn = synthesize(&grid, &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff)))?;
+    let syn = match cfg.lyapunov.feedback.as_str() {
+        "output" => Design::Output(synthesize(
+            &grid,
+            &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff)),
+        )?),
+        "state" => {
+            let mut o = lpvsf::Options::new(xb, &cfg.scheduling.rate_bounds);
+            o.backoff = Some(cfg.lyapunov.backoff);
+            o.verbose = std::env::var_os("HSSV_SYNTH_VERBOSE").is_some();
+            let cf = cfg.weights.command_filter.clone().ok_or(
+                "lyapunov.feedback = \"state\" needs weights.command_filter (the FMU's controller is strictly proper)",
+            )?;
+            let filtered = GridPlant {
+                points: grid.points.clone(),
+                plants: grid
+                    .plants
+                    .iter()
+                    .map(|p| lpvsf::with_command_filter(p, cf.tau, cf.weight))
+                    .collect(),
+            };
+            Design::State(lpvsf::synthesize(&filtered, &o)?, cf)
+        }
+        other => {
+            return Err(format!(
+                "lyapunov.feedback must be \"output\" or \"state\", not {other:?}"
+            ));
+        }
+    };
+    let (gamma, gamma_star, size) = (syn.gamma(), syn.gamma_star(), syn.size());
     log(&format!(
-        "joint: gamma* = {:.4}, gamma = {:.4} ({} vars, {} cones, {} rows; stages {:.1} s + {:.1} s)",
-        syn.gamma_star,
-        syn.gamma,
-        syn.size.variables,
-        syn.size.psd_cones,
-        syn.size.rows,
-        syn.stage1.solve_time,
-        syn.stage2().map_or(0.0, |s| s.solve_time)
+        "joint: gamma* = {gamma_star:.4}, gamma = {gamma:.4} ({} vars, {} cones, {} rows; stages {:.1} s + {:.1} s)",
+        size.variables,
+        size.psd_cones,
+        size.rows,
+        syn.solve_times().0,
+        syn.solve_times().1
     ));
     // Per-region solo diagnostics, after the joint design (which is the product): a region that
     // fails its a-posteriori check is reported, not fatal.
@@ -1111,7 +1293,7 @@ pub fn design(
     for (r, reg) in regions
         .iter()
         .enumerate()
-        .filter(|_| cfg.analysis.solo_regions)
+        .filter(|_| cfg.analysis.solo_regions && matches!(syn, Design::Output(_)))
     {
         let sel: Vec<&PlantPoint> = plants
             .iter()
@@ -1160,11 +1342,11 @@ pub fn design(
             Err(e) => log(&format!("region {r}: reconstruction failed ({e})")),
         }
     }
-    let joint = run_report("joint blended synthesis", plants.len(), &syn);
+    let joint = syn.run_report("joint blended synthesis", plants.len());
     // Reconstruction at the grid points.
     let lpv: Vec<crate::lpvsyn::LpvPoint> = plants
         .iter()
-        .map(|p| syn.controller(&p.rho, &lmi_plant(p)))
+        .map(|p| syn.controller(&p.rho, &lmi_plant(p), &cfg.weights))
         .collect::<Result<_, _>>()?;
     let ks: Vec<Controller> = lpv.iter().map(|k| k.k0.clone()).collect();
     // Dense grid.
@@ -1285,7 +1467,7 @@ pub fn design(
         "time-varying check ({}): ||e||/||d|| = {:.4} (gamma {:.4}), {:?}, state norm {:.3e} at the end of the forcing, {:.3e} after the tail, {:.1} s",
         tv.trajectory,
         tv.ratio,
-        syn.gamma,
+        gamma,
         tv.status,
         tv.forced_end_state_norm,
         tv.final_state_norm,
@@ -1299,8 +1481,8 @@ pub fn design(
             .fold(0.0f64, f64::max)
     };
     let summary = serde_json::json!({
-        "gamma": syn.gamma,
-        "gamma_star": syn.gamma_star,
+        "gamma": gamma,
+        "gamma_star": gamma_star,
         "max_hinf_grid_points": worst(&|a| a.grid_point),
         "max_hinf_dense_points": worst(&|a| !a.grid_point),
         "max_abscissa": analysis.iter().map(|a| a.abscissa).fold(f64::NEG_INFINITY, f64::max),
@@ -1316,7 +1498,7 @@ pub fn design(
         "dense_lmi_worst": dchk.worst_label,
         "dense_lmi_points": dense_grid.points.len(),
         "time_varying_ratio": tv.ratio,
-        "time_varying_consistent": tv.consistent_with(syn.gamma),
+        "time_varying_consistent": tv.consistent_with(gamma),
     });
     log(&format!("analysis: {summary}"));
     // The controller data file.
@@ -1353,7 +1535,7 @@ pub fn design(
         points,
         mixer: from_dmatrix(&mix),
         limits: vec![params.delta_max; 6],
-        gamma: syn.gamma,
+        gamma,
         plant_digest: digest.clone(),
         envelope: Some(envelope.clone()),
         content_sha256: String::new(),
@@ -1376,7 +1558,7 @@ pub fn design(
         plant_points,
         regions_solo: solo,
         joint,
-        gamma: syn.gamma,
+        gamma,
         dense_lmi_check: (
             dchk.worst,
             dchk.worst_normalized,

@@ -4,6 +4,7 @@
 //!   eigenvalue check of every LMI.
 //! - [`analysis`]: LMI-free checks: stability, the H-infinity norm (Hamiltonian iteration with
 //!   sigma-max confirmation), closed loops, zero-order-hold simulation.
+//! - [`lpvsf`]: the state-feedback variant (1.6) and its observer-free realization.
 //! - [`lpvsyn`]: the gridded rate-bounded synthesis (Wu 1996 / LPVTools form) and the controller
 //!   reconstruction.
 //! - [`tvsim`]: time-varying simulation of an LPV closed loop along rate-bound trajectories (the
@@ -17,6 +18,7 @@
 pub mod analysis;
 pub mod hssv;
 pub mod lmi;
+pub mod lpvsf;
 pub mod lpvsyn;
 pub mod tvsim;
 pub mod wu96;
