@@ -209,6 +209,24 @@ pub struct CommandFilter {
     pub tau: f64,
     /// Weight of the filter's input relative to the command weight `e_u` \[1\].
     pub weight: f64,
+    /// Time constant of a filter on the references (`r_hat`) inside the controller, through
+    /// which the state feedback learns the command before the ideal model moves
+    /// ([`crate::lpvsf::with_reference_filter`]); absent: none, the gain sees the reference
+    /// only through the ideal model's state \[s\].
+    #[serde(default)]
+    pub reference_tau: Option<f64>,
+}
+
+impl CommandFilter {
+    /// The plant the state-feedback synthesis sees: the reference filter (if any) and the
+    /// command filter added to `p`.
+    pub fn apply(&self, p: &GenPlant) -> GenPlant {
+        let p = match self.reference_tau {
+            Some(t) => crate::lpvsf::with_reference_filter(p, &[0, 1, 2], t),
+            None => p.clone(),
+        };
+        crate::lpvsf::with_command_filter(&p, self.tau, self.weight)
+    }
 }
 
 /// A weight given once for the three axes (p, q, r) or per axis.
@@ -1116,7 +1134,7 @@ impl Design {
         match self {
             Design::Output(s) => s.controller(rho, gp),
             Design::State(s, cf) => {
-                let gf = lpvsf::with_command_filter(gp, cf.tau, cf.weight);
+                let gf = cf.apply(gp);
                 let f = s.gain(rho, &gf)?;
                 let k = replica_controller(&gf, &f, &state_readout(&gf, w)?);
                 Ok(crate::lpvsyn::LpvPoint {
@@ -1131,11 +1149,7 @@ impl Design {
             Design::Output(s) => s.check_at(grid),
             Design::State(s, cf) => s.check_at(&GridPlant {
                 points: grid.points.clone(),
-                plants: grid
-                    .plants
-                    .iter()
-                    .map(|p| lpvsf::with_command_filter(p, cf.tau, cf.weight))
-                    .collect(),
+                plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
             }),
         }
     }
@@ -1263,11 +1277,7 @@ pub fn design(
             )?;
             let filtered = GridPlant {
                 points: grid.points.clone(),
-                plants: grid
-                    .plants
-                    .iter()
-                    .map(|p| lpvsf::with_command_filter(p, cf.tau, cf.weight))
-                    .collect(),
+                plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
             };
             Design::State(lpvsf::synthesize(&filtered, &o)?, cf)
         }

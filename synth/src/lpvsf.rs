@@ -510,6 +510,40 @@ pub fn with_command_filter(p: &GenPlant, tau: f64, kappa: f64) -> GenPlant {
     GenPlant::from_parts(a, &b1, &b2, &c1, &c2, &d11, &d12, &p.d21(), &p.d22())
 }
 
+/// The generalized plant with the exogenous inputs `cols` (references the controller measures)
+/// passed through first-order filters `x_r' = (d_j - x_r) / tau` before they act: new states
+/// appended last, `B1[:, j]` and `D11[:, j]` moved onto them. The state-feedback controller then
+/// knows the reference through the filter state, which is what lets it act before the ideal
+/// model has moved (full information in the limit `tau -> 0`).
+pub fn with_reference_filter(p: &GenPlant, cols: &[usize], tau: f64) -> GenPlant {
+    let (n, nd, nr) = (p.n(), p.nd, cols.len());
+    let mut a = DMatrix::zeros(n + nr, n + nr);
+    a.view_mut((0, 0), (n, n)).copy_from(&p.a);
+    let mut b1 = DMatrix::zeros(n + nr, nd);
+    b1.rows_mut(0, n).copy_from(&p.b1());
+    let mut b2 = DMatrix::zeros(n + nr, p.nu);
+    b2.rows_mut(0, n).copy_from(&p.b2());
+    let mut c1 = DMatrix::zeros(p.ne, n + nr);
+    c1.columns_mut(0, n).copy_from(&p.c1());
+    let mut d11 = p.d11();
+    let mut c2 = DMatrix::zeros(p.ny, n + nr);
+    c2.columns_mut(0, n).copy_from(&p.c2());
+    for (k, &j) in cols.iter().enumerate() {
+        let xr = n + k;
+        for i in 0..n {
+            a[(i, xr)] = b1[(i, j)];
+            b1[(i, j)] = 0.0;
+        }
+        for i in 0..p.ne {
+            c1[(i, xr)] = d11[(i, j)];
+            d11[(i, j)] = 0.0;
+        }
+        a[(xr, xr)] = -1.0 / tau;
+        b1[(xr, j)] = 1.0 / tau;
+    }
+    GenPlant::from_parts(a, &b1, &b2, &c1, &c2, &d11, &p.d12(), &p.d21(), &p.d22())
+}
+
 /// The controller of [`replica_controller`] on a [`with_command_filter`] plant, with its output
 /// taken from the replica of the filter state (the last `nu` controller states): `CK` selects
 /// them, `DK = 0`. On the plant without the filter this is the same closed loop.
@@ -593,6 +627,32 @@ mod tests {
         };
         let h1 = hinf_norm(&cl1, 1e-8).value;
         assert!((h1 - h).abs() <= 1e-6 * h, "{h1} vs {h}");
+    }
+
+    #[test]
+    fn a_reference_filter_is_a_first_order_lag_on_that_input_and_nothing_else() {
+        let p = lag_plant(-3.0);
+        let tau = 0.05;
+        let pr = with_reference_filter(&p, &[0], tau);
+        assert_eq!(pr.n(), p.n() + 1);
+        // Open loop (u = 0) from d -> e: column 0 gains 1 / (tau s + 1), column 1 is unchanged.
+        let ol = |g: &GenPlant| crate::analysis::Ss {
+            a: g.a.clone(),
+            b: g.b1(),
+            c: g.c1(),
+            d: g.d11(),
+        };
+        for w in [0.1, 3.0, 40.0] {
+            let (h0, h1) = (ol(&p).freqresp(w), ol(&pr).freqresp(w));
+            let lag = nalgebra::Complex::new(1.0, tau * w).inv();
+            for i in 0..p.ne {
+                assert!(
+                    (h1[(i, 0)] - h0[(i, 0)] * lag).norm() < 1e-12,
+                    "w {w} row {i}"
+                );
+                assert!((h1[(i, 1)] - h0[(i, 1)]).norm() < 1e-12, "w {w} row {i}");
+            }
+        }
     }
 
     #[test]
