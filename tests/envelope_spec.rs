@@ -80,12 +80,9 @@ cross_end = 0.05
 longest_at_limit = 0.05
 "#;
 
-/// Ignored until a committed controller meets the specification (issue 10 is open): the committed
-/// rate-only design fails 52 of these 54 steps, and the tracking design of
-/// `synth/config/tracking.toml` is not committed (README "The controller"). Run it with
-/// `cargo test --release --test envelope_spec -- --ignored --nocapture`.
+/// The committed controller (`synth/config/envelope.toml`) on the CI grid: every step within
+/// every bound of the table.
 #[test]
-#[ignore = "issue 10 open: the committed controller does not meet the specification yet"]
 fn every_step_meets_the_specification_on_the_ci_grid_of_the_flyable_envelope() {
     // The points are inside the flyable envelope (else the specification does not apply).
     let env = Envelope::compute(

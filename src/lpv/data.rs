@@ -328,6 +328,9 @@ impl ControllerData {
             ));
         };
         let mut out = self.clone();
+        // The baseline's own measurements (a rate-only baseline on an LPV file that also reads
+        // the incidence keeps its six inputs).
+        out.inputs = single.inputs.clone();
         for q in &mut out.points {
             q.ak0 = p.ak0.clone();
             q.ak_rho_dot = p.ak_rho_dot.clone();

@@ -278,6 +278,12 @@ pub struct DeltaShape {
     pub hf: [f64; 5],
     /// Where the weight starts to rise \[rad/s\].
     pub omega_zero: f64,
+    /// Put the shaping filter on the uncertainty's output `z_Delta` (driven by the actuator
+    /// state, which the controller knows) instead of its input `w_Delta`. The same weight for
+    /// robust stability; a state-feedback design needs it there, because a filter of `w_Delta`
+    /// is a state no controller can know (default false).
+    #[serde(default)]
+    pub on_output: bool,
 }
 
 /// `[weights.gyro_noise_shape]`: see [`WeightsConfig::gyro_noise_shape`].
@@ -696,12 +702,22 @@ pub fn generalized_plant(
             let k = sh.hf[i];
             let (w0, wp) = (sh.omega_zero, sh.omega_zero * sh.hf[i] / w.w_delta);
             let col = bv.column(i) * ds[i];
-            for r in 0..5 {
-                b1[(r, d_w + i)] = col[r] * k;
-                a[(r, xs)] = col[r] * k * (w0 - wp);
-            }
             a[(xs, xs)] = -wp;
-            b1[(xs, d_w + i)] = 1.0;
+            if sh.on_output {
+                // w_Delta enters unweighted; z_Delta = W(s) (x_a / ds) with the filter state
+                // driven by the actuator: xs' = -wp xs + x_a / ds, z = K (w0 - wp) xs + K x_a / ds
+                // (the z row is written below, after C1 is formed).
+                for r in 0..5 {
+                    b1[(r, d_w + i)] = col[r];
+                }
+                a[(xs, xa + i)] = 1.0 / ds[i];
+            } else {
+                for r in 0..5 {
+                    b1[(r, d_w + i)] = col[r] * k;
+                    a[(r, xs)] = col[r] * k * (w0 - wp);
+                }
+                b1[(xs, d_w + i)] = 1.0;
+            }
         }
     }
     let mut c1 = DMatrix::zeros(ne, n);
@@ -715,6 +731,14 @@ pub fn generalized_plant(
     }
     for i in 0..5 {
         c1[(e_z + i, xa + i)] = 1.0 / ds[i];
+    }
+    if let Some(sh) = w.w_delta_shape.as_ref().filter(|sh| sh.on_output) {
+        for &(i, xs) in &delta_states {
+            let k = sh.hf[i];
+            let (w0, wp) = (sh.omega_zero, sh.omega_zero * sh.hf[i] / w.w_delta);
+            c1[(e_z + i, xa + i)] = k / ds[i];
+            c1[(e_z + i, xs)] = k * (w0 - wp);
+        }
     }
     let mut d12 = DMatrix::zeros(ne, nu);
     for i in 0..5 {
@@ -983,8 +1007,14 @@ pub struct AnalysisPoint {
     pub controller: String,
     /// Closed-loop spectral abscissa \[1/s\].
     pub abscissa: f64,
-    /// Closed-loop H-infinity norm d -> e.
+    /// Closed-loop H-infinity norm d -> e over the inputs the certificate covers (all of d for
+    /// output feedback; for state feedback, d without the measurement noise, which that problem
+    /// does not model).
     pub hinf: f64,
+    /// State feedback: the norm with the measurement noise too (the realized controller reads
+    /// the state out of noisy measurements).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hinf_with_noise: Option<f64>,
     /// Frequency of the peak \[rad/s\].
     pub peak_freq: f64,
     /// Spectral radius of the sampled loop (`analysis.sample_time`, one step of delay; 1 or above,
@@ -1070,28 +1100,56 @@ pub struct Report {
 
 /// The joint synthesis of either structure ([`LyapunovConfig::feedback`]).
 enum Design {
-    Output(Synthesis),
-    /// The synthesis on the plants with the command filter `(tau, weight)`.
-    State(SfSynthesis, CommandFilter),
+    Output(Box<Synthesis>),
+    /// The state-feedback synthesis on the plants with the command filter: one joint design
+    /// (`x` = `"constant"` or `"affine"`), or one design per grid point (`"pointwise"`), each
+    /// with the point it holds at.
+    State(Vec<(Option<Vec<f64>>, SfSynthesis)>, CommandFilter),
+}
+
+/// The design that holds at `rho` among `syns`: the joint one, or the pointwise design at the
+/// nearest grid point (distance relative to the extent of the grid in each parameter).
+fn design_at<'a>(syns: &'a [(Option<Vec<f64>>, SfSynthesis)], rho: &[f64]) -> &'a SfSynthesis {
+    let pts: Vec<&Vec<f64>> = syns.iter().filter_map(|s| s.0.as_ref()).collect();
+    let extent = |j: usize| {
+        let (lo, hi) = pts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p[j]), b.max(p[j]))
+            });
+        if hi > lo { hi - lo } else { 1.0 }
+    };
+    let dist = |p: &Option<Vec<f64>>| {
+        p.as_ref().map_or(0.0, |p| {
+            (0..rho.len())
+                .map(|j| ((p[j] - rho[j]) / extent(j)).powi(2))
+                .sum::<f64>()
+        })
+    };
+    &syns
+        .iter()
+        .min_by(|a, b| dist(&a.0).total_cmp(&dist(&b.0)))
+        .expect("at least one design")
+        .1
 }
 
 impl Design {
     fn gamma(&self) -> f64 {
         match self {
             Design::Output(s) => s.gamma,
-            Design::State(s, _) => s.gamma,
+            Design::State(v, _) => v.iter().map(|s| s.1.gamma).fold(0.0, f64::max),
         }
     }
     fn gamma_star(&self) -> f64 {
         match self {
             Design::Output(s) => s.gamma_star,
-            Design::State(s, _) => s.gamma_star,
+            Design::State(v, _) => v.iter().map(|s| s.1.gamma_star).fold(0.0, f64::max),
         }
     }
     fn size(&self) -> crate::lmi::Size {
         match self {
             Design::Output(s) => s.size,
-            Design::State(s, _) => s.size,
+            Design::State(v, _) => v[0].1.size,
         }
     }
     /// Solve times of stage 1 and the back-off stage \[s\].
@@ -1101,25 +1159,32 @@ impl Design {
                 s.stage1.solve_time,
                 s.stage2().map_or(0.0, |r| r.solve_time),
             ),
-            Design::State(s, _) => (
-                s.stage1.solve_time,
-                s.stage2.as_ref().map_or(0.0, |r| r.solve_time),
-            ),
+            Design::State(v, _) => v.iter().fold((0.0, 0.0), |(a, b), (_, s)| {
+                (
+                    a + s.stage1.solve_time,
+                    b + s.stage2.as_ref().map_or(0.0, |r| r.solve_time),
+                )
+            }),
         }
     }
     fn run_report(&self, name: &str, npts: usize) -> RunReport {
         match self {
             Design::Output(s) => run_report(name, npts, s),
-            Design::State(s, _) => RunReport {
-                name: format!("{name} (state feedback, lpv-synthesis 1.6)"),
+            Design::State(v, _) => RunReport {
+                name: if v.len() > 1 {
+                    format!("{name} (state feedback, lpv-synthesis 1.6, one design per grid point)")
+                } else {
+                    format!("{name} (state feedback, lpv-synthesis 1.6)")
+                },
                 grid_points: npts,
-                gamma_star: s.gamma_star,
-                gamma: s.gamma,
-                stages: std::iter::once(s.stage1.clone())
-                    .chain(s.stage2.clone())
+                gamma_star: self.gamma_star(),
+                gamma: self.gamma(),
+                stages: v
+                    .iter()
+                    .flat_map(|(_, s)| std::iter::once(s.stage1.clone()).chain(s.stage2.clone()))
                     .collect(),
-                size: s.size,
-                x_basis: s.options.xbasis.names.clone(),
+                size: v[0].1.size,
+                x_basis: v[0].1.options.xbasis.names.clone(),
                 y_basis: Vec::new(),
             },
         }
@@ -1133,9 +1198,9 @@ impl Design {
     ) -> Result<crate::lpvsyn::LpvPoint, String> {
         match self {
             Design::Output(s) => s.controller(rho, gp),
-            Design::State(s, cf) => {
+            Design::State(v, cf) => {
                 let gf = cf.apply(gp);
-                let f = s.gain(rho, &gf)?;
+                let f = design_at(v, rho).gain(rho, &gf)?;
                 let k = replica_controller(&gf, &f, &state_readout(&gf, w)?);
                 Ok(crate::lpvsyn::LpvPoint {
                     k0: lpvsf::filtered_output(&k, gp.nu),
@@ -1144,13 +1209,40 @@ impl Design {
             }
         }
     }
+    /// The exogenous inputs the certificate covers, when not all of them.
+    fn certified_inputs(&self) -> Option<&[usize]> {
+        match self {
+            Design::Output(_) => None,
+            Design::State(v, _) => Some(&v[0].1.inputs),
+        }
+    }
     fn check_at(&self, grid: &GridPlant) -> Result<crate::lmi::Check, String> {
         match self {
             Design::Output(s) => s.check_at(grid),
-            Design::State(s, cf) => s.check_at(&GridPlant {
+            Design::State(v, cf) if v.len() == 1 => v[0].1.check_at(&GridPlant {
                 points: grid.points.clone(),
                 plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
             }),
+            // Pointwise: each point checked with the design of the nearest grid point.
+            Design::State(v, cf) => {
+                let mut worst: Option<crate::lmi::Check> = None;
+                for (rho, p) in grid.points.iter().zip(&grid.plants) {
+                    let c = design_at(v, rho).check_at(&GridPlant {
+                        points: vec![rho.clone()],
+                        plants: vec![cf.apply(p)],
+                    })?;
+                    if worst
+                        .as_ref()
+                        .is_none_or(|w| c.worst_normalized > w.worst_normalized)
+                    {
+                        worst = Some(crate::lmi::Check {
+                            worst_label: format!("{} at {rho:?}", c.worst_label),
+                            ..c
+                        });
+                    }
+                }
+                worst.ok_or_else(|| "no points to check".to_string())
+            }
         }
     }
 }
@@ -1255,7 +1347,15 @@ pub fn design(
         plants: plants.iter().map(&lmi_plant).collect(),
     };
     let yb = blended_basis(cfg, regions)?;
-    let xb = xbasis(cfg, regions)?;
+    let pointwise = cfg.lyapunov.x == "pointwise";
+    if pointwise && cfg.lyapunov.feedback != "state" {
+        return Err("lyapunov.x = \"pointwise\" needs lyapunov.feedback = \"state\"".into());
+    }
+    let xb = if pointwise {
+        Basis::constant(2)
+    } else {
+        xbasis(cfg, regions)?
+    };
     log(&format!(
         "joint synthesis on {} points ({} regions, Y basis {:?}): gamma minimization, then the {} back-off (minutes) ...",
         grid.points.len(),
@@ -1264,10 +1364,10 @@ pub fn design(
         cfg.lyapunov.backoff
     ));
     let syn = match cfg.lyapunov.feedback.as_str() {
-        "output" => Design::Output(synthesize(
+        "output" => Design::Output(Box::new(synthesize(
             &grid,
             &opts(cfg, yb, xb, Some(cfg.lyapunov.backoff)),
-        )?),
+        )?)),
         "state" => {
             let mut o = lpvsf::Options::new(xb, &cfg.scheduling.rate_bounds);
             o.backoff = Some(cfg.lyapunov.backoff);
@@ -1279,7 +1379,52 @@ pub fn design(
                 points: grid.points.clone(),
                 plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
             };
-            Design::State(lpvsf::synthesize(&filtered, &o)?, cf)
+            let syns = if pointwise {
+                // One LTI design per grid point, in the same (physical) controller coordinates:
+                // the gains interpolate, but no Lyapunov function covers rho moving.
+                // The points are independent: solved on all cores, in grid order.
+                let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
+                let n = filtered.points.len();
+                let chunk = n.div_ceil(workers);
+                let results: Vec<Result<SfSynthesis, String>> = std::thread::scope(|sc| {
+                    let handles: Vec<_> = (0..n)
+                        .step_by(chunk)
+                        .map(|start| {
+                            let (f, o) = (&filtered, &o);
+                            sc.spawn(move || {
+                                (start..(start + chunk).min(n))
+                                    .map(|i| {
+                                        let one = GridPlant {
+                                            points: vec![f.points[i].clone()],
+                                            plants: vec![f.plants[i].clone()],
+                                        };
+                                        lpvsf::synthesize(&one, o).map_err(|e| {
+                                            format!("pointwise design at {:?}: {e}", f.points[i])
+                                        })
+                                    })
+                                    .collect::<Vec<_>>()
+                            })
+                        })
+                        .collect();
+                    handles
+                        .into_iter()
+                        .flat_map(|h| h.join().expect("a pointwise design thread panicked"))
+                        .collect()
+                });
+                let mut syns = Vec::new();
+                for (rho, r) in filtered.points.iter().zip(results) {
+                    let s = r?;
+                    log(&format!(
+                        "  point {rho:?}: gamma* = {:.4}, gamma = {:.4}",
+                        s.gamma_star, s.gamma
+                    ));
+                    syns.push((Some(rho.clone()), s));
+                }
+                syns
+            } else {
+                vec![(None, lpvsf::synthesize(&filtered, &o)?)]
+            };
+            Design::State(syns, cf)
         }
         other => {
             return Err(format!(
@@ -1398,7 +1543,25 @@ pub fn design(
                 (pp, k, "interpolated", false)
             }
         };
-        let cl = closed_loop(&pp.gp, &k);
+        let full = closed_loop(&pp.gp, &k);
+        // The inputs the certificate covers (state feedback: without the measurement noise).
+        let (cl, hinf_with_noise) = match syn.certified_inputs() {
+            None => (full, None),
+            Some(cols) => {
+                let pick = |m: &DMatrix<f64>| {
+                    DMatrix::from_fn(m.nrows(), cols.len(), |i, j| m[(i, cols[j])])
+                };
+                let h = hinf_norm(&full, cfg.analysis.hinf_tol).value;
+                (
+                    crate::analysis::Ss {
+                        b: pick(&full.b),
+                        d: pick(&full.d),
+                        ..full
+                    },
+                    Some(h),
+                )
+            }
+        };
         let h = hinf_norm(&cl, cfg.analysis.hinf_tol);
         let sampled_radius = crate::analysis::sampled_loop_radius(
             &plant_point(params, &no_delay, v, s)?.gp,
@@ -1412,6 +1575,7 @@ pub fn design(
             controller: name.into(),
             abscissa: h.abscissa,
             hinf: h.value,
+            hinf_with_noise,
             peak_freq: h.freq,
             sampled_radius,
             sampled_abscissa: sampled_radius.ln() / cfg.analysis.sample_time,
@@ -1983,6 +2147,55 @@ mod tests {
         assert_eq!(blend(&regs, 95.0)[1].0, 1.0);
         // Largest slope 1.5/(b1 - a2) at the overlap midpoint.
         assert!((blend(&regs, 80.0)[0].1 + 1.5 / 20.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn the_uncertainty_weight_on_either_side_gives_the_same_channel() {
+        // With one weight for all five channels, W on w_Delta or on z_Delta is the same
+        // transfer w_Delta -> z_Delta (W I commutes with the plant), open loop and with any
+        // controller; the output side only makes the filter states knowable.
+        let params = PlantParams::default();
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/envelope.toml"))
+                .unwrap();
+        let cfg = Config::from_toml(&text).unwrap();
+        let mut w_in = cfg.weights.clone();
+        w_in.w_delta_shape.as_mut().unwrap().on_output = false;
+        let (p_out, p_in) = (
+            plant_point(&params, &cfg.weights, 80.0, 0.025).unwrap().gp,
+            plant_point(&params, &w_in, 80.0, 0.025).unwrap().gp,
+        );
+        assert!(cfg.weights.w_delta_shape.as_ref().unwrap().on_output);
+        // A static rate feedback closes the loop (actuators driven by the rate states).
+        let mut dk = DMatrix::zeros(5, p_in.ny);
+        dk[(0, 4)] = 0.3; // delta_e from q
+        dk[(2, 5)] = -0.3; // delta_r from r
+        dk[(4, 3)] = -0.002; // delta_a from p
+        let k = Controller {
+            ak: DMatrix::zeros(0, 0),
+            bk: DMatrix::zeros(0, p_in.ny),
+            ck: DMatrix::zeros(5, 0),
+            dk,
+        };
+        let closed = |g: &GenPlant| {
+            let cl = closed_loop(g, &k);
+            crate::analysis::Ss {
+                b: cl.b.columns(g.nd - 5, 5).into_owned(),
+                c: cl.c.rows(8, 5).into_owned(),
+                d: cl.d.view((8, g.nd - 5), (5, 5)).into_owned(),
+                a: cl.a,
+            }
+        };
+        for w in [1.0, 100.0, 700.0, 5000.0] {
+            let (a, b) = (closed(&p_out).freqresp(w), closed(&p_in).freqresp(w));
+            let scale = b.iter().map(|z| z.norm()).fold(0.0, f64::max);
+            let diff = (a - b).iter().map(|z| z.norm()).fold(0.0, f64::max);
+            assert!(
+                scale > 1e-3,
+                "w = {w}: the channel is not excited ({scale})"
+            );
+            assert!(diff <= 1e-9 * scale, "w = {w}: {diff} of {scale}");
+        }
     }
 
     #[test]
