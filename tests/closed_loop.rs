@@ -79,7 +79,7 @@ struct Bounds {
 /// over the six scenarios are an 18 % steady-state error 0.5 s after a step (steps_60; the W_p
 /// pole at 0.1 rad/s leaves a slow integral tail), 23 % overshoot (the 0.2 rad/s skid-to-turn,
 /// with planing), rise times up to 0.29 s, a roll response of up to 1.7 times a yaw-rate step (the
-/// asymmetric-immersion coupling of hssv-model 2.6, at the sigma ramp) and 0.105 rad of deflection;
+/// asymmetric-immersion coupling of docs/model.md 2.6, at the sigma ramp) and 0.105 rad of deflection;
 /// the bounds leave a margin above those.
 const BOUNDS: Bounds = Bounds {
     steady_state_error: 0.25,

@@ -1,5 +1,5 @@
 //! Synthesis time and memory against grid size, basis size and state count, and on the HSSV
-//! problem itself (lpv-synthesis 6 and 7.5).
+//! problem itself (docs/synthesis.md 6 and 7.5).
 //!
 //! `cargo bench -p hssv-synth --bench synthesis -- [--quick] [--filter SUBSTR] [--out DIR]`
 //!
@@ -25,7 +25,7 @@
 //! reads from `/proc/self/status` (`VmHWM`) at its end is that case's own. The child prints one
 //! `BENCH-RECORD {json}` line; the parent collects them, prints the table and fits the exponent of
 //! the time per iteration against the number of decision variables along the state-count axis
-//! (lpv-synthesis 7.5 claims about 3). The cases run one after the other, never in parallel.
+//! (docs/synthesis.md 7.5 claims about 3). The cases run one after the other, never in parallel.
 
 use hssv::vehicle::sixdof::PlantParams;
 use hssv_synth::hssv::{Config, PlantPoint, blended_basis, grid_points, plant_point, xbasis};

@@ -1,6 +1,6 @@
 //! Independent analysis, free of LMIs and of the SDP solver: stability, the H-infinity norm by a
 //! Boyd-Balakrishnan Hamiltonian iteration whose axis crossings are confirmed by evaluating
-//! `sigma_max(G(jw))` (lpv-synthesis 7.3 lesson), a Kronecker Lyapunov solver, closed-loop
+//! `sigma_max(G(jw))` (docs/synthesis.md 7.3 lesson), a Kronecker Lyapunov solver, closed-loop
 //! interconnection, and zero-order-hold simulation (nalgebra's matrix exponential).
 
 use nalgebra::{Complex, DMatrix, DVector};
@@ -426,7 +426,7 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix
 }
 
 /// Spectral radius of the sampled loop of `p` (its `u -> y` part, `D22 = 0`) under `k` as the
-/// co-simulation runs it with communication step `h` in Gauss-Seidel order (fmi2-cs 1.7): the plant
+/// co-simulation runs it with communication step `h` in Gauss-Seidel order (docs/fmi.md 1.7): the plant
 /// steps over `[t, t + h]` with the command held, the controller then reads `y(t + h)`, steps its
 /// exact zero-order-hold discretization (as the controller FMU does) and outputs the command the
 /// plant holds over `[t + h, t + 2 h]`. With `z = (x_p, x_k)`:

@@ -1,4 +1,4 @@
-//! The HSSV rate-loop design (lpv-synthesis 4.1-4.2, 3.3; hssv-model 3; interfaces.md 5).
+//! The HSSV rate-loop design (docs/synthesis.md 4.1-4.2, 3.3; docs/model.md 3; docs/interfaces.md 5).
 //!
 //! - The gridded plant: `sixdof::linearize` at the zero-incidence trims, reduced to the rate loop
 //!   `x_p = (w, q, v, r, p)`, the six physical deflections mixed from the five virtual controls
@@ -84,12 +84,12 @@ pub struct LyapunovConfig {
     /// Back-off factor.
     pub backoff: f64,
     /// Objective of the back-off stage: `"coupling"` (LPVTools MaxFeas, the default) or
-    /// `"feasibility"` (lpv-synthesis 7.8 item 7). A coupling stage that fails its check is
+    /// `"feasibility"` (docs/synthesis.md 7.8 item 7). A coupling stage that fails its check is
     /// retried as a feasibility stage either way.
     #[serde(default = "coupling")]
     pub backoff_objective: String,
     /// The controller structure: `"output"` (the default: output feedback on the measurements,
-    /// X and Y, lpv-synthesis 1.2-1.4) or `"state"` (state feedback on X alone, 1.6, realized
+    /// X and Y, docs/synthesis.md 1.2-1.4) or `"state"` (state feedback on X alone, 1.6, realized
     /// without an observer by [`state_readout`]: the rate-loop states read from the gyros and
     /// the incidence estimate, every other state of the generalized plant run as a replica in
     /// the controller). With `"state"`, X may depend on rho (`x = "affine"`) at no cost to the
@@ -106,7 +106,7 @@ fn coupling() -> String {
     "coupling".into()
 }
 
-/// `[weights]` (lpv-synthesis 4.1-4.2).
+/// `[weights]` (docs/synthesis.md 4.1-4.2).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct WeightsConfig {
     /// Reference sizes (p, q, r) \[rad/s\].
@@ -139,7 +139,7 @@ pub struct WeightsConfig {
     #[serde(default)]
     pub e_scale: Option<[f64; 3]>,
     /// Bandwidths of a first-order ideal model `T_id = w_i / (s + w_i)` per axis (p, q, r)
-    /// \[rad/s\]: `e_p = W_p E^-1 (T_id R r_hat - omega)` (model following, lpv-synthesis 4.1
+    /// \[rad/s\]: `e_p = W_p E^-1 (T_id R r_hat - omega)` (model following, docs/synthesis.md 4.1
     /// variant); 3 more states. Absent: `e_p = W_p E^-1 (R r_hat - omega)`.
     #[serde(default)]
     pub ideal_model_omega: Option<[f64; 3]>,
@@ -149,7 +149,7 @@ pub struct WeightsConfig {
     #[serde(default)]
     pub delay: f64,
     /// Actuator-rate penalty per virtual control \[rad/s\]: errors `e_rate = (u - a) / (tau
-    /// rate_max)` (the commanded actuator rate over the rate that counts as one unit; lpv-synthesis
+    /// rate_max)` (the commanded actuator rate over the rate that counts as one unit; docs/synthesis.md
     /// 4.1, no new states). It makes loop bandwidth cost: the weight rises with frequency up to
     /// `1/tau`, so the design keeps its crossover where the sampled loop (one step of delay at
     /// 1 ms) can carry it. Absent: no rate penalty.
@@ -183,15 +183,15 @@ pub struct WeightsConfig {
     #[serde(default)]
     pub gyro_noise_shape: Option<NoiseShape>,
     /// The cavity-memory coupling in the design model (default false: the frozen-memory
-    /// linearization alone, interfaces.md 4). When true, the rigid-body model is the frozen one
+    /// linearization alone, docs/interfaces.md 4). When true, the rigid-body model is the frozen one
     /// plus the difference to the quasi-steady (tube) cavity
     /// ([`sixdof::LinearCavity::QuasiSteady`]), reached through a first-order lag of the cavity's
-    /// age at the fins, `L/V` (the memory model's delay, hssv-model 2.6): `x_p' = A_f x_p + U z`,
+    /// age at the fins, `L/V` (the memory model's delay, docs/model.md 2.6): `x_p' = A_f x_p + U z`,
     /// `z' = (W' x_p - z) / (L/V)` with `A_qs - A_f = U W'` (rank 1 on the HSSV: the fins'
     /// immersion asymmetry under sideslip and yaw rate rolls the vehicle).
     #[serde(default)]
     pub memory_coupling: bool,
-    /// Incidence measured and held (absent: the rate-only design of lpv-synthesis 4.1).
+    /// Incidence measured and held (absent: the rate-only design of docs/synthesis.md 4.1).
     #[serde(default)]
     pub incidence: Option<IncidenceWeights>,
     /// The command filter of a state-feedback design (`lyapunov.feedback = "state"`, required
@@ -326,7 +326,7 @@ pub struct AnalysisConfig {
     /// same dense grid as the LPV design; skipped when absent.
     #[serde(default)]
     pub baseline_controller: Option<String>,
-    /// Time-varying check (lpv-synthesis 3.3, 7.4 iii-e): forced duration \[s\].
+    /// Time-varying check (docs/synthesis.md 3.3, 7.4 iii-e): forced duration \[s\].
     #[serde(default = "tv_duration")]
     pub tv_duration: f64,
     /// Its step \[s\].
@@ -417,7 +417,7 @@ impl Config {
             let mid = 0.5 * (o.0 + o.1);
             if !self.scheduling.v.iter().any(|v| (v - mid).abs() < 1e-9) {
                 return Err(format!(
-                    "overlap {k} [{}, {}] has no V breakpoint at its midpoint {mid} (lpv-synthesis 3.3)",
+                    "overlap {k} [{}, {}] has no V breakpoint at its midpoint {mid} (docs/synthesis.md 3.3)",
                     o.0, o.1
                 ));
             }
@@ -469,7 +469,7 @@ pub fn blend(regions: &[[f64; 2]], v: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The product basis `{lambda_r(V) f_k(rho)}` (lpv-synthesis 3.3).
+/// The product basis `{lambda_r(V) f_k(rho)}` (docs/synthesis.md 3.3).
 pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
     let ly = &cfg.lyapunov;
     let mut names = Vec::new();
@@ -509,7 +509,7 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
 
 /// The mixer (6 x 5): physical (delta_c_pitch, delta_c_yaw, delta_f1..4) = M virtual
 /// (delta_e, delta_c_p, delta_r, delta_c_y, delta_a): elevator f1 = -f3, rudder f2 = -f4, aileron
-/// equal on all four fins (hssv-model 2.4); the fourth fin combination is held at 0.
+/// equal on all four fins (docs/model.md 2.4); the fourth fin combination is held at 0.
 pub fn mixer() -> DMatrix<f64> {
     let mut m = DMatrix::zeros(6, 5);
     m[(0, 1)] = 1.0;
@@ -558,7 +558,7 @@ pub fn incidence_rows(lin: &Linearization) -> Result<DMatrix<f64>, String> {
     Ok(DMatrix::from_fn(2, 5, |i, j| c[(oi[i], si[j])]))
 }
 
-/// The generalized plant of lpv-synthesis 4.1 from the rate-loop model `(ap, bv)` and the
+/// The generalized plant of docs/synthesis.md 4.1 from the rate-loop model `(ap, bv)` and the
 /// incidence rows `c_inc` (used only with `w.incidence`).
 ///
 /// States: rate loop `(w, q, v, r, p)`, actuators (5, time constant `tau + w.delay`), the ideal
@@ -903,7 +903,7 @@ pub fn grid_points(v: &[f64], s: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The plant digest of interfaces.md 5: SHA-256 of the plant parameters, the model version and
+/// The plant digest of docs/interfaces.md 5: SHA-256 of the plant parameters, the model version and
 /// the grid.
 pub fn plant_digest(params: &PlantParams, v: &[f64], s: &[f64]) -> String {
     let text = serde_json::json!({
@@ -1072,7 +1072,7 @@ pub struct Report {
     /// Plant digest.
     pub plant_digest: String,
     /// Per grid point: (V, sigma), cavity radius at the transom, trim fin immersion, and the
-    /// linearization (for the staleness test of interfaces.md 5).
+    /// linearization (for the staleness test of docs/interfaces.md 5).
     pub plant_points: Vec<serde_json::Value>,
     /// Per-region solo synthesis (diagnostics, stage 1 only).
     pub regions_solo: Vec<RunReport>,
@@ -1086,7 +1086,7 @@ pub struct Report {
     pub analysis: Vec<AnalysisPoint>,
     /// The single-point baseline controller on the same dense grid (when configured).
     pub baseline: Option<BaselineComparison>,
-    /// The output-blending baseline (lpv-synthesis 3.4) at the dense points inside each region
+    /// The output-blending baseline (docs/synthesis.md 3.4) at the dense points inside each region
     /// overlap: the solo regions' own controllers run in parallel, outputs mixed linearly.
     pub output_blending: Vec<BlendPoint>,
     /// The time-varying simulation of the LPV closed loop with the parameters at their rate
@@ -1172,9 +1172,11 @@ impl Design {
             Design::Output(s) => run_report(name, npts, s),
             Design::State(v, _) => RunReport {
                 name: if v.len() > 1 {
-                    format!("{name} (state feedback, lpv-synthesis 1.6, one design per grid point)")
+                    format!(
+                        "{name} (state feedback, docs/synthesis.md 1.6, one design per grid point)"
+                    )
                 } else {
-                    format!("{name} (state feedback, lpv-synthesis 1.6)")
+                    format!("{name} (state feedback, docs/synthesis.md 1.6)")
                 },
                 grid_points: npts,
                 gamma_star: self.gamma_star(),
@@ -1884,7 +1886,7 @@ fn output_blend(k1: &Controller, k2: &Controller, lambda: f64) -> Controller {
     }
 }
 
-/// The output-blending baseline of lpv-synthesis 3.4 (the MathWorks "1D Controller Blend"
+/// The output-blending baseline of docs/synthesis.md 3.4 (the MathWorks "1D Controller Blend"
 /// scheme, no LPV guarantee): at every dense analysis point strictly inside an overlap of regions
 /// r and r+1, each region's solo controller interpolated over its own grid, run in parallel,
 /// outputs mixed with lambda linear across the overlap; frozen closed-loop norm against the joint
@@ -1936,7 +1938,7 @@ fn output_blending_baseline(
     out
 }
 
-/// The time-varying check of the interpolated LPV closed loop (lpv-synthesis 3.3 last paragraph,
+/// The time-varying check of the interpolated LPV closed loop (docs/synthesis.md 3.3 last paragraph,
 /// 7.4 iii-e): V and sigma sweep their box as triangle waves at exactly their rate bounds
 /// ([`Trajectory::box_triangles`]), the plant is the dense analysis grid's linearizations
 /// interpolated multilinearly, the controller is the one the FMU evaluates (the stored grid
@@ -2090,7 +2092,7 @@ pub fn markdown(r: &Report) -> String {
         let ob = &r.output_blending;
         let mx = |f: fn(&BlendPoint) -> f64| ob.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
         s.push_str(&format!(
-            "## Output blending (lpv-synthesis 3.4) against the joint design\n\nThe solo regions' own controllers (each with its own back-off) run in parallel inside each overlap, outputs mixed with a weight linear in V; no LPV guarantee. At {} dense points strictly inside the overlaps: max frozen closed-loop norm **{:.4}** (the joint design there: {:.4}), max closed-loop Re(lambda) {:.3} 1/s.\n\n| V [m/s] | sigma | lambda | joint H-inf | blended H-inf | blended max Re(lambda) |\n|---|---|---|---|---|---|\n",
+            "## Output blending (docs/synthesis.md 3.4) against the joint design\n\nThe solo regions' own controllers (each with its own back-off) run in parallel inside each overlap, outputs mixed with a weight linear in V; no LPV guarantee. At {} dense points strictly inside the overlaps: max frozen closed-loop norm **{:.4}** (the joint design there: {:.4}), max closed-loop Re(lambda) {:.3} 1/s.\n\n| V [m/s] | sigma | lambda | joint H-inf | blended H-inf | blended max Re(lambda) |\n|---|---|---|---|---|---|\n",
             ob.len(),
             mx(|b| b.hinf_blended),
             mx(|b| b.hinf_joint),
@@ -2205,7 +2207,7 @@ mod tests {
             std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml"))
                 .unwrap();
         let cfg = Config::from_toml(&text).unwrap();
-        // The committed design: the 13-state plant of lpv-synthesis 4.1.
+        // The committed design: the 13-state plant of docs/synthesis.md 4.1.
         let gp13 = plant_point(&params, &cfg.weights, 80.0, 0.03).unwrap().gp;
         assert_eq!(
             (gp13.n(), gp13.nd, gp13.nu, gp13.ne, gp13.ny),
@@ -2225,7 +2227,7 @@ mod tests {
         assert!(gp.d22().iter().all(|v| *v == 0.0));
         let n12 = crate::lpvsyn::normalize(gp).unwrap();
         assert_eq!(n12.plant.ne, 15);
-        // The same structure without the options is the 13-state plant of lpv-synthesis 4.1.
+        // The same structure without the options is the 13-state plant of docs/synthesis.md 4.1.
         let mut plain = cfg.weights.clone();
         (plain.ideal_model_omega, plain.incidence, plain.pade_delay) = (None, None, None);
         plain.memory_coupling = false;
@@ -2234,7 +2236,7 @@ mod tests {
             (gp0.n(), gp0.nd, gp0.nu, gp0.ne, gp0.ny),
             (13, 11, 5, 13, 6)
         );
-        // The rigid-body pitch mode is unstable (hssv-model 1.7, about +15.5 1/s at 75 m/s).
+        // The rigid-body pitch mode is unstable (docs/model.md 1.7, about +15.5 1/s at 75 m/s).
         let (ap, _) = rate_loop(&pp.lin).unwrap();
         assert!(crate::analysis::spectral_abscissa(&ap) > 5.0);
         assert!(pp.cavity_radius_transom > params.radius);

@@ -1,4 +1,4 @@
-//! LPV synthesis for the HSSV rate loop (issue 4; lpv-synthesis.md).
+//! LPV synthesis for the HSSV rate loop (issue 4; docs/synthesis.md).
 //!
 //! - [`lmi`]: the LMI engine on clarabel's PSD-triangle cones, with the mandatory a-posteriori
 //!   eigenvalue check of every LMI.
@@ -13,7 +13,7 @@
 //! - [`hssv`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
 //!
 //! This crate links clarabel and OpenBLAS; no FMU crate and not the `hssv` package depend on it
-//! (interfaces.md 1).
+//! (docs/interfaces.md 1).
 
 pub mod analysis;
 pub mod hssv;

@@ -1,4 +1,4 @@
-//! A small LMI engine on top of clarabel's PSD-triangle cones (lpv-synthesis 7.2, 7.3, 7.5).
+//! A small LMI engine on top of clarabel's PSD-triangle cones (docs/synthesis.md 7.2, 7.3, 7.5).
 //!
 //! - Decision variables are scalars; a symmetric `n x n` matrix variable ([`SymVar`]) is `n(n+1)/2`
 //!   scalars, its entry `(i, j)`, `i <= j`, at `offset + j(j+1)/2 + i` (the svec triangle order,
@@ -348,7 +348,7 @@ pub struct Solution {
     pub iterations: u32,
 }
 
-/// Problem size counters (lpv-synthesis 6).
+/// Problem size counters (docs/synthesis.md 6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct Size {
     /// Scalar decision variables.
@@ -421,7 +421,7 @@ impl Problem {
         }
     }
 
-    /// Solves with clarabel (settings of lpv-synthesis 7.5) from scratch.
+    /// Solves with clarabel (settings of docs/synthesis.md 7.5) from scratch.
     pub fn solve(&self, verbose: bool) -> Result<Solution, String> {
         let start = std::time::Instant::now();
         let mut ti = Vec::new();
@@ -522,7 +522,7 @@ impl Problem {
     }
 }
 
-/// Pins OpenBLAS (used by clarabel's dense PSD-cone kernels) to one thread (lpv-synthesis 7.5:
+/// Pins OpenBLAS (used by clarabel's dense PSD-cone kernels) to one thread (docs/synthesis.md 7.5:
 /// the blocks are small and threads only add overhead). Safe to call repeatedly.
 pub fn single_thread_blas() {
     unsafe extern "C" {

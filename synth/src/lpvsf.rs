@@ -1,4 +1,4 @@
-//! Gridded, rate-bounded induced-L2 **state-feedback** synthesis (lpv-synthesis 1.6, the LPVTools
+//! Gridded, rate-bounded induced-L2 **state-feedback** synthesis (docs/synthesis.md 1.6, the LPVTools
 //! `lpvsfsyn` engine) and its realization as an output-feedback controller without an observer.
 //!
 //! The state-feedback problem keeps only the X-LMI of section 1.2 (with the whole exogenous input

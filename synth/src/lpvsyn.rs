@@ -1,4 +1,4 @@
-//! Gridded, rate-bounded induced-L2 output-feedback synthesis (lpv-synthesis 1.2-1.5 and the
+//! Gridded, rate-bounded induced-L2 output-feedback synthesis (docs/synthesis.md 1.2-1.5 and the
 //! LPVTools algorithm of section 5): Osborne balancing with the (e, d) / (y, u) pairing, QR
 //! normalization of D12 and D21, the X-, Y-, coupling and bound LMIs at every grid point and rate
 //! vertex, maximization of g = 1/gamma, the MaxFeas back-off stage, and controller
@@ -82,7 +82,7 @@ pub struct Options {
     /// clarabel output.
     pub verbose: bool,
     /// Stage 2 objective: maximize the coupling margin (LPVTools MaxFeas, `false`) or plain
-    /// feasibility at the backed-off gamma (`true`, lpv-synthesis 7.8 item 7).
+    /// feasibility at the backed-off gamma (`true`, docs/synthesis.md 7.8 item 7).
     pub feasibility_backoff: bool,
 }
 
@@ -106,7 +106,7 @@ impl Options {
     }
 }
 
-/// The diagonal balancing similarity of lpv-synthesis 5 step 2.
+/// The diagonal balancing similarity of docs/synthesis.md 5 step 2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Balance {
     /// State scalings `D_x`.
@@ -160,7 +160,7 @@ impl Balance {
     }
 }
 
-/// Osborne balancing over the grid (lpv-synthesis 5 step 2): element-wise squared magnitudes of
+/// Osborne balancing over the grid (docs/synthesis.md 5 step 2): element-wise squared magnitudes of
 /// the packed `[A B; C D]`, maximum over the grid; one block per state, one block for (e rows,
 /// d columns), one for (y rows, u columns); `d_k <- d_k (col/row)^(1/4)` excluding the block's own
 /// entries; at most 30 sweeps, relative tolerance 1e-4, scalings clamped to [1e-8, 1e8], early stop
@@ -242,7 +242,7 @@ pub fn balance(plants: &[GenPlant]) -> Balance {
     }
 }
 
-/// A plant normalized so that D12 = [0; I] and D21 = [0 I] (lpv-synthesis 1.1 item 3), with the
+/// A plant normalized so that D12 = [0; I] and D21 = [0 I] (docs/synthesis.md 1.1 item 3), with the
 /// transforms: `e_n = U e`, `d = V d_n`, `u = Tr u_n`, `y_n = Tl' y`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Normalized {
@@ -684,7 +684,7 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
 pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
     for p in &grid.plants {
         if p.d22().iter().any(|v| *v != 0.0) {
-            return Err("D22 must be zero (lpv-synthesis 1.1 item 1)".into());
+            return Err("D22 must be zero (docs/synthesis.md 1.1 item 1)".into());
         }
     }
     let bal = if opt.balance {
@@ -734,7 +734,7 @@ pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthes
     if let Some(f) = opt.backoff {
         // LPVTools' MaxFeas stage (or plain feasibility, when asked); a MaxFeas point that fails
         // the check is retried as a feasibility problem at the same gamma, whose central-path
-        // point is well inside the feasible set (lpv-synthesis 7.8 item 7).
+        // point is well inside the feasible set (docs/synthesis.md 7.8 item 7).
         let mut attempts = vec![opt.feasibility_backoff];
         if !opt.feasibility_backoff {
             attempts.push(true);
@@ -881,7 +881,7 @@ fn inv(m: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>, String> {
         .ok_or_else(|| format!("reconstruction: {what} is singular"))
 }
 
-/// The controller reconstruction of lpv-synthesis 1.4 for a balanced, normalized plant, in the
+/// The controller reconstruction of docs/synthesis.md 1.4 for a balanced, normalized plant, in the
 /// normalized signals.
 pub fn reconstruct(
     p: &GenPlant,

@@ -1,7 +1,7 @@
 //! `hssv-synth`: the HSSV LPV rate-loop synthesis.
 //!
 //! `cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/` writes
-//! `controller.json` (interfaces.md 5), `synthesis_report.json`, `synthesis_report.md` and the
+//! `controller.json` (docs/interfaces.md 5), `synthesis_report.json`, `synthesis_report.md` and the
 //! plots `synthesis_hinf.png` (closed-loop norms over the envelope) and
 //! `synthesis_time_varying.png` (the LPV closed loop along a rate-bound trajectory).
 
@@ -16,7 +16,7 @@ use std::path::PathBuf;
 #[derive(Parser, Debug)]
 #[command(
     version,
-    about = "LPV synthesis of the HSSV rate controller (lpv-synthesis.md)"
+    about = "LPV synthesis of the HSSV rate controller (docs/synthesis.md)"
 )]
 struct Args {
     /// The design config (TOML).

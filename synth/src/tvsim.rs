@@ -1,5 +1,5 @@
 //! Time-varying simulation of an LPV closed loop with the scheduling parameters moving at their
-//! rate bounds (lpv-synthesis 3.3 last paragraph, 7.4 row iii-e).
+//! rate bounds (docs/synthesis.md 3.3 last paragraph, 7.4 row iii-e).
 //!
 //! This is the independent a-posteriori check that the induced-L2 guarantee
 //! `||e||_2 <= gamma ||d||_2` (every admissible trajectory, zero initial state) is not contradicted
@@ -245,7 +245,7 @@ impl Trajectory {
         Trajectory { components }
     }
 
-    /// One parameter, `rho = centre + amplitude sin(omega t)`. The Wu case of lpv-synthesis 7.4
+    /// One parameter, `rho = centre + amplitude sin(omega t)`. The Wu case of docs/synthesis.md 7.4
     /// (iii-e) is `sine(0, pi, 5 / pi)`: `|rho_dot|` peaks at `amplitude * omega = 5`.
     pub fn sine(centre: f64, amplitude: f64, omega: f64) -> Trajectory {
         Trajectory::new(vec![Component::Sine {

@@ -1,5 +1,5 @@
 //! The regression example: Wu et al. 1996 as packaged in the LPVTools grid-synthesis tutorial
-//! (lpv-synthesis Appendix A). 8 states, rho in [-pi, pi], |rho_dot| <= 5, basis {1, cos, sin}.
+//! (docs/synthesis.md Appendix A). 8 states, rho in [-pi, pi], |rho_dot| <= 5, basis {1, cos, sin}.
 //! Published (LPVTools, BackOffFactor 1.02): gamma = 0.9250; the spec's trial: gamma* = 0.9058.
 
 use crate::analysis::GenPlant;
@@ -95,7 +95,7 @@ pub fn basis() -> Basis {
     }
 }
 
-/// `plant` with `k` extra "dummy" states appended (lpv-synthesis 7.5), only there to grow the
+/// `plant` with `k` extra "dummy" states appended (docs/synthesis.md 7.5), only there to grow the
 /// state dimension `n` of a benchmark while the problem stays essentially the same: state `j`
 /// (`0..k`) has the stable pole `-(1 + 0.3 j)` (-1, -1.3, -1.6, ...), is driven with gain 1 by the
 /// exogenous input `d_(j mod nd)`, and is seen with the weak gain 0.1 in one error channel that

@@ -63,7 +63,7 @@ fn claimed_closed_loop_norms_hold_on_an_independent_frequency_sweep() {
     assert!(checked > 0, "the report records no closed loop");
 }
 
-/// The report's time-varying check (lpv-synthesis 3.3, 7.4 iii-e) ran to completion along a
+/// The report's time-varying check (docs/synthesis.md 3.3, 7.4 iii-e) ran to completion along a
 /// trajectory that uses the rate bounds, stayed in the box, ended with the state decaying once the
 /// disturbance stopped, and did not contradict the common gamma.
 #[test]

@@ -34,7 +34,7 @@ use serde_json::Value;
 use std::path::Path;
 
 /// Relative reproduction tolerance of gamma*. Justified by the solver's accuracy on this kind of
-/// problem (lpv-synthesis 7.4): clarabel stops at the gamma-boundary of a degenerate feasible set
+/// problem (docs/synthesis.md 7.4): clarabel stops at the gamma-boundary of a degenerate feasible set
 /// (status AlmostSolved/InsufficientProgress), with gamma* agreeing with slycot to 6e-6 on an LTI
 /// case and moving by at most 0.06 % between solver settings (orderings, tolerances, grid sizes)
 /// on the rate-bounded one. 1e-3 covers that spread with margin; a changed plant or weight moves

@@ -1,4 +1,4 @@
-//! Time-varying simulation checks (lpv-synthesis 3.3, 7.4 iii-e): the Wu example designed with
+//! Time-varying simulation checks (docs/synthesis.md 3.3, 7.4 iii-e): the Wu example designed with
 //! back-off 1.2, simulated along rho(t) = pi sin(5 t / pi) and along a triangle at the rate
 //! bound 5 over [-pi, pi]; and the cost of a 26-state, 11-input stiff loop.
 //!

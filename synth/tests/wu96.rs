@@ -1,4 +1,4 @@
-//! Regression against the LPVTools tutorial (lpv-synthesis Appendix A, interfaces.md 7):
+//! Regression against the LPVTools tutorial (docs/synthesis.md Appendix A, docs/interfaces.md 7):
 //! gamma after a 1.02 back-off within 1 % of 0.9250, gamma* within 1 % of 0.9058; the
 //! reconstructed controller is stable with closed-loop norm <= gamma at 25 frozen rho.
 
@@ -43,7 +43,7 @@ fn wu96_matches_lpvtools_tutorial() {
         syn.gamma
     );
     // What the method guarantees on any machine (issue 13): the published comparisons above are
-    // normative (interfaces.md 7) and held on every OpenBLAS kernel tried (SkylakeX, Haswell,
+    // normative (docs/interfaces.md 7) and held on every OpenBLAS kernel tried (SkylakeX, Haswell,
     // Sandybridge, Prescott: gamma* 0.9053-0.9054, gamma 0.9234-0.9235); these hold by
     // construction: the returned stage passes its a-posteriori LMI check and certifies at most
     // 1.02 gamma*.

@@ -1,16 +1,15 @@
 """Every citation of the design documents (`docs/model.md 2.6`, `docs/interfaces.md 3`, ...) names a
 file under docs/ and a section that file has (scripts/check_doc_refs.py; docs/README.md).
 
-synth/, the synthesis report it writes (data/) and tests/closed_loop.rs still cite the old
-specification names while they are converted (issue 14): there an old form is a warning, not a
-failure. Empty ALLOW_OLD once `check_doc_refs.py --fix synth/ data/ tests/closed_loop.rs` has run.
+Every file is converted (issue 14): ALLOW_OLD lists paths where an old form would only warn, and
+is empty.
 """
 
 import importlib.util
 import pathlib
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-ALLOW_OLD = ["--allow-old", "synth/", "--allow-old", "data/", "--allow-old", "tests/closed_loop.rs"]
+ALLOW_OLD: list = []
 
 spec = importlib.util.spec_from_file_location("check_doc_refs", ROOT / "scripts" / "check_doc_refs.py")
 check_doc_refs = importlib.util.module_from_spec(spec)
