@@ -217,47 +217,58 @@ pub struct FinInputs {
 /// `alpha = delta_i + v_f.n_i/|v_f|`, force `-1/2 rho |v_f|^2 c s_w C_La cos(Lambda) alpha n_i`
 /// plus the optional drag `1/2 rho |v_f|^2 c s_w C_D0 (-v_f/|v_f|)`, all body axes.
 pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (Wrench, [f64; 4]) {
+    // The four fins side by side, one array lane per fin, one pass per quantity and no early exit
+    // (a fin that is dry or at rest gets a zero force through `active`): their square roots and
+    // divisions are independent and pair up in SIMD registers instead of forming one chain of
+    // four (issue 11: the fins were a third of the RHS). The "+" layout's axes e_i = [0, c_i, s_i]
+    // and n_i = [0, -s_i, c_i] enter as constants; with their exact zeros and ones this is the
+    // per-fin formula above operation for operation ([`wetted_span`], `velocity_at`, `norm`).
+    const C: [f64; 4] = [1.0, 0.0, -1.0, 0.0];
+    const S: [f64; 4] = [0.0, 1.0, 0.0, -1.0];
+    fn lanes(f: impl FnMut(usize) -> f64) -> [f64; 4] {
+        std::array::from_fn(f)
+    }
+    let d = &section.offset;
+    let d2 = d.norm_squared();
+    let rc2 = section.radius * section.radius;
+    let (r, span) = (inp.radius, inp.span);
+    let (rt, v, w) = (&inp.r_t, &motion.v_b, &motion.omega);
+    // wetted_span(R, s, e_i, section): fully wetted when `full`.
+    let ed = lanes(|i| C[i] * d.y + S[i] * d.z);
+    let disc = lanes(|i| rc2 - d2 + ed[i] * ed[i]);
+    let sq = lanes(|i| disc[i].max(0.0).sqrt());
+    let full = |i: usize| disc[i] <= 0.0 || d2 >= rc2;
+    let root = lanes(|i| if full(i) { r } else { r.max(ed[i] + sq[i]) });
+    let s_w = lanes(|i| {
+        if full(i) {
+            span
+        } else {
+            (r + span - root[i]).clamp(0.0, span)
+        }
+    });
+    let eta = lanes(|i| s_w[i] / span);
+    // r_f = r_t + (root + s_w/2) e_i and v_f = v_B + omega x r_f.
+    let k = lanes(|i| root[i] + 0.5 * s_w[i]);
+    let ry = lanes(|i| rt.y + k[i] * C[i]);
+    let rz = lanes(|i| rt.z + k[i] * S[i]);
+    let vx = lanes(|i| v.x + (w.y * rz[i] - w.z * ry[i]));
+    let vy = lanes(|i| v.y + (w.z * rt.x - w.x * rz[i]));
+    let vz = lanes(|i| v.z + (w.x * ry[i] - w.y * rt.x));
+    let speed = lanes(|i| (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt());
+    let active = |i: usize| s_w[i] > 0.0 && speed[i] > 0.0;
+    let q_area = lanes(|i| 0.5 * inp.rho * speed[i] * speed[i] * inp.chord * s_w[i]);
+    let alpha = lanes(|i| inp.deltas[i] + (vz[i] * C[i] - vy[i] * S[i]) / speed[i]);
+    let g = lanes(|i| -q_area[i] * inp.lift_slope * alpha[i]);
     let mut total = Wrench::zero();
-    let mut eta = [0.0; 4];
-    // One call per fin with its constant axes, so that the zeros of the "+" layout fold away.
-    fin(inp, motion, section, 0, &mut total, &mut eta[0]);
-    fin(inp, motion, section, 1, &mut total, &mut eta[1]);
-    fin(inp, motion, section, 2, &mut total, &mut eta[2]);
-    fin(inp, motion, section, 3, &mut total, &mut eta[3]);
+    for i in (0..4).filter(|&i| active(i)) {
+        let mut f = Vector3::new(0.0, -(g[i] * S[i]), g[i] * C[i]);
+        if inp.drag_coefficient != 0.0 {
+            f -= q_area[i] * inp.drag_coefficient * Vector3::new(vx[i], vy[i], vz[i]) / speed[i];
+        }
+        total.force += f;
+        total.moment += Vector3::new(rt.x, ry[i], rz[i]).cross(&f);
+    }
     (total, eta)
-}
-
-/// Fin `i` of [`fins`]: adds its wrench to `total` and writes its immersion.
-#[inline(always)]
-fn fin(
-    inp: &FinInputs,
-    motion: &BodyMotion,
-    section: &CavitySection,
-    i: usize,
-    total: &mut Wrench,
-    eta: &mut f64,
-) {
-    let e = fin_radial(i);
-    let n = fin_normal(i);
-    let (s_w, root) = wetted_span(inp.radius, inp.span, &e, section);
-    *eta = s_w / inp.span;
-    if s_w <= 0.0 {
-        return;
-    }
-    let r_f = inp.r_t + (root + 0.5 * s_w) * e;
-    let v_f = motion.velocity_at(&r_f);
-    let speed = v_f.norm();
-    if speed <= 0.0 {
-        return;
-    }
-    let q_area = 0.5 * inp.rho * speed * speed * inp.chord * s_w;
-    let alpha = inp.deltas[i] + v_f.dot(&n) / speed;
-    let mut f = -q_area * inp.lift_slope * alpha * n;
-    if inp.drag_coefficient != 0.0 {
-        f -= q_area * inp.drag_coefficient * v_f / speed;
-    }
-    total.force += f;
-    total.moment += r_f.cross(&f);
 }
 
 /// Inputs of the planing force (docs/model.md 2.5).
