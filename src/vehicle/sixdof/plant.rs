@@ -289,6 +289,8 @@ pub fn rigid_rhs(
 
 /// [`rigid_rhs`] with the attitude of `x` already computed (the plant computes it once per
 /// evaluation, for the cavity lookup and the rigid body).
+// Inlined so that the evaluation is built in its caller's result, not copied out of a `Result`.
+#[inline(always)]
 pub fn rigid_rhs_at(
     v: &Vehicle,
     x: &[f64; 12],
@@ -669,6 +671,7 @@ impl Plant {
     /// [`Plant::evaluate`] as the adaptive integrator evaluates its inner stages: the attitude's
     /// trig from that of the step's start `base` by angle addition ([`Attitude::near`]; a few ulp
     /// from [`Plant::evaluate`], three sine-cosine pairs cheaper).
+    #[inline]
     pub fn evaluate_near(
         &self,
         t: f64,
@@ -679,6 +682,7 @@ impl Plant {
         self.evaluate_at(t, x, inputs, Some(base))
     }
 
+    #[inline(always)]
     fn evaluate_at(
         &self,
         t: f64,
@@ -993,21 +997,20 @@ impl Plant {
                 // The inner stages from the step's attitude; the last one (at the new point, the
                 // next step's first stage and the outputs) exactly as `evaluate`, so that it
                 // depends on the new state alone (a restored FMU state continues bit for bit).
+                // The inner stages need the derivative alone (the evaluation's diagnostics are
+                // dropped where `evaluate_at` is inlined).
                 let r = if calls < 6 {
-                    self.evaluate_near(tt, xx, inputs, &base)
+                    self.evaluate_near(tt, xx, inputs, &base).map(|(_, d)| d)
                 } else {
-                    self.evaluate(tt, xx, inputs)
-                };
-                match r {
-                    Ok((e, d)) => {
+                    self.evaluate(tt, xx, inputs).map(|(e, d)| {
                         last = Some(e);
                         d
-                    }
-                    Err(e) => {
-                        failure.get_or_insert(e);
-                        [0.0; NX]
-                    }
-                }
+                    })
+                };
+                r.unwrap_or_else(|e| {
+                    failure.get_or_insert(e);
+                    [0.0; NX]
+                })
             };
             dopri5_step(&mut f, self.t, &self.x, k1, h)
         };
