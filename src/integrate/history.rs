@@ -1,6 +1,7 @@
 //! The stored past of a vector signal, for delay (cavity memory) models.
 
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 
 /// The past of a vector signal of fixed width, sampled at (possibly non-uniform) times with its time
 /// derivative, and interpolated with cubic Hermite polynomials (Kirschner 2006 recommends Hermite
@@ -30,6 +31,10 @@ pub struct History {
     /// Time derivatives, `width` per sample, flattened.
     dx: Vec<f64>,
     pre_slope: Vec<f64>,
+    /// The index [`History::upper_index`] returned last (a hint, checked before use; relative to
+    /// `head`, so stale after a pruning, which the check catches).
+    #[serde(skip)]
+    hint: Cell<usize>,
 }
 
 impl PartialEq for History {
@@ -59,6 +64,7 @@ impl History {
             x: x0.to_vec(),
             dx: dx0.to_vec(),
             pre_slope: pre_slope.to_vec(),
+            hint: Cell::new(0),
         }
     }
 
@@ -124,7 +130,25 @@ impl History {
     /// communication step), so the index is first guessed from the span and then walked to; only
     /// when that takes more than a few steps does a binary search take over. This keeps a delay
     /// lookup O(1) where a plain binary search over a 24 ms history at 1e-5 s cost most of a step.
+    /// Before the guess, the interval of the previous lookup is tried: the lookups of one
+    /// right-hand side, and of the stages of one step, fall in the same interval or the next.
     fn upper_index(&self, t: f64) -> usize {
+        let ts = self.times();
+        let n = ts.len();
+        let hint = self.hint.get();
+        for j in [hint, hint + 1] {
+            if j >= 1 && j < n && ts[j - 1] <= t && t < ts[j] {
+                self.hint.set(j);
+                return j;
+            }
+        }
+        let j = self.search(t);
+        self.hint.set(j);
+        j
+    }
+
+    /// [`History::upper_index`] without the hint.
+    fn search(&self, t: f64) -> usize {
         const MAX_WALK: usize = 8;
         let ts = self.times();
         let n = ts.len();
@@ -146,42 +170,90 @@ impl History {
         ts.partition_point(|&ti| ti <= t)
     }
 
-    /// The interpolated value at time `t`, written to `out` (length `width`).
-    pub fn eval(&self, t: f64, out: &mut [f64]) {
-        let w = self.width;
+    /// Where `t` falls: before the first sample, after the last, or inside interval `i..i+1`.
+    #[inline]
+    fn segment(&self, t: f64) -> Segment {
         let ts = self.times();
-        let (xs, dxs) = (&self.x[self.head * w..], &self.dx[self.head * w..]);
         let n = ts.len();
         let first = ts[0];
         if t <= first {
-            for (k, o) in out.iter_mut().enumerate().take(w) {
-                *o = xs[k] + (t - first) * self.pre_slope[k];
-            }
-            return;
+            return Segment::Before(t - first);
         }
         let last = ts[n - 1];
         if t >= last {
-            for (k, o) in out.iter_mut().enumerate().take(w) {
-                *o = xs[(n - 1) * w + k] + (t - last) * dxs[(n - 1) * w + k];
-            }
-            return;
+            return Segment::After(n - 1, t - last);
         }
         let j = self.upper_index(t);
         let i = j - 1;
-        let (t0, t1) = (ts[i], ts[j]);
-        let h = t1 - t0;
-        let s = (t - t0) / h;
+        let h = ts[j] - ts[i];
+        let s = (t - ts[i]) / h;
         let s2 = s * s;
         let s3 = s2 * s;
-        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
-        let h10 = s3 - 2.0 * s2 + s;
-        let h01 = -2.0 * s3 + 3.0 * s2;
-        let h11 = s3 - s2;
-        let (x0, x1) = (&xs[i * w..(i + 1) * w], &xs[j * w..(j + 1) * w]);
-        let (d0, d1) = (&dxs[i * w..(i + 1) * w], &dxs[j * w..(j + 1) * w]);
+        // The cubic Hermite basis h00, h10, h01, h11.
+        let basis = [
+            2.0 * s3 - 3.0 * s2 + 1.0,
+            s3 - 2.0 * s2 + s,
+            -2.0 * s3 + 3.0 * s2,
+            s3 - s2,
+        ];
+        Segment::Inside { i, s, h, basis }
+    }
+
+    /// Channel `k` on segment `seg` and, if `slope`, the time derivative of the interpolant there.
+    #[inline(always)]
+    fn channel(&self, seg: &Segment, k: usize, slope: bool) -> (f64, f64) {
+        let w = self.width;
+        let (xs, dxs) = (&self.x[self.head * w..], &self.dx[self.head * w..]);
+        match *seg {
+            Segment::Before(dt) => (xs[k] + dt * self.pre_slope[k], self.pre_slope[k]),
+            Segment::After(l, dt) => (xs[l * w + k] + dt * dxs[l * w + k], dxs[l * w + k]),
+            Segment::Inside { i, s, h, basis } => {
+                let (x0, x1) = (xs[i * w + k], xs[(i + 1) * w + k]);
+                let (d0, d1) = (dxs[i * w + k], dxs[(i + 1) * w + k]);
+                // A channel constant over the interval is returned exactly (no round-off of the
+                // basis functions' sum), so a held input read back from the past is bit for bit.
+                if x0 == x1 && d0 == 0.0 && d1 == 0.0 {
+                    return (x0, 0.0);
+                }
+                let [h00, h10, h01, h11] = basis;
+                let x = h00 * x0 + h10 * h * d0 + h01 * x1 + h11 * h * d1;
+                if !slope {
+                    return (x, 0.0);
+                }
+                let s2 = s * s;
+                let g00 = 6.0 * (s2 - s);
+                let g10 = 3.0 * s2 - 4.0 * s + 1.0;
+                let g11 = 3.0 * s2 - 2.0 * s;
+                (x, g00 * (x0 - x1) / h + g10 * d0 + g11 * d1)
+            }
+        }
+    }
+
+    /// The interpolated value at time `t`, written to `out` (length `width`).
+    pub fn eval(&self, t: f64, out: &mut [f64]) {
+        // Channel by channel as in `channel`, over slices of the samples involved.
+        let w = self.width;
+        let (xs, dxs) = (&self.x[self.head * w..], &self.dx[self.head * w..]);
+        let (i, h, basis) = match self.segment(t) {
+            Segment::Before(dt) => {
+                for ((o, x), d) in out.iter_mut().zip(&xs[..w]).zip(&self.pre_slope) {
+                    *o = x + dt * d;
+                }
+                return;
+            }
+            Segment::After(l, dt) => {
+                let (x, d) = (&xs[l * w..(l + 1) * w], &dxs[l * w..(l + 1) * w]);
+                for ((o, x), d) in out.iter_mut().zip(x).zip(d) {
+                    *o = x + dt * d;
+                }
+                return;
+            }
+            Segment::Inside { i, h, basis, .. } => (i, h, basis),
+        };
+        let (x0, x1) = (&xs[i * w..(i + 1) * w], &xs[(i + 1) * w..(i + 2) * w]);
+        let (d0, d1) = (&dxs[i * w..(i + 1) * w], &dxs[(i + 1) * w..(i + 2) * w]);
+        let [h00, h10, h01, h11] = basis;
         for (k, o) in out.iter_mut().enumerate().take(w) {
-            // A channel constant over the interval is returned exactly (no round-off of the
-            // basis functions' sum), so a held input read back from the past is bit for bit.
             *o = if x0[k] == x1[k] && d0[k] == 0.0 && d1[k] == 0.0 {
                 x0[k]
             } else {
@@ -189,6 +261,33 @@ impl History {
             };
         }
     }
+
+    /// Channel `k` of [`History::eval`] at time `t` (the same value, bit for bit) and the time
+    /// derivative of the interpolant there (before the first sample the pre-history slope, after
+    /// the last the last derivative): one channel's cost, for root finding on it. Panics when
+    /// `k >= width`.
+    pub fn eval_channel(&self, t: f64, k: usize) -> (f64, f64) {
+        self.channel(&self.segment(t), k, true)
+    }
+}
+
+/// Where a time falls in a [`History`] (see [`History::segment`]).
+enum Segment {
+    /// Before the first sample, by this much (<= 0) \[s\].
+    Before(f64),
+    /// After the last sample (index), by this much (>= 0) \[s\].
+    After(usize, f64),
+    /// Inside the interval from sample `i`.
+    Inside {
+        /// Index of the interval's first sample.
+        i: usize,
+        /// Fraction of the interval, in (0, 1).
+        s: f64,
+        /// Length of the interval \[s\].
+        h: f64,
+        /// The cubic Hermite basis at `s`: h00, h10, h01, h11.
+        basis: [f64; 4],
+    },
 }
 
 #[cfg(test)]

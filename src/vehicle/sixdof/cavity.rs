@@ -293,19 +293,19 @@ fn memory_section(
             ),
         ));
     }
-    // Newton iteration on s(t_f) = s(t) - xi, with ds/dt = |p_c_dot| from the stored channels.
+    // Newton iteration on s(t_f) = s(t) - xi on the path-length channel alone, with the slope of
+    // its interpolant (ds/dt = |p_c_dot|); every channel is read once, at the converged t_f.
     let mut t_f = q.t - q.xi / speed_now;
     let tol = 1e-13 * q.path_length.abs().max(1.0) + 1e-12;
     let mut converged = false;
     for _ in 0..40 {
-        history.eval(t_f, &mut ch);
-        let err = ch[6] - target;
-        let speed = (ch[3] * ch[3] + ch[4] * ch[4] + ch[5] * ch[5]).sqrt();
+        let (s, ds) = history.eval_channel(t_f, 6);
+        let err = s - target;
         if err.abs() <= tol {
             converged = true;
             break;
         }
-        let sp = if speed > 1e-6 { speed } else { speed_now };
+        let sp = if ds > 1e-6 { ds } else { speed_now };
         t_f -= err / sp;
     }
     if !converged || !t_f.is_finite() {
@@ -336,7 +336,7 @@ fn memory_section(
             ),
         ));
     }
-    // `ch` holds the channels at the converged t_f (the loop breaks right after evaluating them).
+    history.eval(t_f, &mut ch);
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
