@@ -1,0 +1,104 @@
+//! Replays the plant's part of the reference maneuver in-process (for `perf record`): flies the
+//! closed loop once through the FMUs, then steps `Plant::step_adaptive` with the recorded commands
+//! `reps` times. `cargo run --release --example plant_replay [reps]`.
+
+use hssv::closed_loop;
+use hssv::cosim::LogLevel;
+use hssv::scenario::Scenario;
+use hssv::vehicle::sixdof::plant::Adaptive;
+use hssv::vehicle::sixdof::{Plant, PlantInputs, PlantParams};
+use std::path::Path;
+use std::time::Instant;
+
+fn main() {
+    if std::env::args().nth(1).as_deref() == Some("rhs") {
+        let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+        let (x, u) = (*plant.state(), *plant.inputs());
+        let n: u32 = std::env::args()
+            .nth(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(5_000_000);
+        let start = Instant::now();
+        for _ in 0..n {
+            std::hint::black_box(
+                plant
+                    .derivatives(
+                        std::hint::black_box(0.0),
+                        std::hint::black_box(&x),
+                        std::hint::black_box(&u),
+                    )
+                    .unwrap(),
+            );
+        }
+        println!("rhs {:.1} ns", start.elapsed().as_nanos() as f64 / n as f64);
+        return;
+    }
+    let reps: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let scenario = Scenario::load(&root.join("examples/scenarios/reference.toml")).unwrap();
+    // The closed loop's recorded commands, flown once and kept in the temporary directory.
+    let cache = std::env::temp_dir().join("hssv_plant_replay_reference.csv");
+    let table = match hssv::results::Table::read_csv(&cache) {
+        Ok(t) => t,
+        Err(_) => {
+            let f = closed_loop::fly(
+                &scenario,
+                &root.join("target/fmu/HssvPlant.fmu"),
+                &root.join("target/fmu/HssvLpvController.fmu"),
+                LogLevel::Off,
+            )
+            .unwrap();
+            f.table.write_csv(&cache).unwrap();
+            f.table
+        }
+    };
+    let t = &table;
+    let col = |n: &str| {
+        t.names
+            .iter()
+            .position(|c| c == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let names = [
+        "controller.delta_c_pitch",
+        "controller.delta_c_yaw",
+        "controller.delta_f1",
+        "controller.delta_f2",
+        "controller.delta_f3",
+        "controller.delta_f4",
+    ];
+    let cols: Vec<usize> = names.iter().map(|n| col(n)).collect();
+    let base = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let u0 = *base.inputs();
+    let settings = Adaptive {
+        max_step: 1e-3,
+        tolerance: 1e-9,
+        history_step: 2.5e-4,
+    };
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let mut p = base.clone();
+        let start = Instant::now();
+        let mut n = 0;
+        for w in t.rows.windows(2) {
+            let (t0, t1) = (w[0][0], w[1][0]);
+            let r = &w[0];
+            let u = PlantInputs {
+                delta_c_pitch: r[cols[0]],
+                delta_c_yaw: r[cols[1]],
+                delta_f: [r[cols[2]], r[cols[3]], r[cols[4]], r[cols[5]]],
+                ..u0
+            };
+            p.step_adaptive(t0, t1 - t0, &u, &settings).unwrap();
+            std::hint::black_box(p.outputs().unwrap());
+            n += 1;
+        }
+        best = best.min(start.elapsed().as_nanos() as f64 / n as f64);
+    }
+    println!(
+        "plant step_adaptive + outputs, reference maneuver replay: {best:.0} ns/step (best of {reps})"
+    );
+}
