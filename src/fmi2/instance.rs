@@ -196,6 +196,13 @@ pub struct Core<M> {
     pub last_successful_time: f64,
     /// fmi2Terminated: set when a step was discarded, so that fmpy stops instead of retrying.
     pub terminated: bool,
+    /// The values of the table's Real outputs and locals ([`VarTable`]'s `computed`), read by the
+    /// last call that computed them; empty when the model changed since. fmi2GetReal answers from
+    /// it instead of calling one getter per value through a function pointer (a mispredicted
+    /// indirect call each, most of the master's overhead per step; issue 11). Derived data: not
+    /// serialized, and a restored state rebuilds it at its next step.
+    #[serde(skip)]
+    computed: Vec<f64>,
 }
 
 impl<M> Core<M> {
@@ -209,6 +216,7 @@ impl<M> Core<M> {
             experiment_set: false,
             last_successful_time: 0.0,
             terminated: false,
+            computed: Vec::new(),
         }
     }
 }
@@ -218,6 +226,11 @@ pub struct VarTable<M> {
     /// The model's variables, in `modelDescription.xml` order.
     pub vars: Vec<Variable<M>>,
     index: VrIndex,
+    /// The Real outputs and locals: the getters [`Instance::non_finite_output`] checks after every
+    /// call that computes outputs (a list, so that it does not walk the parameters).
+    computed: Vec<fn(&M) -> f64>,
+    /// Per variable, its position in `computed` (`usize::MAX` for none).
+    computed_pos: Vec<usize>,
 }
 
 /// Value reference → variable index, per base type: a dense table (the models number their
@@ -234,6 +247,7 @@ struct VrIndex {
 impl VrIndex {
     const DENSE_MAX: u32 = 4096;
 
+    #[inline]
     fn slot(ty: BaseType) -> usize {
         match ty {
             BaseType::Real => 0,
@@ -254,6 +268,9 @@ impl VrIndex {
         }
     }
 
+    // Inlined into the FMU crates' getters and setters (a call across the crate boundary per
+    // value otherwise).
+    #[inline]
     fn get(&self, ty: BaseType, vr: u32) -> Option<usize> {
         if vr <= Self::DENSE_MAX {
             match self.dense[Self::slot(ty)].get(vr as usize) {
@@ -274,7 +291,22 @@ impl<M: FmuModel> VarTable<M> {
         for (i, v) in vars.iter().enumerate() {
             index.insert(v.access.base_type(), v.vr, i);
         }
-        VarTable { vars, index }
+        let mut computed = Vec::new();
+        let mut computed_pos = vec![usize::MAX; vars.len()];
+        for (i, v) in vars.iter().enumerate() {
+            if let (Access::Real { get, .. }, Causality::Output | Causality::Local) =
+                (&v.access, v.causality)
+            {
+                computed_pos[i] = computed.len();
+                computed.push(*get);
+            }
+        }
+        VarTable {
+            vars,
+            index,
+            computed,
+            computed_pos,
+        }
     }
 }
 
@@ -644,6 +676,7 @@ impl<M: FmuModel> Instance<M> {
             categories: &self.categories,
             warned: false,
         };
+        self.core.computed.clear();
         match self.core.model.initialize(t0, &mut log) {
             Ok(()) => {
                 let warned = log.warned;
@@ -678,11 +711,37 @@ impl<M: FmuModel> Instance<M> {
     fn lookup(&mut self, function: &str, ty: BaseType, vr: u32) -> Result<usize, Status> {
         match self.table.index.get(ty, vr) {
             Some(i) => Ok(i),
-            None => {
-                let msg = format!("{function}: no {ty:?} variable has value reference {vr}");
-                Err(self.error(msg))
-            }
+            None => Err(self.unknown_reference(function, ty, vr)),
         }
+    }
+
+    /// The error for a value reference no variable of type `ty` has (out of the getters' and
+    /// setters' loops, which stay small without it).
+    #[cold]
+    #[inline(never)]
+    fn unknown_reference(&mut self, function: &str, ty: BaseType, vr: u32) -> Status {
+        let msg = format!("{function}: no {ty:?} variable has value reference {vr}");
+        self.error(msg)
+    }
+
+    /// The error for variable `i` read as the non-finite `x` (see [`Instance::get_values`]).
+    #[cold]
+    #[inline(never)]
+    fn non_finite_read(&mut self, function: &str, i: usize, x: f64) -> Status {
+        let v = &self.table.vars[i];
+        let cause = match v.causality {
+            Causality::CalculatedParameter => {
+                "a parameter it is computed from is outside its physical range \
+                 (fmi2ExitInitializationMode names it)"
+            }
+            _ => "the model's state is invalid",
+        };
+        let msg = format!(
+            "{function}: {} is not finite ({x}) in state {:?} at t = {} s: {cause}; no \
+             value is returned for it",
+            v.name, self.core.state, self.core.time
+        );
+        self.error(msg)
     }
 
     /// The shared loop of the getters. Element `k` of the importer's arrays is touched only after
@@ -691,6 +750,7 @@ impl<M: FmuModel> Instance<M> {
     /// allocated in proportion to it. A Real that is not finite is never handed out with fmi2OK: the
     /// call answers fmi2Error naming the variable (the model's state is then a fault,
     /// docs/fmi.md 1.7).
+    #[inline]
     fn get_values<T>(
         &mut self,
         (function, ty): (&str, BaseType),
@@ -702,27 +762,13 @@ impl<M: FmuModel> Instance<M> {
     ) -> Status {
         for k in 0..n {
             let vr = vr_at(k);
-            let i = match self.lookup(function, ty, vr) {
-                Ok(i) => i,
-                Err(s) => return s,
+            let Some(i) = self.table.index.get(ty, vr) else {
+                return self.unknown_reference(function, ty, vr);
             };
             if let Some(x) = read(&self.table.vars[i].access, &self.core.model) {
                 let xf = as_f64(&x);
                 if !xf.is_finite() {
-                    let v = &self.table.vars[i];
-                    let cause = match v.causality {
-                        Causality::CalculatedParameter => {
-                            "a parameter it is computed from is outside its physical range \
-                             (fmi2ExitInitializationMode names it)"
-                        }
-                        _ => "the model's state is invalid",
-                    };
-                    let msg = format!(
-                        "{function}: {} is not finite ({xf}) in state {:?} at t = {} s: {cause}; no \
-                         value is returned for it",
-                        v.name, self.core.state, self.core.time
-                    );
-                    return self.error(msg);
+                    return self.non_finite_read(function, i, xf);
                 }
                 put(k, x);
             }
@@ -733,7 +779,20 @@ impl<M: FmuModel> Instance<M> {
     /// The first Real output or local variable that is not finite, as fmi2Error with a message; `None`
     /// when all are finite. Run after every call that computes outputs, so that a non-finite value
     /// surfaces as a fault of that call and never as an output with fmi2OK.
+    /// When all are finite, their values are kept for fmi2GetReal (`Core::computed`).
     fn non_finite_output(&mut self, function: &str) -> Option<Status> {
+        let (model, values) = (&self.core.model, &mut self.core.computed);
+        values.clear();
+        let mut finite = true;
+        for get in &self.table.computed {
+            let x = get(model);
+            finite &= x.is_finite();
+            values.push(x);
+        }
+        if finite {
+            return None;
+        }
+        values.clear();
         let bad = self
             .table
             .vars
@@ -761,8 +820,30 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         n: usize,
         vr_at: impl Fn(usize) -> u32,
-        put: impl FnMut(usize, f64),
+        mut put: impl FnMut(usize, f64),
     ) -> Status {
+        if !self.core.computed.is_empty() {
+            // The values kept by the last call that computed them, the rest from their getters.
+            let f = "fmi2GetReal";
+            for k in 0..n {
+                let vr = vr_at(k);
+                let Some(i) = self.table.index.get(BaseType::Real, vr) else {
+                    return self.unknown_reference(f, BaseType::Real, vr);
+                };
+                let x = match self.core.computed.get(self.table.computed_pos[i]) {
+                    Some(&x) => x,
+                    None => match &self.table.vars[i].access {
+                        Access::Real { get, .. } => get(&self.core.model),
+                        _ => continue,
+                    },
+                };
+                if !x.is_finite() {
+                    return self.non_finite_read(f, i, x);
+                }
+                put(k, x);
+            }
+            return Status::Ok;
+        }
         self.get_values(
             ("fmi2GetReal", BaseType::Real),
             n,
@@ -892,6 +973,7 @@ impl<M: FmuModel> Instance<M> {
                 return s;
             }
         }
+        self.core.computed.clear();
         for k in 0..n {
             if let Some(i) = self.table.index.get(ty, vr_at(k)) {
                 write(
@@ -1032,6 +1114,7 @@ impl<M: FmuModel> Instance<M> {
             warned: false,
         };
         // Adopt the master's time: integrate from the internal time to tc + h.
+        self.core.computed.clear();
         match self.core.model.do_step(t, t_end - t, &mut log) {
             Ok(()) => {
                 let warned = log.warned;

@@ -473,3 +473,36 @@ fn a_refused_write_names_the_variable_and_its_domain() {
         "{last}"
     );
 }
+
+#[test]
+fn outputs_kept_for_get_real_follow_every_change_of_the_model() {
+    // fmi2GetReal answers from the values the last step computed (Core::computed); every later
+    // write, restore or reset must show through.
+    let get = |i: &mut Instance<Lag>| {
+        let mut v = [0.0; 2];
+        assert_eq!(i.get_real(&[4, 5], &mut v), Status::Ok);
+        v
+    };
+    let (mut i, _m) = initialized(None);
+    i.set_real(&[3], &[1.0]);
+    i.do_step(0.0, 0.03);
+    let after_step = get(&mut i);
+    let snap = i.snapshot();
+    // A write without a feedthrough refresh (Lag keeps the default inputs_changed) still shows.
+    i.set_real(&[3], &[2.0]);
+    let [y, yd] = get(&mut i);
+    assert_eq!((y, yd), (after_step[0], after_step[0] + 2.0));
+    i.do_step(0.03, 0.03);
+    assert_ne!(get(&mut i)[0], after_step[0]);
+    i.restore(&snap);
+    assert_eq!(get(&mut i), after_step);
+    let bytes = i.serialize(&snap).unwrap();
+    i.do_step(0.03, 0.03);
+    let back = i.deserialize(&bytes).unwrap();
+    i.restore(&back);
+    assert_eq!(get(&mut i), after_step);
+    assert_eq!(i.reset(), Status::Ok);
+    assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    assert_eq!(get(&mut i), [0.0, 0.0]);
+}
