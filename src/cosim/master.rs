@@ -214,6 +214,13 @@ struct Outputs {
     order: Vec<(VarType, usize)>,
 }
 
+impl Outputs {
+    /// Whether every recorded output is a Real (then the record order is that of `real`).
+    fn only_real(&self) -> bool {
+        self.int.is_empty() && self.boolean.is_empty()
+    }
+}
+
 /// Where a connected input's value comes from.
 #[derive(Debug, Clone, Copy)]
 struct Source {
@@ -859,6 +866,11 @@ impl Master {
         values.push(t);
         for u in &self.units {
             let o = &u.outputs;
+            if o.only_real() {
+                // Document order is the Real cache's order: one copy (issue 11).
+                values.extend_from_slice(&o.real);
+                continue;
+            }
             for &(ty, slot) in &o.order {
                 values.push(match ty {
                     VarType::Real => o.real[slot],
