@@ -217,7 +217,12 @@ fn motion_of(x: &[f64; 12]) -> BodyMotion {
 /// extrapolated far outside its range). Intermediate Runge-Kutta stages are not checked.
 pub fn check_validity(x: &[f64; NX], e: &Evaluation) -> Result<(), PlantError> {
     let (u, v, w) = (x[0], x[1], x[2]);
-    for (name, angle) in [("alpha", w.atan2(u)), ("beta", v.atan2(u))] {
+    for (name, lateral) in [("alpha", w), ("beta", v)] {
+        // |atan2(c, u)| <= |c|/u for u > 0: the arctangent only when that bound allows a breach.
+        if u > 0.0 && lateral.abs() <= MAX_INCIDENCE * u {
+            continue;
+        }
+        let angle = lateral.atan2(u);
         if angle.abs() > MAX_INCIDENCE {
             return Err(PlantError::new(
                 name,
@@ -908,7 +913,8 @@ impl Plant {
             if last {
                 hi = remaining;
             }
-            let (step, e1) = self.trial(inputs, &k1, hi)?;
+            let base = AttitudeBase::of(&self.rigid_state());
+            let (step, e1) = self.trial(inputs, &k1, hi, &base)?;
             let err = step.error_norm(&self.x, &atol, settings.tolerance);
             // NaN compares false: a non-finite error norm is a rejection too.
             let accepted = err <= 1.0;
@@ -937,7 +943,7 @@ impl Plant {
             }
             let t_new = if last { t_end } else { self.t + hi };
             check_validity(&step.x, &e1)?;
-            self.sample_history(&step, t_new, inputs.sigma, hs);
+            self.sample_history(&step, t_new, inputs.sigma, hs, &base);
             self.x = step.x;
             self.t = t_new;
             if event_step.is_none() {
@@ -977,19 +983,17 @@ impl Plant {
         }
     }
 
-    /// One Dormand-Prince trial step of size `h` from the present point, with the evaluation at
-    /// its end. The state is not changed.
+    /// One Dormand-Prince trial step of size `h` from the present point (attitude `base`), with
+    /// the evaluation at its end. The state is not changed.
     fn trial(
         &self,
         inputs: &PlantInputs,
         k1: &[f64; NX],
         h: f64,
+        base: &AttitudeBase,
     ) -> Result<(Dp5Step<NX>, Evaluation), PlantError> {
         let mut failure: Option<PlantError> = None;
         let mut last: Option<Evaluation> = None;
-        let mut xr = [0.0; 12];
-        xr.copy_from_slice(&self.x[..12]);
-        let base = AttitudeBase::of(&xr);
         let mut calls = 0;
         let step = {
             let mut f = |tt: f64, xx: &[f64; NX]| {
@@ -1000,7 +1004,7 @@ impl Plant {
                 // The inner stages need the derivative alone (the evaluation's diagnostics are
                 // dropped where `evaluate_at` is inlined).
                 let r = if calls < 6 {
-                    self.evaluate_near(tt, xx, inputs, &base).map(|(_, d)| d)
+                    self.evaluate_near(tt, xx, inputs, base).map(|(_, d)| d)
                 } else {
                     self.evaluate(tt, xx, inputs).map(|(e, d)| {
                         last = Some(e);
@@ -1107,14 +1111,18 @@ impl Plant {
     }
 
     /// Pushes the history samples of the grid `t_start + k hs` that fall in the accepted step
-    /// ending at `t_new`, from its continuous extension.
-    fn sample_history(&mut self, step: &Dp5Step<NX>, t_new: f64, sigma: f64, hs: f64) {
+    /// ending at `t_new`, from its continuous extension. `base`: the attitude at the step's start;
+    /// the samples' sines and cosines follow by the angle-addition formulas (the angles move by
+    /// |omega| h, milliradians, over a step).
+    fn sample_history(
+        &mut self,
+        step: &Dp5Step<NX>,
+        t_new: f64,
+        sigma: f64,
+        hs: f64,
+        base: &AttitudeBase,
+    ) {
         let newest = self.history.newest_time();
-        // The Euler angles' sines and cosines at the step's start; the samples' follow by the
-        // angle-addition formulas (the angles move by |omega| h, milliradians, over a step).
-        let mut x0 = [0.0; 12];
-        x0.copy_from_slice(&self.x[..12]);
-        let base = AttitudeBase::of(&x0);
         loop {
             let tk = self.t_start + self.next_sample as f64 * hs;
             if tk <= newest {
@@ -1132,7 +1140,7 @@ impl Plant {
             };
             let mut xr = [0.0; 12];
             xr.copy_from_slice(&x[..12]);
-            let dcm = Attitude::near(&base, &xr).dcm_be;
+            let dcm = Attitude::near(base, &xr).dcm_be;
             self.push_history_with(tk, &x, &dx, sigma, &dcm);
             self.next_sample += 1;
         }
