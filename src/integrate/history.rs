@@ -94,6 +94,8 @@ impl History {
     }
 
     /// Appends a sample. A sample at the time of the newest one replaces it; an older one is a bug.
+    // Inlined so that a caller's fixed-size arrays are copied as such, not through memcpy.
+    #[inline]
     pub fn push(&mut self, t: f64, x: &[f64], dx: &[f64]) {
         debug_assert!(x.len() == self.width && dx.len() == self.width);
         let newest = self.newest_time();
@@ -262,6 +264,50 @@ impl History {
         }
     }
 
+    /// [`History::eval`] of all `W` channels (`W` must be the width) into an array: the lookup of
+    /// a caller that knows the width, unrolled.
+    #[inline]
+    pub fn eval_array<const W: usize>(&self, t: f64) -> [f64; W] {
+        assert_eq!(
+            W, self.width,
+            "eval_array of a history of width {}",
+            self.width
+        );
+        let mut out = [0.0; W];
+        let (xs, dxs) = (&self.x[self.head * W..], &self.dx[self.head * W..]);
+        match self.segment(t) {
+            Segment::Before(dt) => {
+                let d: &[f64; W] = self.pre_slope[..W].try_into().expect("width W");
+                let x: &[f64; W] = xs[..W].try_into().expect("width W");
+                for k in 0..W {
+                    out[k] = x[k] + dt * d[k];
+                }
+            }
+            Segment::After(l, dt) => {
+                let x: &[f64; W] = xs[l * W..(l + 1) * W].try_into().expect("width W");
+                let d: &[f64; W] = dxs[l * W..(l + 1) * W].try_into().expect("width W");
+                for k in 0..W {
+                    out[k] = x[k] + dt * d[k];
+                }
+            }
+            Segment::Inside { i, h, basis, .. } => {
+                let x0: &[f64; W] = xs[i * W..(i + 1) * W].try_into().expect("width W");
+                let x1: &[f64; W] = xs[(i + 1) * W..(i + 2) * W].try_into().expect("width W");
+                let d0: &[f64; W] = dxs[i * W..(i + 1) * W].try_into().expect("width W");
+                let d1: &[f64; W] = dxs[(i + 1) * W..(i + 2) * W].try_into().expect("width W");
+                let [h00, h10, h01, h11] = basis;
+                for k in 0..W {
+                    out[k] = if x0[k] == x1[k] && d0[k] == 0.0 && d1[k] == 0.0 {
+                        x0[k]
+                    } else {
+                        h00 * x0[k] + h10 * h * d0[k] + h01 * x1[k] + h11 * h * d1[k]
+                    };
+                }
+            }
+        }
+        out
+    }
+
     /// Channel `k` of [`History::eval`] at time `t` (the same value, bit for bit) and the time
     /// derivative of the interpolant there (before the first sample the pre-history slope, after
     /// the last the last derivative): one channel's cost, for root finding on it. Panics when
@@ -337,6 +383,39 @@ mod tests {
             }
             let want = h.times().partition_point(|&ti| ti <= q);
             assert_eq!(h.upper_index(q), want, "t = {q}");
+        }
+    }
+
+    #[test]
+    fn the_array_and_channel_lookups_agree_with_eval() {
+        // Two channels: a cubic (whose Hermite interpolant is exact, slope included) and a held
+        // constant; times before, inside and after the samples.
+        let f = |t: f64| t * t * t - 2.0 * t;
+        let df = |t: f64| 3.0 * t * t - 2.0;
+        let mut h = History::new(0.0, &[f(0.0), 4.0], &[df(0.0), 0.0], &[0.5, 0.0], 10.0);
+        for i in 1..=10 {
+            let t = i as f64 * 0.1;
+            h.push(t, &[f(t), 4.0], &[df(t), 0.0]);
+        }
+        for &t in &[-0.3, 0.0, 0.05, 0.31, 0.5, 0.777, 1.0, 1.2] {
+            let mut out = [0.0; 2];
+            h.eval(t, &mut out);
+            let arr: [f64; 2] = h.eval_array(t);
+            assert_eq!(arr.map(f64::to_bits), out.map(f64::to_bits), "t = {t}");
+            let (x, dx) = h.eval_channel(t, 0);
+            assert_eq!(x.to_bits(), out[0].to_bits(), "t = {t}");
+            let want = if t <= 0.0 {
+                0.5
+            } else if t > 1.0 {
+                df(1.0)
+            } else {
+                df(t)
+            };
+            assert!(
+                (dx - want).abs() < 1e-12,
+                "t = {t}: slope {dx}, want {want}"
+            );
+            assert_eq!(h.eval_channel(t, 1), (4.0, 0.0));
         }
     }
 

@@ -276,7 +276,6 @@ fn memory_section(
     oldest_valid: f64,
     q: &StationQuery,
 ) -> Result<CavitySection, PlantError> {
-    let mut ch = [0.0; HIST_WIDTH];
     let target = q.path_length - q.xi;
     let speed_now = q.v_c.norm();
     if !speed_now.is_finite() {
@@ -336,7 +335,7 @@ fn memory_section(
             ),
         ));
     }
-    history.eval(t_f, &mut ch);
+    let ch: [f64; HIST_WIDTH] = history.eval_array(t_f);
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
