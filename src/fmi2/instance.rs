@@ -917,6 +917,7 @@ impl<M: FmuModel> Instance<M> {
     /// index or the status to answer with: fmi2Error for an unknown reference or a variable that
     /// cannot be set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
     /// variable keeps its value, the instance stays usable, docs/fmi.md 1.7).
+    #[inline]
     fn check_write(
         &mut self,
         function: &str,
@@ -925,34 +926,52 @@ impl<M: FmuModel> Instance<M> {
         value: f64,
     ) -> Result<usize, Status> {
         let i = self.lookup(function, ty, vr)?;
-        let state = self.core.state;
         let v = &self.table.vars[i];
-        if !settable_in(v, state) {
-            let msg = format!(
-                "{function}: variable {} (causality {:?}, variability {:?}) cannot be set in state {state:?}",
-                v.name, v.causality, v.variability
-            );
-            return Err(self.error(msg));
+        if !settable_in(v, self.core.state) {
+            return Err(self.not_settable(function, i));
         }
         let out_of_range = !value.is_finite()
             || v.min.is_some_and(|m| value < m)
             || v.max.is_some_and(|m| value > m);
         if out_of_range {
-            let unit = v.unit.map(super::units::suffix).unwrap_or_default();
-            let domain = match (v.min, v.max) {
-                (Some(lo), Some(hi)) => format!("its domain is [{lo}, {hi}]{unit}"),
-                (Some(lo), None) => format!("its domain is >= {lo}{unit}"),
-                (None, Some(hi)) => format!("its domain is <= {hi}{unit}"),
-                (None, None) => "it must be finite".to_string(),
-            };
-            let msg = format!(
-                "{function}: value {value}{unit} for {} refused: {domain}; the variable keeps its value",
-                v.name,
-            );
-            self.log(LogCategory::Discard, &msg);
-            return Err(Status::Discard);
+            return Err(self.refused_value(function, i, value));
         }
         Ok(i)
+    }
+
+    /// The error for a write of variable `i` in a state that does not allow it (a cold path of
+    /// [`Instance::check_write`]).
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&mut self, function: &str, i: usize) -> Status {
+        let state = self.core.state;
+        let v = &self.table.vars[i];
+        let msg = format!(
+            "{function}: variable {} (causality {:?}, variability {:?}) cannot be set in state {state:?}",
+            v.name, v.causality, v.variability
+        );
+        self.error(msg)
+    }
+
+    /// The Discard for a value outside variable `i`'s domain (a cold path of
+    /// [`Instance::check_write`]).
+    #[cold]
+    #[inline(never)]
+    fn refused_value(&mut self, function: &str, i: usize, value: f64) -> Status {
+        let v = &self.table.vars[i];
+        let unit = v.unit.map(super::units::suffix).unwrap_or_default();
+        let domain = match (v.min, v.max) {
+            (Some(lo), Some(hi)) => format!("its domain is [{lo}, {hi}]{unit}"),
+            (Some(lo), None) => format!("its domain is >= {lo}{unit}"),
+            (None, Some(hi)) => format!("its domain is <= {hi}{unit}"),
+            (None, None) => "it must be finite".to_string(),
+        };
+        let msg = format!(
+            "{function}: value {value}{unit} for {} refused: {domain}; the variable keeps its value",
+            v.name,
+        );
+        self.log(LogCategory::Discard, &msg);
+        Status::Discard
     }
 
     /// The shared body of the setters. Every (reference, value) pair is checked, element by element,
