@@ -11,7 +11,9 @@
 //! Not covered, and documented: a step on which the controller's scheduling point enters a
 //! sub-cell whose corner discretizations are not cached (one matrix exponential each, through
 //! nalgebra's dynamic matrices) and a step with a saturated channel (the anti-windup solve)
-//! allocate. Errors allocate their messages.
+//! allocate. Errors allocate their messages. Each test counts the allocations of its own thread
+//! (the harness prints a finished test's result from another thread while the next one counts,
+//! which made a global count fail now and then).
 
 use hssv::fmi2::instance::Instance;
 use hssv::fmi2::types::Status;
@@ -19,17 +21,26 @@ use hssv::fmi2::{FmuModel, xml};
 use hssv::fmus::controller::HssvLpvController;
 use hssv::fmus::plant::HssvPlant;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    /// Allocations of this thread: the harness's other threads (which print a finished test's
+    /// result while another test counts) are not the code under test.
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the allocator also runs while a thread's locals are torn down.
+    let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+}
 
 // SAFETY: forwards to the system allocator; only counts.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: forwarded contract.
         unsafe { System.alloc(layout) }
     }
@@ -38,7 +49,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: forwarded contract.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -48,10 +59,10 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations() -> u64 {
-    ALLOCATIONS.load(Ordering::Relaxed)
+    ALLOCATIONS.with(Cell::get)
 }
 
-/// The counter is global: the tests of this file run one at a time.
+/// The tests of this file run one at a time (each counts its own thread's allocations).
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn root() -> &'static Path {
