@@ -292,21 +292,30 @@ fn memory_section(
             ),
         ));
     }
-    // Newton iteration on s(t_f) = s(t) - xi on the path-length channel alone, with the slope of
-    // its interpolant (ds/dt = |p_c_dot|); every channel is read once, at the converged t_f.
+    // Newton iteration on s(t_f) = s(t) - xi on the path-length channel, with the slope of its
+    // interpolant (ds/dt = |p_c_dot|). An iterate that is expected to converge is read with every
+    // channel at once (its channel 6 is `eval_channel`'s value bit for bit): the usual lookup is
+    // the guess, one step, and that read.
     let mut t_f = q.t - q.xi / speed_now;
     let tol = 1e-13 * q.path_length.abs().max(1.0) + 1e-12;
-    let mut converged = false;
+    let (s0, mut ds) = history.eval_channel(t_f, 6);
+    let mut err = s0 - target;
+    let mut read: Option<[f64; HIST_WIDTH]> = None;
     for _ in 0..40 {
-        let (s, ds) = history.eval_channel(t_f, 6);
-        let err = s - target;
         if err.abs() <= tol {
-            converged = true;
             break;
         }
         let sp = if ds > 1e-6 { ds } else { speed_now };
         t_f -= err / sp;
+        let all: [f64; HIST_WIDTH] = history.eval_array(t_f);
+        err = all[6] - target;
+        if err.abs() <= tol {
+            read = Some(all);
+            break;
+        }
+        ds = history.eval_channel(t_f, 6).1;
     }
+    let converged = err.abs() <= tol;
     if !converged || !t_f.is_finite() {
         return Err(PlantError::new(
             "cavity_age",
@@ -335,7 +344,7 @@ fn memory_section(
             ),
         ));
     }
-    let ch: [f64; HIST_WIDTH] = history.eval_array(t_f);
+    let ch = read.unwrap_or_else(|| history.eval_array(t_f));
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
