@@ -1,6 +1,9 @@
-//! Replays the plant's part of the reference maneuver in-process (for `perf record`): flies the
-//! closed loop once through the FMUs, then steps `Plant::step_adaptive` with the recorded commands
-//! `reps` times. `cargo run --release --example plant_replay [reps]`.
+//! Replays the plant's part of the reference maneuver in-process (for `perf record` and
+//! callgrind, with symbols): flies the closed loop once through the FMUs (the recorded commands are
+//! kept in `$TMPDIR/hssv_plant_replay_reference.csv`; delete it after changing the FMUs), then
+//! steps `Plant::step_adaptive` with them `reps` times and prints the best ns per step.
+//! `cargo run --release --example plant_replay [reps]`; `... plant_replay rhs [n]` times `n` calls
+//! of `Plant::derivatives` at the trim, as the bench does.
 
 use hssv::closed_loop;
 use hssv::cosim::LogLevel;
