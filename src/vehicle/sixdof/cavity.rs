@@ -276,7 +276,6 @@ fn memory_section(
     oldest_valid: f64,
     q: &StationQuery,
 ) -> Result<CavitySection, PlantError> {
-    let mut ch = [0.0; HIST_WIDTH];
     let target = q.path_length - q.xi;
     let speed_now = q.v_c.norm();
     if !speed_now.is_finite() {
@@ -293,21 +292,30 @@ fn memory_section(
             ),
         ));
     }
-    // Newton iteration on s(t_f) = s(t) - xi, with ds/dt = |p_c_dot| from the stored channels.
+    // Newton iteration on s(t_f) = s(t) - xi on the path-length channel, with the slope of its
+    // interpolant (ds/dt = |p_c_dot|). An iterate that is expected to converge is read with every
+    // channel at once (its channel 6 is `eval_channel`'s value bit for bit): the usual lookup is
+    // the guess, one step, and that read.
     let mut t_f = q.t - q.xi / speed_now;
     let tol = 1e-13 * q.path_length.abs().max(1.0) + 1e-12;
-    let mut converged = false;
+    let (s0, mut ds) = history.eval_channel(t_f, 6);
+    let mut err = s0 - target;
+    let mut read: Option<[f64; HIST_WIDTH]> = None;
     for _ in 0..40 {
-        history.eval(t_f, &mut ch);
-        let err = ch[6] - target;
-        let speed = (ch[3] * ch[3] + ch[4] * ch[4] + ch[5] * ch[5]).sqrt();
         if err.abs() <= tol {
-            converged = true;
             break;
         }
-        let sp = if speed > 1e-6 { speed } else { speed_now };
+        let sp = if ds > 1e-6 { ds } else { speed_now };
         t_f -= err / sp;
+        let all: [f64; HIST_WIDTH] = history.eval_array(t_f);
+        err = all[6] - target;
+        if err.abs() <= tol {
+            read = Some(all);
+            break;
+        }
+        ds = history.eval_channel(t_f, 6).1;
     }
+    let converged = err.abs() <= tol;
     if !converged || !t_f.is_finite() {
         return Err(PlantError::new(
             "cavity_age",
@@ -336,7 +344,7 @@ fn memory_section(
             ),
         ));
     }
-    // `ch` holds the channels at the converged t_f (the loop breaks right after evaluating them).
+    let ch = read.unwrap_or_else(|| history.eval_array(t_f));
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
