@@ -34,7 +34,7 @@ enum Command {
     Trim(PointArgs),
     /// Linearize the 6-DOF plant about its trim (memory frozen) and write the matrices as JSON.
     Linearize(LinearizeArgs),
-    /// The LPV synthesis (`hssv synth --config synth/config/default.toml --out data/`): runs the
+    /// The LPV synthesis (`hssv synth --config synth/config/envelope.toml --out data/`): runs the
     /// `hssv-synth` binary of the synthesis crate beside this one, with these arguments (the solver
     /// lives in its own crate so that nothing shipped links it; `cargo build --release -p
     /// hssv-synth` builds it). `hssv synth --help` lists its options.

@@ -3,7 +3,7 @@
 //! re-linearizing the plant at every grid point reproduces the linearizations recorded in the
 //! report (1e-8 relative to each matrix's largest entry). A change of the plant model or its
 //! defaults that would invalidate the design fails here until the synthesis is rerun
-//! (`cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/`).
+//! (`cargo run --release -p hssv-synth -- --config synth/config/envelope.toml --out data/`).
 
 use hssv::lpv::ControllerData;
 use hssv::vehicle::sixdof::{PlantParams, linearize};

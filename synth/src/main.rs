@@ -1,6 +1,6 @@
 //! `hssv-synth`: the HSSV LPV rate-loop synthesis.
 //!
-//! `cargo run --release -p hssv-synth -- --config synth/config/default.toml --out data/` writes
+//! `cargo run --release -p hssv-synth -- --config synth/config/envelope.toml --out data/` writes
 //! `controller.json` (docs/interfaces.md 5), `synthesis_report.json`, `synthesis_report.md` and the
 //! plots `synthesis_hinf.png` (closed-loop norms over the envelope) and
 //! `synthesis_time_varying.png` (the LPV closed loop along a rate-bound trajectory).
@@ -20,7 +20,7 @@ use std::path::PathBuf;
 )]
 struct Args {
     /// The design config (TOML).
-    #[arg(long, default_value = "synth/config/default.toml")]
+    #[arg(long, default_value = "synth/config/envelope.toml")]
     config: PathBuf,
     /// Output directory.
     #[arg(long, default_value = "data")]
