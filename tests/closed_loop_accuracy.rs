@@ -40,13 +40,12 @@ fn fmu(id: &str) -> PathBuf {
 }
 
 fn fly(scenario: &Scenario) -> Table {
-    let flight = closed_loop::fly(
-        scenario,
-        &fmu("HssvPlant"),
-        &fmu("HssvLpvController"),
-        LogLevel::Error,
-    )
-    .expect("the flight runs");
+    fly_with(scenario, &fmu("HssvLpvController"))
+}
+
+fn fly_with(scenario: &Scenario, controller: &Path) -> Table {
+    let flight = closed_loop::fly(scenario, &fmu("HssvPlant"), controller, LogLevel::Error)
+        .expect("the flight runs");
     assert!(
         flight.discarded.is_none(),
         "{} discarded: {:?}",
@@ -129,8 +128,24 @@ fn the_reference_maneuver_is_within_1e_6_of_range_of_the_converged_reference() {
 
 #[test]
 fn a_planing_maneuver_is_within_1e_6_of_range_of_the_converged_reference() {
+    // The skid-to-turn flown by the earlier rate-only LPV design (data/rate_only/, from
+    // synth/config/default.toml), which lets the sideslip build up until the transom planes. The
+    // committed controller holds the incidence and no longer planes in any shipped scenario; this
+    // test is about the integrator across the planing kinks, so it takes a controller that
+    // reaches them.
+    let dir = tempfile::tempdir().unwrap();
+    let file = std::fs::File::open(fmu("HssvLpvController")).unwrap();
+    zip::ZipArchive::new(file)
+        .unwrap()
+        .extract(dir.path())
+        .unwrap();
+    std::fs::copy(
+        root().join("data/rate_only/controller.json"),
+        dir.path().join("resources/controller.json"),
+    )
+    .unwrap();
     let s = Scenario::load(&root().join("examples/scenarios/skid_to_turn.toml")).unwrap();
-    let t = fly(&s);
+    let t = fly_with(&s, dir.path());
     let c = t
         .names
         .iter()
@@ -139,7 +154,8 @@ fn a_planing_maneuver_is_within_1e_6_of_range_of_the_converged_reference() {
     let planing = t.rows.iter().filter(|r| r[c] > 0.0).count();
     assert!(
         planing > 100,
-        "skid_to_turn is meant to plane: {planing} steps"
+        "skid_to_turn under the rate-only design is meant to plane: {planing} steps"
     );
-    check("skid_to_turn.toml");
+    let reference = fly_with(&reference_settings(s), dir.path());
+    compare("skid_to_turn (rate-only design)", &t, &reference);
 }
