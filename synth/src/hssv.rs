@@ -227,6 +227,14 @@ impl CommandFilter {
         };
         crate::lpvsf::with_command_filter(&p, self.tau, self.weight)
     }
+
+    /// [`CommandFilter::apply`] at every point of a grid.
+    pub fn apply_grid(&self, grid: &GridPlant) -> GridPlant {
+        GridPlant {
+            points: grid.points.clone(),
+            plants: grid.plants.iter().map(|p| self.apply(p)).collect(),
+        }
+    }
 }
 
 /// A weight given once for the three axes (p, q, r) or per axis.
@@ -1111,18 +1119,20 @@ enum Design {
 /// nearest grid point (distance relative to the extent of the grid in each parameter).
 fn design_at<'a>(syns: &'a [(Option<Vec<f64>>, SfSynthesis)], rho: &[f64]) -> &'a SfSynthesis {
     let pts: Vec<&Vec<f64>> = syns.iter().filter_map(|s| s.0.as_ref()).collect();
-    let extent = |j: usize| {
-        let (lo, hi) = pts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                (a.min(p[j]), b.max(p[j]))
-            });
-        if hi > lo { hi - lo } else { 1.0 }
-    };
+    let extent: Vec<f64> = (0..rho.len())
+        .map(|j| {
+            let (lo, hi) = pts
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                    (a.min(p[j]), b.max(p[j]))
+                });
+            if hi > lo { hi - lo } else { 1.0 }
+        })
+        .collect();
     let dist = |p: &Option<Vec<f64>>| {
         p.as_ref().map_or(0.0, |p| {
             (0..rho.len())
-                .map(|j| ((p[j] - rho[j]) / extent(j)).powi(2))
+                .map(|j| ((p[j] - rho[j]) / extent[j]).powi(2))
                 .sum::<f64>()
         })
     };
@@ -1221,10 +1231,7 @@ impl Design {
     fn check_at(&self, grid: &GridPlant) -> Result<crate::lmi::Check, String> {
         match self {
             Design::Output(s) => s.check_at(grid),
-            Design::State(v, cf) if v.len() == 1 => v[0].1.check_at(&GridPlant {
-                points: grid.points.clone(),
-                plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
-            }),
+            Design::State(v, cf) if v.len() == 1 => v[0].1.check_at(&cf.apply_grid(grid)),
             // Pointwise: each point checked with the design of the nearest grid point.
             Design::State(v, cf) => {
                 let mut worst: Option<crate::lmi::Check> = None;
@@ -1377,10 +1384,7 @@ pub fn design(
             let cf = cfg.weights.command_filter.clone().ok_or(
                 "lyapunov.feedback = \"state\" needs weights.command_filter (the FMU's controller is strictly proper)",
             )?;
-            let filtered = GridPlant {
-                points: grid.points.clone(),
-                plants: grid.plants.iter().map(|p| cf.apply(p)).collect(),
-            };
+            let filtered = cf.apply_grid(&grid);
             let syns = if pointwise {
                 // One LTI design per grid point, in the same (physical) controller coordinates:
                 // the gains interpolate, but no Lyapunov function covers rho moving.
@@ -1550,14 +1554,11 @@ pub fn design(
         let (cl, hinf_with_noise) = match syn.certified_inputs() {
             None => (full, None),
             Some(cols) => {
-                let pick = |m: &DMatrix<f64>| {
-                    DMatrix::from_fn(m.nrows(), cols.len(), |i, j| m[(i, cols[j])])
-                };
                 let h = hinf_norm(&full, cfg.analysis.hinf_tol).value;
                 (
                     crate::analysis::Ss {
-                        b: pick(&full.b),
-                        d: pick(&full.d),
+                        b: lpvsf::columns(&full.b, cols),
+                        d: lpvsf::columns(&full.d, cols),
                         ..full
                     },
                     Some(h),

@@ -15,7 +15,10 @@
 
 use crate::analysis::{Controller, GenPlant};
 use crate::lmi::{Check, LinIneq, Lmi, Problem, Sense, Size, SymVar};
-use crate::lpvsyn::{Balance, Basis, GridPlant, StageReport, balance};
+use crate::lpvsyn::{
+    Balance, Basis, GridPlant, StageReport, balance, certify_stage1, full_basis, stage_report,
+    vertices,
+};
 use nalgebra::DMatrix;
 
 /// Options of [`synthesize`].
@@ -73,16 +76,6 @@ struct SfPlant {
     tr: DMatrix<f64>,
 }
 
-/// A full orthonormal basis whose first `r` columns span range(m).
-fn full_basis(m: &DMatrix<f64>) -> DMatrix<f64> {
-    let (rows, cols) = m.shape();
-    let mut aug = DMatrix::zeros(rows, cols + rows);
-    aug.columns_mut(0, cols).copy_from(m);
-    aug.columns_mut(cols, rows)
-        .copy_from(&DMatrix::<f64>::identity(rows, rows));
-    aug.qr().q()
-}
-
 /// Normalizes D12 of a (balanced) plant; errors when D12 lacks full column rank.
 fn normalize(p: &GenPlant) -> Result<SfPlant, String> {
     let (nu, ne) = (p.nu, p.ne);
@@ -125,9 +118,14 @@ fn active_inputs(plants: &[GenPlant]) -> Vec<usize> {
         .collect()
 }
 
+/// The columns `cols` of `m`, in that order.
+pub fn columns(m: &DMatrix<f64>, cols: &[usize]) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), cols.len(), |i, j| m[(i, cols[j])])
+}
+
 /// The plant restricted to the exogenous inputs `cols` (and with no measurements).
 fn restrict(p: &GenPlant, cols: &[usize]) -> GenPlant {
-    let pick = |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), cols.len(), |i, j| m[(i, cols[j])]);
+    let pick = |m: &DMatrix<f64>| columns(m, cols);
     let (n, nu) = (p.n(), p.nu);
     GenPlant::from_parts(
         p.a.clone(),
@@ -140,19 +138,6 @@ fn restrict(p: &GenPlant, cols: &[usize]) -> GenPlant {
         &DMatrix::zeros(0, cols.len()),
         &DMatrix::zeros(0, nu),
     )
-}
-
-/// Rate vertices over the parameters `js` (bits of the vertex index), other rates 0.
-fn vertices(js: &[usize], lo: &[f64], hi: &[f64]) -> Vec<Vec<f64>> {
-    (0..1usize << js.len())
-        .map(|q| {
-            let mut v = vec![0.0; lo.len()];
-            for (b, &j) in js.iter().enumerate() {
-                v[j] = if q >> b & 1 == 1 { hi[j] } else { lo[j] };
-            }
-            v
-        })
-        .collect()
 }
 
 struct Built {
@@ -276,22 +261,6 @@ pub struct SfSynthesis {
     pub x: Vec<f64>,
 }
 
-fn report(sol: &crate::lmi::Solution, chk: &Check, g: usize, objective: &str) -> StageReport {
-    StageReport {
-        status: format!("{:?}", sol.status),
-        solve_time: sol.solve_time,
-        wall_time: sol.wall_time,
-        iterations: sol.iterations,
-        gamma: 1.0 / sol.x[g],
-        worst_lmi_eig: chk.worst,
-        worst_lmi_eig_normalized: chk.worst_normalized,
-        worst_lmi: chk.worst_label.clone(),
-        check_passed: chk.holds(),
-        objective: objective.into(),
-        g_shrink: 0.0,
-    }
-}
-
 /// Balances, normalizes, maximizes g, then (optionally) backs off; fails when no stage passes
 /// the a-posteriori eigenvalue check of every LMI.
 pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String> {
@@ -309,34 +278,16 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
-    let mut s1 = b1.prob.solve(opt.verbose)?;
-    let mut c1 = b1.prob.check(&s1.x);
-    let mut shrink = 0.0;
-    if !c1.holds() {
-        // As in the output-feedback case, the X-LMI only gets easier as g decreases (g enters
-        // through its Schur complement as g^2 B B'): the same X with a slightly smaller g.
-        for k in (2..=8).rev() {
-            let f = 1.0 - 10f64.powi(-k);
-            let mut x = s1.x.clone();
-            x[b1.g] *= f;
-            let c = b1.prob.check(&x);
-            if c.holds() {
-                shrink = 1.0 - f;
-                s1.x = x;
-                c1 = c;
-                break;
-            }
-        }
-    }
-    let mut stage1 = report(&s1, &c1, b1.g, "gamma");
-    stage1.g_shrink = shrink;
+    let s1 = b1.prob.solve(opt.verbose)?;
+    let (s1, _, stage1) = certify_stage1(&b1.prob, s1, b1.g);
     let gamma_star = stage1.gamma;
     let (mut x, mut built, mut stage2) = (s1.x, b1, None);
     if let Some(f) = opt.backoff {
         let b2 = build(&grid.points, &norm, opt, Some(f * gamma_star))?;
         let s2 = b2.prob.solve(opt.verbose)?;
         let c2 = built.prob.check(&s2.x);
-        let r = report(&s2, &c2, b2.g, "feasibility");
+        let mut r = stage_report(&s2, &c2, b2.g);
+        r.objective = "feasibility".into();
         if r.check_passed || !stage1.check_passed {
             x = s2.x;
             built = b2;
@@ -429,7 +380,7 @@ impl SfSynthesis {
 
 /// The closed loop of the state feedback `u = F x` from the exogenous inputs `cols`.
 pub fn state_feedback_loop(p: &GenPlant, f: &DMatrix<f64>, cols: &[usize]) -> crate::analysis::Ss {
-    let pick = |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), cols.len(), |i, j| m[(i, cols[j])]);
+    let pick = |m: &DMatrix<f64>| columns(m, cols);
     crate::analysis::Ss {
         a: &p.a + p.b2() * f,
         b: pick(&p.b1()),

@@ -255,7 +255,7 @@ pub struct Normalized {
 }
 
 /// A full orthonormal basis whose first `r` columns span range(m) (QR of `[m | I]`).
-fn full_basis(m: &DMatrix<f64>) -> DMatrix<f64> {
+pub(crate) fn full_basis(m: &DMatrix<f64>) -> DMatrix<f64> {
     let (rows, cols) = m.shape();
     let mut aug = DMatrix::zeros(rows, cols + rows);
     aug.columns_mut(0, cols).copy_from(m);
@@ -386,7 +386,7 @@ fn parts(p: &GenPlant) -> Parts {
 
 /// Rate vertices at a point: every combination of lower/upper bounds over the parameters `js`
 /// (bits of the vertex index), other rates 0.
-fn vertices(js: &[usize], lo: &[f64], hi: &[f64]) -> Vec<Vec<f64>> {
+pub(crate) fn vertices(js: &[usize], lo: &[f64], hi: &[f64]) -> Vec<Vec<f64>> {
     let np = lo.len();
     (0..1usize << js.len())
         .map(|q| {
@@ -427,7 +427,7 @@ pub struct StageReport {
     pub g_shrink: f64,
 }
 
-fn stage_report(sol: &crate::lmi::Solution, chk: &Check, g: usize) -> StageReport {
+pub(crate) fn stage_report(sol: &crate::lmi::Solution, chk: &Check, g: usize) -> StageReport {
     StageReport {
         status: format!("{:?}", sol.status),
         solve_time: sol.solve_time,
@@ -441,6 +441,37 @@ fn stage_report(sol: &crate::lmi::Solution, chk: &Check, g: usize) -> StageRepor
         objective: "gamma".into(),
         g_shrink: 0.0,
     }
+}
+
+/// Stage 1's point, certified: the gamma optimum lies on the boundary of the feasible set, and
+/// the solver's last iterate can sit a hair outside it. Every LMI of 1.2 and 1.6 gets strictly
+/// easier as g decreases (the g-terms enter through Schur complements as g^2 B B', and the
+/// coupling as X - g^2 Y^-1), so when the point fails its check the same X (and Y) with a slightly
+/// smaller g (variable `g`) is tried. Returns the point, its check and its report (`g_shrink` set).
+pub(crate) fn certify_stage1(
+    prob: &Problem,
+    mut sol: crate::lmi::Solution,
+    g: usize,
+) -> (crate::lmi::Solution, Check, StageReport) {
+    let mut chk = prob.check(&sol.x);
+    let mut shrink = 0.0;
+    if !chk.holds() {
+        for k in (2..=8).rev() {
+            let f = 1.0 - 10f64.powi(-k);
+            let mut x = sol.x.clone();
+            x[g] *= f;
+            let c = prob.check(&x);
+            if c.holds() {
+                shrink = 1.0 - f;
+                sol.x = x;
+                chk = c;
+                break;
+            }
+        }
+    }
+    let mut r = stage_report(&sol, &chk, g);
+    r.g_shrink = shrink;
+    (sol, chk, r)
 }
 
 /// The result of a synthesis.
@@ -700,29 +731,8 @@ pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthes
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
-    let mut s1 = b1.prob.solve(opt.verbose)?;
-    let mut c1 = b1.prob.check(&s1.x);
-    let mut shrink = 0.0;
-    if !c1.holds() {
-        // The gamma optimum lies on the boundary of the feasible set, and the solver's last
-        // iterate can sit a hair outside it. Every LMI of 1.2 gets strictly easier as g decreases
-        // (the g-terms enter through Schur complements as g^2 B B', and the coupling as
-        // X - g^2 Y^-1), so the same X, Y with a slightly smaller g is the certified point.
-        for k in (2..=8).rev() {
-            let f = 1.0 - 10f64.powi(-k);
-            let mut x = s1.x.clone();
-            x[b1.g] *= f;
-            let c = b1.prob.check(&x);
-            if c.holds() {
-                shrink = 1.0 - f;
-                s1.x = x;
-                c1 = c;
-                break;
-            }
-        }
-    }
-    let mut stage1 = stage_report(&s1, &c1, b1.g);
-    stage1.g_shrink = shrink;
+    let s1 = b1.prob.solve(opt.verbose)?;
+    let (s1, c1, stage1) = certify_stage1(&b1.prob, s1, b1.g);
     let gamma_star = stage1.gamma;
     if opt.verbose {
         diag_xy("stage 1", &b1, &s1.x, &grid.points, opt);
