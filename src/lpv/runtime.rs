@@ -35,10 +35,11 @@
 //!   corners of the sub-cell holding ρ, cached ([`NODE_CACHE`] nodes, reused by neighbouring
 //!   sub-cells), and blended multilinearly inside it. Inside a grid cell the interpolated [A B]
 //!   is affine in each parameter, so the blend's only error is the curvature of the exponential
-//!   over one sub-cell: on the shipped controller at 75 m/s, `|Φ(V + δ) − Φ(V)| ≈ 7·10⁻³ δ`
-//!   (Frobenius, δ in m/s, |Φ| ≈ 12) and the midpoint error of the linear blend over a sub-cell
-//!   of width Δ is `≈ 6.5·10⁻⁵ Δ²`: 4·10⁻⁷ absolute (3·10⁻⁸ relative) for the 5 m/s cells
-//!   (Δ = 0.078 m/s), against 7·10⁻³ δ for holding the last exact discretization over a move δ.
+//!   over one sub-cell, second order in its width Δ. `SUBDIVISIONS` = 256 makes Δ = 0.039 m/s on
+//!   the committed controller's 10 m/s cells (and 1e-5 in sigma): with 64 (Δ = 0.16 m/s) the
+//!   controller that holds the incidence at 5 mrad left w and alpha 2.9 times the 1e-6-of-range
+//!   bound off the exact path on the reference maneuver. Holding the last exact discretization
+//!   instead errs to first order in the move.
 //!   The closed loop stays within 1e-6 of every output's range of the exact path
 //!   (`tests/closed_loop_accuracy.rs`). With a ρ̇ term (`AK_rho_dot` non-empty) the exact path
 //!   is always used (ρ̇ would be one more interpolation dimension).
@@ -71,7 +72,7 @@ pub const NU: usize = 6;
 pub const NV: usize = 5;
 
 /// Sub-cells per grid cell and parameter of the interpolated discretization (module docs).
-pub const SUBDIVISIONS: usize = 64;
+pub const SUBDIVISIONS: usize = 256;
 /// Discretized nodes kept by the interpolated discretization (2^parameters are in use at a time;
 /// the rest serve the neighbouring sub-cells when the scheduling point moves back and forth).
 pub const NODE_CACHE: usize = 32;

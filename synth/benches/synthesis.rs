@@ -18,7 +18,12 @@
 //! - `states/...`: +0, +2, +4 dummy states ([`wu96::with_dummy_states`]);
 //! - `hssv/...`: the 13-state HSSV generalized plant at 1, 2, 3 points in V (sigma = 0.03), one
 //!   region [60, 100] m/s, the weights, rate bounds and Y basis {1, V} of
-//!   `synth/config/default.toml` and its constant X.
+//!   `synth/config/default.toml` and its constant X;
+//! - `hssv/design`: the whole committed design, `hssv synth`'s default
+//!   (`synth/config/envelope.toml`: linearization, every stage at every grid point, the dense
+//!   analysis, the baseline comparison when `out/envelope_point/` exists, the time-varying run),
+//!   timed end to end as `hssv-synth` runs it (issue 10 item 5: under 120 s on 2 cores). Its
+//!   `iterations` and `solve time` are summed over the points' SDP stages.
 //!
 //! Each case is stage 1 only (no back-off), i.e. one SDP solve, and runs in its own child process
 //! (this binary re-executed with the hidden `--case NAME`), so that the peak resident set size it
@@ -28,7 +33,9 @@
 //! (docs/synthesis.md 7.5 claims about 3). The cases run one after the other, never in parallel.
 
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{Config, PlantPoint, blended_basis, grid_points, plant_point, xbasis};
+use hssv_synth::hssv::{
+    Config, PlantPoint, blended_basis, design, grid_points, plant_point, xbasis,
+};
 use hssv_synth::lpvsyn::{Basis, GridPlant, Options, synthesize_uncertified};
 use hssv_synth::wu96;
 use serde::{Deserialize, Serialize};
@@ -53,6 +60,8 @@ enum Spec {
     /// The full default envelope of `config/default.toml` (every grid point, the regions blended
     /// by the joint partition-of-unity basis): the design's own stage 1.
     Envelope,
+    /// The whole design of `config/envelope.toml`, as `hssv-synth` runs it.
+    Design,
 }
 
 /// A benchmark case.
@@ -99,6 +108,12 @@ fn cases() -> Vec<Case> {
             name: "hssv/envelope",
             axis: "envelope",
             spec: Spec::Envelope,
+            cheap: false,
+        },
+        Case {
+            name: "hssv/design",
+            axis: "design",
+            spec: Spec::Design,
             cheap: false,
         },
     ]
@@ -210,6 +225,7 @@ fn problem(spec: Spec) -> Result<(GridPlant, Options, String), String> {
             );
             Ok((grid, Options::new(b.clone(), b, &[5.0]), desc))
         }
+        Spec::Design => Err("the design case runs `design`, not one synthesis".into()),
         Spec::Envelope => {
             let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/default.toml");
             let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
@@ -291,6 +307,11 @@ fn run_case(case: &Case) -> Record {
         peak_rss_kib: 0,
         load_1min: load,
     };
+    if let Spec::Design = case.spec {
+        design_case(&mut rec);
+        rec.peak_rss_kib = vm_hwm_kib();
+        return rec;
+    }
     match problem(case.spec) {
         Err(e) => rec.error = Some(e),
         Ok((grid, mut opt, desc)) => {
@@ -330,6 +351,56 @@ fn run_case(case: &Case) -> Record {
     }
     rec.peak_rss_kib = vm_hwm_kib();
     rec
+}
+
+/// `hssv/design`: `hssv_synth::hssv::design` on `config/envelope.toml`, from the repository root
+/// (where the config's baseline path is relative to), timed end to end.
+fn design_case(rec: &mut Record) {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/envelope.toml");
+    let mut problem = String::new();
+    let mut rss_before = 0;
+    let mut run = || -> Result<Figures, String> {
+        std::env::set_current_dir(root).map_err(|e| format!("{root}: {e}"))?;
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+        let cfg = Config::from_toml(&text)?;
+        problem = format!(
+            "the whole design of synth/config/envelope.toml: V {:?} x sigma {:?}, X {}, feedback {}",
+            cfg.scheduling.v, cfg.scheduling.sigma, cfg.lyapunov.x, cfg.lyapunov.feedback
+        );
+        rss_before = vm_hwm_kib();
+        let t1 = Instant::now();
+        let (data, report) = design(&cfg, &PlantParams::default(), &mut |_| {})?;
+        let wall = t1.elapsed().as_secs_f64();
+        let j = &report.joint;
+        let stages = &j.stages;
+        Ok(Figures {
+            // The generalized plant's state count, which the replica controller keeps.
+            states: data.n_states(),
+            grid_points: j.grid_points,
+            x_basis: j.x_basis.clone(),
+            y_basis: j.y_basis.clone(),
+            variables: j.size.variables,
+            psd_cones: j.size.psd_cones,
+            rows: j.size.rows,
+            max_block: j.size.max_block,
+            iterations: stages.iter().map(|s| s.iterations).sum(),
+            solve_time_s: stages.iter().map(|s| s.solve_time).sum(),
+            stage_wall_s: stages.iter().map(|s| s.wall_time).sum(),
+            synth_wall_s: wall,
+            gamma_star: j.gamma_star,
+            status: format!("{} stages", stages.len()),
+            check_passed: stages.iter().any(|s| s.check_passed),
+            worst_lmi_eig_normalized: report.dense_lmi_check.1,
+            worst_lmi: report.dense_lmi_check.2.clone(),
+        })
+    };
+    let result = run();
+    (rec.problem, rec.rss_before_kib) = (problem, rss_before);
+    match result {
+        Ok(f) => rec.figures = Some(f),
+        Err(e) => rec.error = Some(e),
+    }
 }
 
 /// The parent: runs a case in a child process.

@@ -1388,35 +1388,50 @@ pub fn design(
             let syns = if pointwise {
                 // One LTI design per grid point, in the same (physical) controller coordinates:
                 // the gains interpolate, but no Lyapunov function covers rho moving.
-                // The points are independent: solved on all cores, in grid order.
+                // The points are independent: solved on all cores from one queue (the point
+                // times differ by 3x), each solve on one thread, results kept in grid order.
                 let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
                 let n = filtered.points.len();
-                let chunk = n.div_ceil(workers);
-                let results: Vec<Result<SfSynthesis, String>> = std::thread::scope(|sc| {
-                    let handles: Vec<_> = (0..n)
-                        .step_by(chunk)
-                        .map(|start| {
-                            let (f, o) = (&filtered, &o);
-                            sc.spawn(move || {
-                                (start..(start + chunk).min(n))
-                                    .map(|i| {
+                let mut o = o.clone();
+                o.threads = 1;
+                let next = std::sync::atomic::AtomicUsize::new(0);
+                let mut results: Vec<(usize, Result<SfSynthesis, String>)> =
+                    std::thread::scope(|sc| {
+                        let handles: Vec<_> = (0..workers.min(n))
+                            .map(|_| {
+                                let (f, o, next) = (&filtered, &o, &next);
+                                sc.spawn(move || {
+                                    let mut done = Vec::new();
+                                    loop {
+                                        let i =
+                                            next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                        if i >= n {
+                                            break done;
+                                        }
                                         let one = GridPlant {
                                             points: vec![f.points[i].clone()],
                                             plants: vec![f.plants[i].clone()],
                                         };
-                                        lpvsf::synthesize(&one, o).map_err(|e| {
-                                            format!("pointwise design at {:?}: {e}", f.points[i])
-                                        })
-                                    })
-                                    .collect::<Vec<_>>()
+                                        done.push((
+                                            i,
+                                            lpvsf::synthesize(&one, o).map_err(|e| {
+                                                format!(
+                                                    "pointwise design at {:?}: {e}",
+                                                    f.points[i]
+                                                )
+                                            }),
+                                        ));
+                                    }
+                                })
                             })
-                        })
-                        .collect();
-                    handles
-                        .into_iter()
-                        .flat_map(|h| h.join().expect("a pointwise design thread panicked"))
-                        .collect()
-                });
+                            .collect();
+                        handles
+                            .into_iter()
+                            .flat_map(|h| h.join().expect("a pointwise design thread panicked"))
+                            .collect()
+                    });
+                results.sort_by_key(|(i, _)| *i);
+                let results = results.into_iter().map(|(_, r)| r);
                 let mut syns = Vec::new();
                 for (rho, r) in filtered.points.iter().zip(results) {
                     let s = r?;

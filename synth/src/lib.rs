@@ -20,6 +20,7 @@ pub mod hssv;
 pub mod lmi;
 pub mod lpvsf;
 pub mod lpvsyn;
+pub mod riccati;
 pub mod tvsim;
 pub mod wu96;
 

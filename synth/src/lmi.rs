@@ -329,6 +329,9 @@ pub struct Problem {
     pub ineqs: Vec<LinIneq>,
     /// The objective `c` (minimized), sparse.
     pub objective: Vec<(usize, f64)>,
+    /// Threads clarabel's faer factorization may use (0: its default, all cores). A caller that
+    /// solves several problems side by side sets 1, so that the solves do not contend.
+    pub max_threads: u32,
 }
 
 /// The outcome of a solve.
@@ -482,6 +485,7 @@ impl Problem {
             .max_iter(500)
             .chordal_decomposition_enable(false)
             .direct_solve_method("faer".to_string())
+            .max_threads(self.max_threads)
             .build()
             .map_err(|e| format!("clarabel settings: {e:?}"))?;
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)

@@ -45,6 +45,12 @@ pub struct Options {
     pub balance: bool,
     /// clarabel output.
     pub verbose: bool,
+    /// At a single point with a constant X: take gamma* from the Riccati bisection of
+    /// [`crate::riccati`] (to [`RICCATI_REL_TOL`]) instead of the LMI's stage 1, and solve only the
+    /// back-off stage; the LMI stage 1 runs after all when that stage fails its check.
+    pub riccati_gamma_star: bool,
+    /// Threads of each SDP solve (0: clarabel's default, all cores); see [`Problem::max_threads`].
+    pub threads: u32,
 }
 
 impl Options {
@@ -61,9 +67,15 @@ impl Options {
             x_ub: 1e6,
             balance: true,
             verbose: false,
+            riccati_gamma_star: true,
+            threads: 0,
         }
     }
 }
+
+/// Relative accuracy of the Riccati bisection's gamma* (the LMI's stage 1 reaches about 1e-6 with
+/// clarabel's 1e-8 gap tolerance; the back-off stage then scales gamma* by 1.2).
+pub const RICCATI_REL_TOL: f64 = 1e-6;
 
 /// A plant normalized for state feedback: `D12 = [0; I]` by `e_n = U e`, `u = Tr u_n`.
 #[derive(Debug, Clone)]
@@ -278,12 +290,18 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
+    if let Some(found) = riccati_stages(grid, &norm, &b1, opt)? {
+        return Ok(found.finish(b1, bal, inputs, opt));
+    }
+    let mut b1 = b1;
+    b1.prob.max_threads = opt.threads;
     let s1 = b1.prob.solve(opt.verbose)?;
     let (s1, _, stage1) = certify_stage1(&b1.prob, s1, b1.g);
     let gamma_star = stage1.gamma;
     let (mut x, mut built, mut stage2) = (s1.x, b1, None);
     if let Some(f) = opt.backoff {
-        let b2 = build(&grid.points, &norm, opt, Some(f * gamma_star))?;
+        let mut b2 = build(&grid.points, &norm, opt, Some(f * gamma_star))?;
+        b2.prob.max_threads = opt.threads;
         let s2 = b2.prob.solve(opt.verbose)?;
         let c2 = built.prob.check(&s2.x);
         let mut r = stage_report(&s2, &c2, b2.g);
@@ -319,6 +337,100 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String
         options: opt.clone(),
         x,
     })
+}
+
+/// The back-off stage at `backoff * gamma*` with gamma* from the Riccati bisection, when it
+/// applies (one point, constant X, [`Options::riccati_gamma_star`]) and its point passes the
+/// a-posteriori check of the stage-1 LMIs; `None` otherwise (the caller runs the LMI stage 1).
+fn riccati_stages(
+    grid: &GridPlant,
+    norm: &[SfPlant],
+    b1: &Built,
+    opt: &Options,
+) -> Result<Option<RiccatiStages>, String> {
+    let (Some(f), [rho], [p]) = (opt.backoff, grid.points.as_slice(), norm) else {
+        return Ok(None);
+    };
+    if !opt.riccati_gamma_star || !opt.xbasis.is_constant_on(std::slice::from_ref(rho)) {
+        return Ok(None);
+    }
+    let start = std::time::Instant::now();
+    let Some(bis) = crate::riccati::gamma_star(&lmi_data(p), RICCATI_REL_TOL, 1.0 / 1e-6) else {
+        return Ok(None);
+    };
+    let elapsed = start.elapsed().as_secs_f64();
+    let mut b2 = build(&grid.points, norm, opt, Some(f * bis.gamma))?;
+    b2.prob.max_threads = opt.threads;
+    let s2 = b2.prob.solve(opt.verbose)?;
+    let c2 = b1.prob.check(&s2.x);
+    let mut r = stage_report(&s2, &c2, b2.g);
+    r.objective = "feasibility".into();
+    if !r.check_passed {
+        return Ok(None);
+    }
+    let stage1 = StageReport {
+        status: format!(
+            "Riccati bisection ({} tests, gamma* in ({:.6e}, {:.6e}])",
+            bis.tests, bis.lower, bis.gamma
+        ),
+        solve_time: elapsed,
+        wall_time: elapsed,
+        iterations: bis.tests,
+        gamma: bis.gamma,
+        worst_lmi_eig: 0.0,
+        worst_lmi_eig_normalized: 0.0,
+        worst_lmi: "none (no LMI point: gamma* from the Riccati bisection)".into(),
+        check_passed: false,
+        objective: "gamma".into(),
+        g_shrink: 0.0,
+    };
+    Ok(Some(RiccatiStages {
+        gamma_star: bis.gamma,
+        stage1,
+        stage2: r,
+        built: b2,
+        x: s2.x,
+    }))
+}
+
+struct RiccatiStages {
+    gamma_star: f64,
+    stage1: StageReport,
+    stage2: StageReport,
+    built: Built,
+    x: Vec<f64>,
+}
+
+impl RiccatiStages {
+    fn finish(self, b1: Built, bal: Balance, inputs: Vec<usize>, opt: &Options) -> SfSynthesis {
+        let built = self.built;
+        SfSynthesis {
+            gamma_star: self.gamma_star,
+            gamma: 1.0 / self.x[built.g],
+            stage1: self.stage1,
+            stage2: Some(self.stage2),
+            size: b1.prob.size(),
+            xk: built.xs.iter().map(|v| v.value(&self.x)).collect(),
+            balance: bal,
+            inputs,
+            options: opt.clone(),
+            x: self.x,
+        }
+    }
+}
+
+/// The stage-1 LMI's data at one normalized point (the blocks [`build`] writes).
+fn lmi_data(p: &SfPlant) -> crate::riccati::SfLmiData {
+    let (ne, nu) = (p.c1.nrows(), p.b2.ncols());
+    let e1 = ne - nu;
+    let c12 = p.c1.rows(e1, nu).into_owned();
+    crate::riccati::SfLmiData {
+        ahat: &p.a - &p.b2 * &c12,
+        bhat: &p.b1 - &p.b2 * p.d11.rows(e1, nu),
+        b2: p.b2.clone(),
+        c11: p.c1.rows(0, e1).into_owned(),
+        d: p.d11.rows(0, e1).into_owned(),
+    }
 }
 
 impl SfSynthesis {
@@ -539,6 +651,75 @@ mod tests {
             &d21,
             &DMatrix::zeros(1, 1),
         )
+    }
+
+    /// [`lag_plant`] with a disturbance that also reaches the error directly (D11 != 0 in a row
+    /// the control does not reach) and a second, stable mode driven by it.
+    fn coupled_plant() -> GenPlant {
+        let a = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.5, 0.0, -20.0, 0.0, 0.0, 0.0, -3.0]);
+        let b1 = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        let b2 = DMatrix::from_row_slice(3, 1, &[0.0, 20.0, 0.0]);
+        let c1 = DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.2, 0.0, 0.0, 0.0]);
+        let d11 = DMatrix::from_row_slice(2, 2, &[0.0, 0.1, 0.0, 0.0]);
+        let d12 = DMatrix::from_row_slice(2, 1, &[0.0, 0.1]);
+        GenPlant::from_parts(
+            a,
+            &b1,
+            &b2,
+            &c1,
+            &DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]),
+            &d11,
+            &d12,
+            &DMatrix::zeros(1, 2),
+            &DMatrix::zeros(1, 1),
+        )
+    }
+
+    #[test]
+    fn the_riccati_gamma_star_is_the_optimum_the_lmi_reaches() {
+        let grid = GridPlant {
+            points: vec![vec![0.0]],
+            plants: vec![coupled_plant()],
+        };
+        // The LMI's own stage 1.
+        let mut opt = Options::new(Basis::constant(1), &[0.0]);
+        opt.backoff = None;
+        let lmi = synthesize(&grid, &opt).unwrap();
+        // The bisection on the same balanced, normalized plant.
+        let norm = lmi.normalized(&grid.plants[0]).unwrap();
+        let bis = crate::riccati::gamma_star(&lmi_data(&norm), 1e-8, 1e6).unwrap();
+        // No LMI point certifies less than the optimum (clarabel's stage 1 stops at about 1e-6
+        // relative of it on a problem this small)...
+        assert!(
+            bis.gamma <= lmi.gamma_star * (1.0 + 1e-6),
+            "Riccati {} > LMI {}",
+            bis.gamma,
+            lmi.gamma_star
+        );
+        assert!(bis.gamma >= lmi.gamma_star * (1.0 - 1e-3));
+        // ... and the LMI is feasible, with its a-posteriori check, just above the bisection's
+        // gamma*: the back-off stage of a synthesis that takes gamma* from the bisection.
+        let mut opt = Options::new(Basis::constant(1), &[0.0]);
+        opt.backoff = Some(1.001);
+        let s = synthesize(&grid, &opt).unwrap();
+        assert!(
+            s.stage1.status.starts_with("Riccati"),
+            "{}",
+            s.stage1.status
+        );
+        assert!(s.stage2.as_ref().unwrap().check_passed);
+        assert!(s.gamma <= 1.001 * s.gamma_star * (1.0 + 1e-9));
+        // The gain's closed loop: within its certificate, and not better than the optimum.
+        let f = s.gain(&[0.0], &grid.plants[0]).unwrap();
+        let sf = state_feedback_loop(&grid.plants[0], &f, &s.inputs);
+        assert!(spectral_abscissa(&sf.a) < 0.0);
+        let h = hinf_norm(&sf, 1e-9).value;
+        assert!(h <= s.gamma * (1.0 + 1e-6), "{h} > {}", s.gamma);
+        assert!(
+            h >= bis.lower * (1.0 - 1e-6),
+            "{h} below the optimum {}",
+            bis.lower
+        );
     }
 
     #[test]
