@@ -18,6 +18,9 @@
 //!
 //! Needs the packaged FMUs: `cargo run --release -p fmu-build`.
 
+mod common;
+
+use common::{fmu, root};
 use hssv::cosim::input::InputTable;
 use hssv::cosim::master::{Experiment, Master, Order, RunResult};
 use hssv::cosim::{Fmu, InstanceOptions, LogLevel};
@@ -26,22 +29,12 @@ use hssv::fmi2::{FmuModel, xml};
 use hssv::fmus::longitudinal::HssvLongitudinal;
 use hssv::fmus::plant::HssvPlant;
 use hssv::results::Table;
-use std::path::{Path, PathBuf};
 
 /// docs/interfaces.md 7.
 const REL: f64 = 1e-9;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
 fn load(id: &str) -> Fmu {
-    let path: PathBuf = root().join("target/fmu").join(format!("{id}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        path.display()
-    );
+    let path = fmu(id);
     Fmu::load(&path).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
 }
 

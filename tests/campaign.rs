@@ -6,23 +6,12 @@
 //! envelope and robustness campaigns are not flown here (minutes): run them with
 //! `cargo run --release -- campaign examples/campaigns/envelope.toml` (and `robustness.toml`).
 
+mod common;
+
+use common::{fmu, root};
 use hssv::campaign::{self, Campaign, RunOptions, TableData, sampling};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fmu(id: &str) -> PathBuf {
-    let p = root().join(format!("target/fmu/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        p.display()
-    );
-    p
-}
 
 fn parse(text: &str) -> Result<Campaign, String> {
     campaign::parse(text, &root().join("examples/campaigns"), "test")

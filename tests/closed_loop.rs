@@ -12,25 +12,14 @@
 //!
 //! Needs the packaged FMUs (`cargo run --release -p fmu-build`) and the committed controller data.
 
+mod common;
+
+use common::{fmu, root};
 use hssv::closed_loop::{self, Flight, FlightMetrics};
 use hssv::cosim::LogLevel;
 use hssv::lpv::ControllerData;
 use hssv::scenario::Scenario;
 use std::path::{Path, PathBuf};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fmu(id: &str) -> PathBuf {
-    let p = root().join(format!("target/fmu/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        p.display()
-    );
-    p
-}
 
 fn scenarios() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("examples/scenarios"))

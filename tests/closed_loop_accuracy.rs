@@ -16,28 +16,17 @@
 //!
 //! Needs the packaged FMUs (`cargo run --release -p fmu-build`).
 
+mod common;
+
+use common::{fmu, root};
 use hssv::closed_loop;
 use hssv::cosim::LogLevel;
 use hssv::results::Table;
 use hssv::scenario::Scenario;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The bound: each output within this fraction of its range of the converged reference.
 const RELATIVE_TO_RANGE: f64 = 1e-6;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fmu(id: &str) -> PathBuf {
-    let p = root().join(format!("target/fmu/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        p.display()
-    );
-    p
-}
 
 fn fly(scenario: &Scenario) -> Table {
     fly_with(scenario, &fmu("HssvLpvController"))

@@ -3,9 +3,9 @@
 //! held (cached discretization). Prints the figures; the only assertion is a generous ceiling so a
 //! gross regression (e.g. a discretization per output evaluation) fails.
 
-#[path = "controller_support.rs"]
-mod support;
+mod common;
 
+use common::controller as support;
 use hssv::lpv::runtime::{Inputs, LpvController, MAX_PARAMS};
 use std::time::Instant;
 

@@ -2,9 +2,9 @@
 //! resources directory: the variable table, data-file refusals, a native run, feedthrough after
 //! fmi2SetReal, directional derivatives and FMU state.
 
-#[path = "controller_support.rs"]
-mod support;
+mod common;
 
+use common::controller as support;
 use hssv::fmi2::instance::Instance;
 use hssv::fmi2::types::Status;
 use hssv::fmi2::{Causality, FmuModel, xml};

@@ -1,9 +1,9 @@
 //! The LPV controller runtime (`hssv::lpv::runtime`): interpolation, clamping, exact ZOH, trim,
 //! anti-windup and the Jacobian, on small test controllers with known matrices.
 
-#[path = "controller_support.rs"]
-mod support;
+mod common;
 
+use common::controller as support;
 use hssv::lpv::data::ControllerData;
 use hssv::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, Matrices, Tables};
 use nalgebra::DMatrix;

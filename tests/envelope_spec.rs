@@ -20,20 +20,13 @@
 //!
 //! Needs the packaged FMUs (`cargo run --release -p fmu-build`).
 
+mod common;
+
+use common::fmu;
 use hssv::campaign::{self, RunOptions, TableData};
 use hssv::vehicle::sixdof::{Envelope, PlantParams, TRIM_AUTHORITY_FRACTION};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
-
-fn fmu(id: &str) -> std::path::PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("target/fmu/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        p.display()
-    );
-    p
-}
 
 /// The CI grid: the flyable envelope's low-speed edge (60 m/s from its sigma_min up), its
 /// low-sigma edge (65, 70, 80, 95, 100 m/s), its high-speed and high-sigma corners, and its

@@ -7,32 +7,21 @@
 //!
 //! Needs the packaged FMUs: `cargo run --release -p fmu-build`.
 
+mod common;
+
+use common::{fmu, root};
 use hssv::cosim::ffi::{self, Component, FMI2_COSIMULATION, FMI2_FALSE, FMI2_TRUE, Functions};
 use hssv::cosim::input::InputTable;
 use hssv::cosim::{CosimError, Fmu, Instance, InstanceOptions, LogLevel, RawCallbacks, Status};
 use std::ffi::{CString, c_char, c_int};
-use std::path::{Path, PathBuf};
 use std::process::Command;
 
 const IDS: [&str; 2] = ["HssvLongitudinal", "HssvPlant"];
 /// The communication step of every test (the DefaultExperiment's of both FMUs).
 const H: f64 = 1e-3;
 
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fmu_path(id: &str) -> PathBuf {
-    root().join("target/fmu").join(format!("{id}.fmu"))
-}
-
 fn load(id: &str) -> Fmu {
-    let path = fmu_path(id);
-    assert!(
-        path.is_file(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        path.display()
-    );
+    let path = fmu(id);
     Fmu::load(&path).unwrap_or_else(|e| panic!("loading {}: {e}", path.display()))
 }
 

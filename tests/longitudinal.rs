@@ -2,14 +2,12 @@
 //! open-loop divergence into tail-slap (the other legs of the native / master / fmpy agreement are in
 //! `tests/agreement.rs` and `tests/python/test_fmpy.py`).
 
+mod common;
+
+use common::root;
 use hssv::fmi2::native;
 use hssv::fmus::longitudinal::HssvLongitudinal;
 use hssv::results::Table;
-use std::path::Path;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 #[test]
 fn the_native_run_reproduces_the_reference_result() {

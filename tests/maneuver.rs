@@ -11,6 +11,9 @@
 //!
 //! The master tests need the packaged FMUs (`cargo run --release -p fmu-build`).
 
+mod common;
+
+use common::{fmu, root};
 use hssv::closed_loop;
 use hssv::cosim::master::{Experiment, Master, Order};
 use hssv::cosim::{Fmu, InstanceOptions, LogLevel};
@@ -22,21 +25,6 @@ use hssv::lpv::data::ControllerData;
 use hssv::results::Table;
 use hssv::scenario::Scenario;
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn fmu(id: &str) -> PathBuf {
-    let p = root().join(format!("target/fmu/{id}.fmu"));
-    assert!(
-        p.exists(),
-        "{} is missing: run `cargo run --release -p fmu-build` first",
-        p.display()
-    );
-    p
-}
 
 const REFERENCE: &str = "examples/scenarios/reference.toml";
 

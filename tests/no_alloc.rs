@@ -15,6 +15,9 @@
 //! (the harness prints a finished test's result from another thread while the next one counts,
 //! which made a global count fail now and then).
 
+mod common;
+
+use common::{fmu, root};
 use hssv::fmi2::instance::Instance;
 use hssv::fmi2::types::Status;
 use hssv::fmi2::{FmuModel, xml};
@@ -64,10 +67,6 @@ fn allocations() -> u64 {
 
 /// The tests of this file run one at a time (each counts its own thread's allocations).
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn instance<M: FmuModel>(resources: Option<&Path>) -> Instance<M> {
     let guid = xml::guid::<M>();
@@ -180,11 +179,7 @@ fn the_master_allocates_nothing_per_step() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     use hssv::cosim::master::{Experiment, Master, Order};
     use hssv::cosim::{Fmu, InstanceOptions, LogLevel};
-    let path = root().join("target/fmu");
-    let (p, c) = (
-        path.join("HssvPlant.fmu"),
-        path.join("HssvLpvController.fmu"),
-    );
+    let (p, c) = (fmu("HssvPlant"), fmu("HssvLpvController"));
     assert!(
         p.is_file() && c.is_file(),
         "run `cargo run --release -p fmu-build` first"

@@ -1,7 +1,7 @@
 //! Test controllers for the `controller_*` tests: small but real data files (stable LTI controllers
 //! per grid point with known matrices that vary nonlinearly over a non-uniform grid), written with
-//! `ControllerData::to_json` into a temporary `resources/` directory. Included by the other
-//! `controller_*.rs` files with `#[path]`; compiled alone it holds no tests.
+//! `ControllerData::to_json` into a temporary `resources/` directory. `common::controller` of the
+//! `controller_*.rs` tests (imported there as `support`).
 #![allow(dead_code)]
 
 use hssv::lpv::data::{
