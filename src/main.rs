@@ -4,7 +4,7 @@
 
 use clap::{Parser, Subcommand};
 use hssv::cosim::cli::{CosimArgs, run as run_cosim};
-use hssv::fmus::Documented;
+use hssv::plot::PlotPanels;
 use hssv::results::Table;
 use hssv::vehicle::sixdof::{self, PlantParams};
 use std::path::{Path, PathBuf};
@@ -99,7 +99,7 @@ struct FlyArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Which FMU log messages to print.
-    #[arg(long, value_enum, default_value_t = hssv::cosim::LogLevel::Warning)]
+    #[arg(long, value_parser = hssv::cosim::cli::log_level_parser(), default_value = "warning")]
     log_level: hssv::cosim::LogLevel,
 }
 

@@ -15,6 +15,16 @@ pub struct Panel<'a> {
     pub scale: f64,
 }
 
+/// The layout of an FMU's result plot: the packager draws the FMU's reference result with these
+/// panels into its `documentation/result.png`, and `hssv open-loop` draws its run with them. The
+/// FMUs' panels are at the end of this file rather than beside their variable tables in
+/// [`crate::fmus`], so that the adapters the FMU crates are built from do not name the plotting
+/// side.
+pub trait PlotPanels {
+    /// The panels of the result plot.
+    fn plot_panels() -> Vec<Panel<'static>>;
+}
+
 const FONT_PATHS: &[&str] = &[
     "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
     "/usr/share/fonts/dejavu/DejaVuSans.ttf",
@@ -214,4 +224,117 @@ pub fn plot_against(
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
+}
+
+// The result plots of the shipped FMUs (docs/interfaces.md 2).
+
+impl PlotPanels for crate::fmus::longitudinal::HssvLongitudinal {
+    fn plot_panels() -> Vec<Panel<'static>> {
+        vec![
+            Panel {
+                title: "depth of the nose z [m]",
+                columns: &["z"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "pitch angle theta and angle of attack alpha [deg]",
+                columns: &["theta", "alpha"],
+                scale: 180.0 / std::f64::consts::PI,
+            },
+            Panel {
+                title: "pitch rate q [deg/s]",
+                columns: &["q"],
+                scale: 180.0 / std::f64::consts::PI,
+            },
+            Panel {
+                title: "planing force at the transom [N, body z]",
+                columns: &["planing_force"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "immersion of the transom [m]",
+                columns: &["immersion"],
+                scale: 1.0,
+            },
+        ]
+    }
+}
+
+impl PlotPanels for crate::fmus::plant::HssvPlant {
+    fn plot_panels() -> Vec<Panel<'static>> {
+        let deg = 180.0 / std::f64::consts::PI;
+        vec![
+            Panel {
+                title: "body rates p, q, r [deg/s]",
+                columns: &["p", "q", "r"],
+                scale: deg,
+            },
+            Panel {
+                title: "attitude phi, theta, psi [deg]",
+                columns: &["phi", "theta", "psi"],
+                scale: deg,
+            },
+            Panel {
+                title: "body velocities v, w [m/s]",
+                columns: &["v", "w"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "speed V [m/s]",
+                columns: &["V"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "fin immersion [-]",
+                columns: &[
+                    "fin_immersion1",
+                    "fin_immersion2",
+                    "fin_immersion3",
+                    "fin_immersion4",
+                ],
+                scale: 1.0,
+            },
+        ]
+    }
+}
+
+impl PlotPanels for crate::fmus::controller::HssvLpvController {
+    fn plot_panels() -> Vec<Panel<'static>> {
+        let deg = 180.0 / std::f64::consts::PI;
+        vec![
+            Panel {
+                title: "cavitator commands [deg]",
+                columns: &["delta_c_pitch", "delta_c_yaw"],
+                scale: deg,
+            },
+            Panel {
+                title: "fin commands [deg]",
+                columns: &["delta_f1", "delta_f2", "delta_f3", "delta_f4"],
+                scale: deg,
+            },
+        ]
+    }
+}
+
+impl PlotPanels for crate::fmus::maneuver::HssvManeuver {
+    fn plot_panels() -> Vec<Panel<'static>> {
+        let deg = 180.0 / std::f64::consts::PI;
+        vec![
+            Panel {
+                title: "rate references [deg/s]",
+                columns: &["p_ref", "q_ref", "r_ref"],
+                scale: deg,
+            },
+            Panel {
+                title: "thrust [N]",
+                columns: &["thrust"],
+                scale: 1.0,
+            },
+            Panel {
+                title: "cavitation number [-]",
+                columns: &["sigma"],
+                scale: 1.0,
+            },
+        ]
+    }
 }

@@ -23,6 +23,7 @@
 
 use hssv::fmi2::{native, xml};
 use hssv::fmus::Documented;
+use hssv::plot::PlotPanels;
 use hssv::results::Table;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -166,7 +167,10 @@ fn description<M: Documented>(ctx: &Context) -> Result<String, String> {
 }
 
 /// Packages the FMU of model `M` from its shared library `so`, with its checked-in reference result.
-fn package<M: Documented>(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+fn package<M: Documented + PlotPanels>(
+    ctx: &Context,
+    so: &Path,
+) -> Result<Option<PathBuf>, String> {
     let id = M::info().model_identifier;
     let description = description::<M>(ctx)?;
     let ref_path = ctx
@@ -395,7 +399,7 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
 
 /// Writes `target/fmu/<id>.fmu`: description, binary, documentation, reference result and the
 /// `extra` files (archive path, bytes).
-fn write_fmu<M: Documented>(
+fn write_fmu<M: Documented + PlotPanels>(
     ctx: &Context,
     so: &Path,
     description: &str,

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use clap::builder::{EnumValueParser, TypedValueParser};
+
 use super::error::{CosimError, Result};
 use super::input::InputTable;
 use super::instance::InstanceOptions;
@@ -64,7 +66,7 @@ pub struct CosimArgs {
     /// step's values, so every connection is one step late and connected inputs are 0 during
     /// the first step (like fmpy's SSP master); `jacobi-init` is Jacobi with the connected inputs
     /// set from the initial outputs instead (like libcosim and Ecos).
-    #[arg(long, value_enum, default_value_t = Order::GaussSeidel)]
+    #[arg(long, value_parser = order_parser(), default_value = "gauss-seidel")]
     pub order: Order,
 
     /// Where to write the results.
@@ -73,8 +75,95 @@ pub struct CosimArgs {
 
     /// Which FMU log messages to print (all are kept for error reports); `debug` also turns
     /// the FMUs' own debug logging on.
-    #[arg(long, value_enum, default_value_t = LogLevel::Warning)]
+    #[arg(long, value_parser = log_level_parser(), default_value = "warning")]
     pub log_level: LogLevel,
+}
+
+/// The command-line names of [`Order`], with the help of each. They are here, not derived on the
+/// master's type, so that what the FMU adapters use (`HssvManeuver` reads a scenario, which names
+/// an order) names no command-line parser. The conversions both ways are exhaustive matches, so a
+/// variant added to either enum fails to build until the other has it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum OrderArg {
+    /// One instance after the other, in the order given; links within a step are immediate.
+    GaussSeidel,
+    /// All instances step in parallel from the previous step's values; links one step late.
+    Jacobi,
+    /// Jacobi, but the links are set from the initial outputs during initialization and hold
+    /// those values in the first step (libcosim's and Ecos's fixed-step order), not 0.
+    JacobiInit,
+}
+
+impl From<OrderArg> for Order {
+    fn from(o: OrderArg) -> Order {
+        match o {
+            OrderArg::GaussSeidel => Order::GaussSeidel,
+            OrderArg::Jacobi => Order::Jacobi,
+            OrderArg::JacobiInit => Order::JacobiInit,
+        }
+    }
+}
+
+impl From<Order> for OrderArg {
+    fn from(o: Order) -> OrderArg {
+        match o {
+            Order::GaussSeidel => OrderArg::GaussSeidel,
+            Order::Jacobi => OrderArg::Jacobi,
+            Order::JacobiInit => OrderArg::JacobiInit,
+        }
+    }
+}
+
+/// The command-line names of [`LogLevel`], with the help of each (see [`OrderArg`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum LogLevelArg {
+    /// Print nothing.
+    Off,
+    /// Print messages logged with status Error or Fatal.
+    Error,
+    /// Also print Warning and Discard messages (the default).
+    Warning,
+    /// Print every message the FMU logs.
+    Info,
+    /// Like `info`, and also switch the FMU's own debug logging on (`loggingOn`,
+    /// `fmi2SetDebugLogging` for all categories).
+    Debug,
+}
+
+impl From<LogLevelArg> for LogLevel {
+    fn from(l: LogLevelArg) -> LogLevel {
+        match l {
+            LogLevelArg::Off => LogLevel::Off,
+            LogLevelArg::Error => LogLevel::Error,
+            LogLevelArg::Warning => LogLevel::Warning,
+            LogLevelArg::Info => LogLevel::Info,
+            LogLevelArg::Debug => LogLevel::Debug,
+        }
+    }
+}
+
+impl From<LogLevel> for LogLevelArg {
+    fn from(l: LogLevel) -> LogLevelArg {
+        match l {
+            LogLevel::Off => LogLevelArg::Off,
+            LogLevel::Error => LogLevelArg::Error,
+            LogLevel::Warning => LogLevelArg::Warning,
+            LogLevel::Info => LogLevelArg::Info,
+            LogLevel::Debug => LogLevelArg::Debug,
+        }
+    }
+}
+
+/// The parser of an [`Order`] argument (`#[arg(value_parser = order_parser())]`): the names
+/// `gauss-seidel`, `jacobi` and `jacobi-init`, listed with their help.
+pub fn order_parser() -> impl TypedValueParser<Value = Order> {
+    EnumValueParser::<OrderArg>::new().map(Order::from)
+}
+
+/// The parser of a [`LogLevel`] argument (`#[arg(value_parser = log_level_parser())]`): the names
+/// `off`, `error`, `warning`, `info` and `debug`, listed with their help.
+pub fn log_level_parser() -> impl TypedValueParser<Value = LogLevel> {
+    EnumValueParser::<LogLevelArg>::new().map(LogLevel::from)
 }
 
 /// What a `hssv cosim` run did.

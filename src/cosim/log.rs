@@ -19,7 +19,10 @@ use super::ffi::{self, CallbackFunctions, RawStatus};
 const KEPT_MESSAGES: usize = 1000;
 
 /// Which messages the master prints to stderr (all are collected regardless).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, clap::ValueEnum)]
+///
+/// Its command-line names (`--log-level off|error|warning|info|debug`) are given in
+/// [`super::cli`], so that this module names no command-line parser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default)]
 pub enum LogLevel {
     /// Print nothing.
     Off,

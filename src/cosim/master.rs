@@ -29,7 +29,11 @@ use super::log::LogMessage;
 use super::model_description::{Causality, ScalarVariable, Value, VarType, Variability};
 
 /// The order in which instances step and links are copied.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+///
+/// Its command-line names (`--order gauss-seidel|jacobi|jacobi-init`) are given in
+/// [`super::cli`], so that this module, which the FMU adapters use (a scenario names an order),
+/// names no command-line parser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Order {
     /// One instance after the other, in the order given; links within a step are immediate.
     #[default]

@@ -592,21 +592,4 @@ impl super::Documented for HssvLpvController {
     fn equations_html() -> String {
         include_str!("docs/controller.html").to_string()
     }
-
-    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
-        use crate::plot::Panel;
-        let deg = 180.0 / std::f64::consts::PI;
-        vec![
-            Panel {
-                title: "cavitator commands [deg]",
-                columns: &["delta_c_pitch", "delta_c_yaw"],
-                scale: deg,
-            },
-            Panel {
-                title: "fin commands [deg]",
-                columns: &["delta_f1", "delta_f2", "delta_f3", "delta_f4"],
-                scale: deg,
-            },
-        ]
-    }
 }

@@ -554,37 +554,6 @@ impl super::Documented for HssvLongitudinal {
     fn equations_html() -> String {
         include_str!("docs/longitudinal.html").to_string()
     }
-
-    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
-        use crate::plot::Panel;
-        vec![
-            Panel {
-                title: "depth of the nose z [m]",
-                columns: &["z"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "pitch angle theta and angle of attack alpha [deg]",
-                columns: &["theta", "alpha"],
-                scale: 180.0 / std::f64::consts::PI,
-            },
-            Panel {
-                title: "pitch rate q [deg/s]",
-                columns: &["q"],
-                scale: 180.0 / std::f64::consts::PI,
-            },
-            Panel {
-                title: "planing force at the transom [N, body z]",
-                columns: &["planing_force"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "immersion of the transom [m]",
-                columns: &["immersion"],
-                scale: 1.0,
-            },
-        ]
-    }
 }
 
 #[cfg(test)]

@@ -299,28 +299,6 @@ impl super::Documented for HssvManeuver {
     fn equations_html() -> String {
         include_str!("docs/maneuver.html").to_string()
     }
-
-    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
-        use crate::plot::Panel;
-        let deg = 180.0 / std::f64::consts::PI;
-        vec![
-            Panel {
-                title: "rate references [deg/s]",
-                columns: &["p_ref", "q_ref", "r_ref"],
-                scale: deg,
-            },
-            Panel {
-                title: "thrust [N]",
-                columns: &["thrust"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "cavitation number [-]",
-                columns: &["sigma"],
-                scale: 1.0,
-            },
-        ]
-    }
 }
 
 #[cfg(test)]

@@ -8,13 +8,10 @@ pub mod maneuver;
 pub mod plant;
 
 use crate::fmi2::FmuModel;
-use crate::plot::Panel;
 
-/// What the packager needs of an FMU beyond FMI itself: the equations for its documentation page and
-/// the layout of its result plot.
+/// What the packager needs of an FMU beyond FMI itself: the equations for its documentation page.
+/// (The layout of its result plot is [`crate::plot::PlotPanels`], on the plotting side.)
 pub trait Documented: FmuModel {
     /// An HTML fragment with the model's equations, assumptions and the provenance of its numbers.
     fn equations_html() -> String;
-    /// The panels of the result plot drawn from the reference result.
-    fn plot_panels() -> Vec<Panel<'static>>;
 }

@@ -1006,43 +1006,6 @@ impl super::Documented for HssvPlant {
     fn equations_html() -> String {
         include_str!("docs/plant.html").to_string()
     }
-
-    fn plot_panels() -> Vec<crate::plot::Panel<'static>> {
-        use crate::plot::Panel;
-        let deg = 180.0 / std::f64::consts::PI;
-        vec![
-            Panel {
-                title: "body rates p, q, r [deg/s]",
-                columns: &["p", "q", "r"],
-                scale: deg,
-            },
-            Panel {
-                title: "attitude phi, theta, psi [deg]",
-                columns: &["phi", "theta", "psi"],
-                scale: deg,
-            },
-            Panel {
-                title: "body velocities v, w [m/s]",
-                columns: &["v", "w"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "speed V [m/s]",
-                columns: &["V"],
-                scale: 1.0,
-            },
-            Panel {
-                title: "fin immersion [-]",
-                columns: &[
-                    "fin_immersion1",
-                    "fin_immersion2",
-                    "fin_immersion3",
-                    "fin_immersion4",
-                ],
-                scale: 1.0,
-            },
-        ]
-    }
 }
 
 #[cfg(test)]
