@@ -754,28 +754,7 @@ impl Plant {
         inputs: &PlantInputs,
         internal_step: f64,
     ) -> Result<(), PlantError> {
-        if (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
-            return Err(PlantError::new(
-                "time",
-                format!("step starts at t = {t} but the plant is at t = {}", self.t),
-            ));
-        }
-        if !(h.is_finite() && h >= 0.0) {
-            return Err(PlantError::new(
-                "step",
-                format!("step size must be finite and >= 0, got {h}"),
-            ));
-        }
-        let tau = self.vehicle.params.tau_act;
-        if !(internal_step.is_finite() && internal_step > 0.0 && internal_step <= tau) {
-            return Err(PlantError::new(
-                "internal_step",
-                format!(
-                    "internal_step must be in (0, tau_act = {tau}] s for a stable actuator lag, got {internal_step}"
-                ),
-            ));
-        }
-        check_inputs(&self.vehicle.params, inputs, &self.memo)?;
+        self.check_step(t, h, inputs, internal_step, None)?;
         self.inputs = *inputs;
         self.cached = None;
         self.h_next = 0.0;
@@ -835,47 +814,9 @@ impl Plant {
         inputs: &PlantInputs,
         settings: &Adaptive,
     ) -> Result<(), PlantError> {
-        if (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
-            return Err(PlantError::new(
-                "time",
-                format!("step starts at t = {t} but the plant is at t = {}", self.t),
-            ));
-        }
-        if !(h.is_finite() && h >= 0.0) {
-            return Err(PlantError::new(
-                "step",
-                format!("step size must be finite and >= 0, got {h}"),
-            ));
-        }
-        let tau = self.vehicle.params.tau_act;
         let max_step = settings.max_step;
-        if !(max_step.is_finite() && max_step > 0.0 && max_step <= tau) {
-            return Err(PlantError::new(
-                "internal_step",
-                format!(
-                    "internal_step must be in (0, tau_act = {tau}] s for a stable actuator lag, got {max_step}"
-                ),
-            ));
-        }
-        if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
-            return Err(PlantError::new(
-                "tolerance",
-                format!(
-                    "tolerance must be finite and > 0, got {}",
-                    settings.tolerance
-                ),
-            ));
-        }
+        self.check_step(t, h, inputs, max_step, Some(settings))?;
         let hs = settings.history_step;
-        // At least 1e-9 s: a smaller spacing would push more than a million samples per
-        // millisecond (a hang, not a result).
-        if !(hs.is_finite() && hs >= 1e-9) {
-            return Err(PlantError::new(
-                "history_step",
-                format!("history_step must be finite and >= 1e-9 s, got {hs}"),
-            ));
-        }
-        check_inputs(&self.vehicle.params, inputs, &self.memo)?;
         self.inputs = *inputs;
         let t_end = self.t + h;
         if h == 0.0 {
@@ -963,6 +904,64 @@ impl Plant {
             dx: k1,
         });
         Ok(())
+    }
+
+    /// The arguments of [`Plant::step`] and [`Plant::step_adaptive`], checked in this order: `t` is
+    /// the present time, `h` is finite and >= 0, the largest internal step `max_step`
+    /// (`internal_step`, or the adaptive `max_step`) is in (0, tau_act] (the actuator lag's
+    /// stability bound), the `adaptive` settings' tolerance is finite and > 0 and their history
+    /// step finite and >= 1e-9 s, and the inputs are valid ([`check_inputs`]). The first failure
+    /// is the error.
+    fn check_step(
+        &self,
+        t: f64,
+        h: f64,
+        inputs: &PlantInputs,
+        max_step: f64,
+        adaptive: Option<&Adaptive>,
+    ) -> Result<(), PlantError> {
+        if (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
+            return Err(PlantError::new(
+                "time",
+                format!("step starts at t = {t} but the plant is at t = {}", self.t),
+            ));
+        }
+        if !(h.is_finite() && h >= 0.0) {
+            return Err(PlantError::new(
+                "step",
+                format!("step size must be finite and >= 0, got {h}"),
+            ));
+        }
+        let tau = self.vehicle.params.tau_act;
+        if !(max_step.is_finite() && max_step > 0.0 && max_step <= tau) {
+            return Err(PlantError::new(
+                "internal_step",
+                format!(
+                    "internal_step must be in (0, tau_act = {tau}] s for a stable actuator lag, got {max_step}"
+                ),
+            ));
+        }
+        if let Some(settings) = adaptive {
+            if !(settings.tolerance.is_finite() && settings.tolerance > 0.0) {
+                return Err(PlantError::new(
+                    "tolerance",
+                    format!(
+                        "tolerance must be finite and > 0, got {}",
+                        settings.tolerance
+                    ),
+                ));
+            }
+            let hs = settings.history_step;
+            // At least 1e-9 s: a smaller spacing would push more than a million samples per
+            // millisecond (a hang, not a result).
+            if !(hs.is_finite() && hs >= 1e-9) {
+                return Err(PlantError::new(
+                    "history_step",
+                    format!("history_step must be finite and >= 1e-9 s, got {hs}"),
+                ));
+            }
+        }
+        check_inputs(&self.vehicle.params, inputs, &self.memo)
     }
 
     /// The evaluation and derivative at the present point under `inputs`: the cached last stage
