@@ -3,8 +3,8 @@
 //!
 //! - every scenario completes (no step leaves the plant's validity domain) and meets the tracking
 //!   bounds stated in [`BOUNDS`];
-//! - the reference maneuver stays stable and within looser bounds with the plant's mass, inertia,
-//!   C_x0 and fin effectiveness perturbed by ±10 % (the controller is not told);
+//! - the reference maneuver stays stable and within twice those bounds with the plant's mass,
+//!   inertia, C_x0 and fin effectiveness perturbed by ±10 % (the controller is not told);
 //! - the LPV controller against the single-point H-infinity baseline (`data/baseline/`, designed at
 //!   75 m/s, sigma = 0.03 with the same weights, spread over the grid with the trim still
 //!   scheduled): both are flown on every scenario and the table is printed
@@ -56,25 +56,28 @@ struct Bounds {
     steady_state_error: f64,
     /// Overshoot relative to the step (-).
     overshoot: f64,
-    /// 10-90 % rise time (s); the step must reach 90 %.
+    /// 10-90 % rise time of a pitch- or yaw-rate step (s); the step must reach 90 %.
     rise_time: f64,
+    /// The same for a roll-rate step (s).
+    rise_time_p: f64,
     /// Largest other body rate relative to the step (-).
     cross_coupling: f64,
     /// Largest |deflection change| on any channel (rad).
     actuator: f64,
 }
 
-/// Stated for the committed design (`data/synthesis_report.md`, gamma 1.93): measured worst cases
-/// over the six scenarios are an 18 % steady-state error 0.5 s after a step (steps_60; the W_p
-/// pole at 0.1 rad/s leaves a slow integral tail), 23 % overshoot (the 0.2 rad/s skid-to-turn,
-/// with planing), rise times up to 0.29 s, a roll response of up to 1.7 times a yaw-rate step (the
-/// asymmetric-immersion coupling of docs/model.md 2.6, at the sigma ramp) and 0.105 rad of deflection;
-/// the bounds leave a margin above those.
+/// Issue 10's specification (README "The tracking specification and the flyable envelope"):
+/// rise at most 0.15 s (q, r) and 0.20 s (p), overshoot at most 10 %, error at most 3 %, other axes
+/// at most 15 %. The scenarios chain their steps rather than starting each from trim; the
+/// committed controller meets the specification on them too (worst measured: 1.0 % mean error,
+/// no overshoot, 5.2 % coupling in doublets_90, 0.150 rad of deflection in steps_60). The
+/// deflection bound is not part of the specification: a gross-regression guard.
 const BOUNDS: Bounds = Bounds {
-    steady_state_error: 0.25,
-    overshoot: 0.35,
-    rise_time: 0.35,
-    cross_coupling: 2.5,
+    steady_state_error: 0.03,
+    overshoot: 0.10,
+    rise_time: 0.15,
+    rise_time_p: 0.20,
+    cross_coupling: 0.15,
     actuator: 0.2,
 };
 
@@ -103,8 +106,13 @@ fn check(
         if s.overshoot > b.overshoot {
             problems.push(format!("{tag}: overshoot {:.3}", s.overshoot));
         }
+        let rise_bound = if s.reference.starts_with('p') {
+            b.rise_time_p
+        } else {
+            b.rise_time
+        };
         match s.rise_time {
-            Some(r) if r > b.rise_time => problems.push(format!("{tag}: rise time {r:.3} s")),
+            Some(r) if r > rise_bound => problems.push(format!("{tag}: rise time {r:.3} s")),
             None if require_rise => problems.push(format!("{tag}: 90 % never reached")),
             _ => {}
         }
@@ -162,12 +170,14 @@ fn every_scenario_flies_within_the_tracking_bounds() {
 #[test]
 fn the_reference_maneuver_is_robust_to_ten_percent_plant_errors() {
     let controller = fmu("HssvLpvController");
-    // Measured: at most 10 % steady-state error, 6 % overshoot, 0.86 coupling (C_x0 x1.1).
+    // Twice the specification, as the robustness campaign asks of +-20 % plants
+    // (examples/campaigns/robustness.toml).
     let loose = Bounds {
-        steady_state_error: 0.2,
-        overshoot: 0.25,
-        rise_time: 0.5,
-        cross_coupling: 1.5,
+        steady_state_error: 2.0 * BOUNDS.steady_state_error,
+        overshoot: 2.0 * BOUNDS.overshoot,
+        rise_time: 2.0 * BOUNDS.rise_time,
+        rise_time_p: 2.0 * BOUNDS.rise_time_p,
+        cross_coupling: 2.0 * BOUNDS.cross_coupling,
         actuator: 0.3,
     };
     let defaults = [
