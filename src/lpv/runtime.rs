@@ -499,7 +499,9 @@ fn exact_default() -> bool {
 struct Node {
     h: f64,
     key: [usize; MAX_PARAMS],
-    /// Φ (nk × nk) then Γ (nk × NY), row-major.
+    /// [Φ Γ] (nk × (nk + NY)), column-major: the step is a sum of columns scaled by the entries
+    /// of (x, y), which vectorizes over the rows (a row-major dot product is one serial chain of
+    /// additions per row).
     phi_gamma: Vec<f64>,
     used: u64,
 }
@@ -516,6 +518,13 @@ mod tables_serde {
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Arc<Tables>, D::Error> {
         let data = ControllerData::deserialize(d)?;
         Tables::new(data).map(Arc::new).map_err(D::Error::custom)
+    }
+}
+
+/// `x += a * col` (one column of a step matrix; the rows are independent, so this vectorizes).
+fn axpy(a: f64, col: &[f64], x: &mut [f64]) {
+    for (xi, c) in x.iter_mut().zip(col) {
+        *xi += a * c;
     }
 }
 
@@ -614,12 +623,20 @@ impl LpvController {
                 return;
             }
             let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
+            // The NU dot products side by side (NU independent chains of additions).
+            let mut acc = [0.0; NU];
+            for (k, xk) in x.iter().enumerate() {
+                for (i, a) in acc.iter_mut().enumerate() {
+                    *a += row[i * nk + k] * xk;
+                }
+            }
+            for (k, yk) in y.iter().enumerate() {
+                for (i, a) in acc.iter_mut().enumerate() {
+                    *a += row[NU * nk + i * NY + k] * yk;
+                }
+            }
             for i in 0..NU {
-                let cm = &row[i * nk..(i + 1) * nk];
-                let dm = &row[NU * nk + i * NY..NU * nk + (i + 1) * NY];
-                let vi: f64 = cm.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
-                    + dm.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
-                v[i] += w * vi;
+                v[i] += w * acc[i];
                 trim[i] += w * row[t.out_stride - NU + i];
             }
         });
@@ -782,10 +799,11 @@ impl LpvController {
         let Some(z) = &self.zoh else {
             return Err("internal: no discretization".into());
         };
+        x.fill(0.0);
         let nk = t.nk;
-        for (i, xi) in x.iter_mut().enumerate() {
-            *xi = (0..nk).map(|k| z.phi[(i, k)] * self.x[k]).sum::<f64>()
-                + (0..NY).map(|k| z.gamma[(i, k)] * y[k]).sum::<f64>();
+        let cols = z.phi.as_slice().chunks_exact(nk).zip(&self.x);
+        for (col, v) in cols.chain(z.gamma.as_slice().chunks_exact(nk).zip(y)) {
+            axpy(*v, col, x);
         }
         Ok(())
     }
@@ -836,12 +854,8 @@ impl LpvController {
             }
             let n = self.node(t, h, &key)?;
             let pg = &self.nodes[n].phi_gamma;
-            for (i, xi) in x.iter_mut().enumerate() {
-                let phi = &pg[i * nk..(i + 1) * nk];
-                let gam = &pg[nk * nk + i * NY..nk * nk + (i + 1) * NY];
-                let v = phi.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>()
-                    + gam.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
-                *xi += w * v;
+            for (col, v) in pg.chunks_exact(nk).zip(self.x.iter().chain(y)) {
+                axpy(w * v, col, x);
             }
         }
         Ok(())
@@ -881,12 +895,8 @@ impl LpvController {
         self.discretizations += 1;
         let nk = t.nk;
         let mut phi_gamma = Vec::with_capacity(nk * (nk + NY));
-        for i in 0..nk {
-            phi_gamma.extend((0..nk).map(|k| phi[(i, k)]));
-        }
-        for i in 0..nk {
-            phi_gamma.extend((0..NY).map(|k| gamma[(i, k)]));
-        }
+        phi_gamma.extend_from_slice(phi.as_slice());
+        phi_gamma.extend_from_slice(gamma.as_slice());
         let node = Node {
             h,
             key: *key,
