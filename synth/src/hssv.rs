@@ -309,8 +309,35 @@ pub struct IncidenceWeights {
     /// Noise of the incidence estimate \[rad\]: `y_alpha = alpha + sigma_n n_hat`.
     pub sigma_n: f64,
     /// Incidence that counts as one unit of error, (alpha, beta) \[rad\]: `e_inc = (alpha, beta) /
-    /// max`.
+    /// max`, at the speed `V_ref` when that is given (see [`IncidenceWeights::max_at`]).
     pub max: [f64; 2],
+    /// The speed at which `max` holds \[m/s\]; with it the unit scales as `(V_ref / V)^2`, i.e. the
+    /// incidence-borne lift (proportional to `V^2 alpha`) that counts as one unit is the same at
+    /// every speed. Absent: `max` at every speed.
+    #[serde(default, rename = "V_ref", skip_serializing_if = "Option::is_none")]
+    pub v_ref: Option<f64>,
+    /// A factor on `max` against sigma, `[[sigma, factor], ...]` with sigma increasing, linear in
+    /// between and constant beyond the ends \[1, 1\]. Empty: 1 everywhere.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sigma_factor: Vec<[f64; 2]>,
+}
+
+impl IncidenceWeights {
+    /// The incidence unit at (V, sigma) \[rad\].
+    pub fn max_at(&self, v: f64, sigma: f64) -> [f64; 2] {
+        let speed = self.v_ref.map_or(1.0, |vr| (vr / v).powi(2));
+        let f = &self.sigma_factor;
+        let factor = match f.iter().position(|p| p[0] >= sigma) {
+            _ if f.is_empty() => 1.0,
+            None => f[f.len() - 1][1],
+            Some(0) => f[0][1],
+            Some(k) => {
+                let ([s0, f0], [s1, f1]) = (f[k - 1], f[k]);
+                f0 + (f1 - f0) * (sigma - s0) / (s1 - s0)
+            }
+        };
+        self.max.map(|m| m * speed * factor)
+    }
 }
 
 /// `[analysis]`.
@@ -400,6 +427,22 @@ impl Config {
                 "lyapunov.backoff_objective must be \"coupling\" or \"feasibility\", not {:?}",
                 self.lyapunov.backoff_objective
             ));
+        }
+        if let Some(i) = &self.weights.incidence {
+            let sig: Vec<f64> = i.sigma_factor.iter().map(|p| p[0]).collect();
+            let ok = (i.sigma_factor.is_empty() || inc(&sig))
+                && i.sigma_factor
+                    .iter()
+                    .all(|p| p[1] > 0.0 && p[1].is_finite())
+                && i.v_ref.is_none_or(|v| v > 0.0 && v.is_finite())
+                && i.max.iter().all(|m| *m > 0.0 && m.is_finite());
+            if !ok {
+                return Err(
+                    "weights.incidence: max and V_ref must be positive, sigma_factor's sigma strictly \
+                     increasing and its factors positive"
+                        .into(),
+                );
+            }
         }
         if self.scheduling.rate_bounds.len() != 2 {
             return Err("rate_bounds must be [V_dot, sigma_dot]".into());
@@ -886,6 +929,12 @@ pub fn plant_point(
     }
     let (ap, bv) = rate_loop(&lin)?;
     let c_inc = incidence_rows(&lin)?;
+    // The incidence unit of this point (scheduled in V and sigma when the config says so).
+    let mut w_here = w.clone();
+    if let Some(inc) = w_here.incidence.as_mut() {
+        inc.max = inc.max_at(v, sigma);
+    }
+    let w = &w_here;
     let tau = w.tau_act.unwrap_or(params.tau_act);
     let coupling = if w.memory_coupling {
         let qs = sixdof::linearize_with_cavity(params, v, sigma, sixdof::LinearCavity::QuasiSteady)

@@ -187,3 +187,32 @@ fn balancing_pairing_cancels_in_the_closed_loop() {
         );
     }
 }
+
+#[test]
+fn the_incidence_unit_follows_its_schedule_in_speed_and_sigma() {
+    use crate::hssv::IncidenceWeights;
+    let w = IncidenceWeights {
+        sigma_n: 0.001,
+        max: [0.05, 0.04],
+        v_ref: Some(60.0),
+        sigma_factor: vec![[0.0275, 1.0], [0.035, 0.1]],
+    };
+    let close =
+        |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-15 && (a[1] - b[1]).abs() < 1e-15;
+    // At V_ref and at or below the first sigma: max itself.
+    assert!(close(w.max_at(60.0, 0.0275), [0.05, 0.04]));
+    assert!(close(w.max_at(60.0, 0.020), [0.05, 0.04]));
+    // The last factor beyond the last sigma; linear in between.
+    assert!(close(w.max_at(60.0, 0.040), [0.005, 0.004]));
+    assert!(close(w.max_at(60.0, 0.03125), [0.05 * 0.55, 0.04 * 0.55]));
+    // (V_ref / V)^2: the same V^2 alpha at every speed.
+    let at100 = w.max_at(100.0, 0.020);
+    assert!((at100[0] * 100.0f64.powi(2) - 0.05 * 60.0f64.powi(2)).abs() < 1e-12);
+    // Without a schedule, max everywhere.
+    let plain = IncidenceWeights {
+        v_ref: None,
+        sigma_factor: vec![],
+        ..w.clone()
+    };
+    assert!(close(plain.max_at(100.0, 0.035), [0.05, 0.04]));
+}
