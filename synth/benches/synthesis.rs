@@ -33,7 +33,7 @@
 //! (docs/synthesis.md 7.5 claims about 3). The cases run one after the other, never in parallel.
 
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{
+use hssv_synth::design::{
     Config, PlantPoint, blended_basis, design, grid_points, plant_point, xbasis,
 };
 use hssv_synth::lpvsyn::{Basis, GridPlant, Options, synthesize_uncertified};
@@ -353,7 +353,7 @@ fn run_case(case: &Case) -> Record {
     rec
 }
 
-/// `hssv/design`: `hssv_synth::hssv::design` on `config/envelope.toml`, from the repository root
+/// `hssv/design`: `hssv_synth::design::design` on `config/envelope.toml`, from the repository root
 /// (where the config's baseline path is relative to), timed end to end.
 fn design_case(rec: &mut Record) {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");

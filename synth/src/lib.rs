@@ -10,13 +10,13 @@
 //! - [`tvsim`]: time-varying simulation of an LPV closed loop along rate-bound trajectories (the
 //!   a-posteriori induced-L2 check of 3.3 and 7.4 iii-e).
 //! - [`wu96`]: the regression example of Appendix A.
-//! - [`hssv`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
+//! - [`design`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
 //!
 //! This crate links clarabel and OpenBLAS; no FMU crate and not the `hssv` package depend on it
 //! (docs/interfaces.md 1).
 
 pub mod analysis;
-pub mod hssv;
+pub mod design;
 pub mod lmi;
 pub mod lpvsf;
 pub mod lpvsyn;

@@ -9,7 +9,7 @@ use clap::Parser;
 use hssv::plot::{Panel, plot_against};
 use hssv::results::Table;
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{Config, Report, design, markdown};
+use hssv_synth::design::{Config, Report, design, markdown};
 use std::path::PathBuf;
 
 /// Command line.

@@ -29,7 +29,7 @@
 
 use hssv::lpv::ControllerData;
 use hssv::vehicle::sixdof::PlantParams;
-use hssv_synth::hssv::{Config, design};
+use hssv_synth::design::{Config, design};
 use serde_json::Value;
 use std::path::Path;
 
