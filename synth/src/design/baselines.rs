@@ -5,10 +5,65 @@ use super::checks::AnalysisPoint;
 use super::config::Config;
 use super::interpolation::interpolate_on;
 use super::plant::PlantPoint;
+use super::synthesis::RegionControllers;
 use crate::analysis::{Controller, closed_loop, hinf_norm};
 use hssv::lpv::data::{ControllerData, to_dmatrix};
 use nalgebra::DMatrix;
 use serde::Serialize;
+
+/// The single-point baseline of `analysis.baseline_controller` on the dense grid, when configured;
+/// logged, and a file that cannot be analyzed is logged and skipped.
+pub(super) fn single_point(
+    cfg: &Config,
+    analysis: &[AnalysisPoint],
+    dense_plants: &[PlantPoint],
+    log: &mut dyn FnMut(&str),
+) -> Option<BaselineComparison> {
+    let path = cfg.analysis.baseline_controller.as_ref()?;
+    match baseline_comparison(path, analysis, dense_plants, cfg) {
+        Ok(b) => {
+            log(&format!(
+                "single-point baseline {path} on the {} dense points: {} unstable, max H-inf {:.4} (LPV {:.4})",
+                b.points.len(),
+                b.unstable,
+                b.max_hinf_baseline,
+                b.max_hinf_lpv
+            ));
+            Some(b)
+        }
+        Err(e) => {
+            log(&format!("single-point baseline {path}: not analyzed ({e})"));
+            None
+        }
+    }
+}
+
+/// [`output_blending_baseline`], with its worst figures logged when there are overlap points.
+pub(super) fn output_blending(
+    cfg: &Config,
+    regional: &[RegionControllers],
+    analysis: &[AnalysisPoint],
+    dense_plants: &[PlantPoint],
+    log: &mut dyn FnMut(&str),
+) -> Vec<BlendPoint> {
+    let output_blending = output_blending_baseline(cfg, regional, analysis, dense_plants);
+    if !output_blending.is_empty() {
+        let worst = |f: fn(&BlendPoint) -> f64| {
+            output_blending
+                .iter()
+                .map(f)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        log(&format!(
+            "output blending (3.4) at {} overlap points: max H-inf {:.4} (joint design there {:.4}), max Re(lambda) {:.3}",
+            output_blending.len(),
+            worst(|b| b.hinf_blended),
+            worst(|b| b.hinf_joint),
+            worst(|b| b.abscissa_blended)
+        ));
+    }
+    output_blending
+}
 
 /// The single-point baseline on the LPV design's dense grid (issue 4 item 9).
 #[derive(Debug, Clone, Serialize)]
@@ -29,7 +84,7 @@ pub struct BaselineComparison {
     pub max_hinf_lpv: f64,
 }
 
-pub(super) fn baseline_comparison(
+fn baseline_comparison(
     path: &str,
     analysis: &[AnalysisPoint],
     dense_plants: &[PlantPoint],
@@ -123,9 +178,9 @@ fn output_blend(k1: &Controller, k2: &Controller, lambda: f64) -> Controller {
 /// r and r+1, each region's solo controller interpolated over its own grid, run in parallel,
 /// outputs mixed with lambda linear across the overlap; frozen closed-loop norm against the joint
 /// design's at the same point.
-pub(super) fn output_blending_baseline(
+fn output_blending_baseline(
     cfg: &Config,
-    regional: &[(usize, [f64; 2], Vec<Controller>)],
+    regional: &[RegionControllers],
     analysis: &[AnalysisPoint],
     dense_plants: &[PlantPoint],
 ) -> Vec<BlendPoint> {

@@ -1,10 +1,16 @@
 //! The a-posteriori checks of the design: the closed loop at every analysis point, and the
 //! time-varying simulation of the interpolated LPV closed loop (docs/synthesis.md 3.3, 7.4 iii-e).
 
-use super::config::Config;
+use super::certificate::Certificate;
+use super::config::{Config, WeightsConfig};
 use super::interpolation::{interpolate, interpolate_plant};
-use crate::analysis::{Controller, GenPlant};
+use super::plant::{PlantPoint, plant_point};
+use super::synthesis::Design;
+use crate::analysis::{Controller, GenPlant, closed_loop, hinf_norm};
+use crate::lpvsf;
 use crate::tvsim::{Bounds, Multisine, SimOptions, Trajectory, TvSim, try_simulate_lpv};
+use hssv::lpv::data::from_dmatrix;
+use hssv::vehicle::sixdof::PlantParams;
 use serde::Serialize;
 
 /// A closed-loop analysis at one point.
@@ -41,6 +47,102 @@ pub struct AnalysisPoint {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<[Vec<Vec<f64>>; 4]>,
 }
+/// The breakpoints `bp` with every interval cut into `k` equal parts (the dense analysis grid).
+pub(super) fn subdivide(bp: &[f64], k: usize) -> Vec<f64> {
+    let mut out = vec![bp[0]];
+    for w in bp.windows(2) {
+        for i in 1..=k {
+            out.push(w[0] + (w[1] - w[0]) * i as f64 / k as f64);
+        }
+    }
+    out
+}
+
+/// The closed loop at every dense point `dense_pts`: at the grid points `grid_pts` the plant
+/// `plants[i]` with the reconstructed controller `ks[i]`, elsewhere the plant linearized there
+/// with the controllers interpolated as the FMU does. Returns the analysis points and the dense
+/// plants, in the order of `dense_pts`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn analyze(
+    cfg: &Config,
+    params: &PlantParams,
+    syn: &Design,
+    cert: &Certificate,
+    grid_pts: &[(f64, f64)],
+    plants: &[PlantPoint],
+    ks: &[Controller],
+    dense_pts: &[(f64, f64)],
+) -> Result<(Vec<AnalysisPoint>, Vec<PlantPoint>), String> {
+    // The design model without its approximations of the loop delay, for the sampled-loop check
+    // (which has the delay itself).
+    let no_delay = WeightsConfig {
+        delay: 0.0,
+        pade_delay: None,
+        ..cfg.weights.clone()
+    };
+    let mut analysis = Vec::new();
+    let on_grid = |v: f64, s: f64| {
+        grid_pts
+            .iter()
+            .position(|&(a, b)| (a - v).abs() < 1e-9 && (b - s).abs() < 1e-9)
+    };
+    let mut dense_plants = Vec::new();
+    for &(v, s) in dense_pts {
+        let (pp, k, name, gp) = match on_grid(v, s) {
+            Some(i) => (plants[i].clone(), ks[i].clone(), "reconstructed", true),
+            None => {
+                let pp = plant_point(params, &cfg.weights, v, s)?;
+                let k = interpolate(cfg, ks, &[v, s]);
+                (pp, k, "interpolated", false)
+            }
+        };
+        let full = closed_loop(&pp.gp, &k);
+        // The inputs the certificate covers (state feedback: without the measurement noise).
+        let (cl, hinf_with_noise) = match syn.certified_inputs() {
+            None => (full, None),
+            Some(cols) => {
+                let h = hinf_norm(&full, cfg.analysis.hinf_tol).value;
+                (
+                    crate::analysis::Ss {
+                        b: lpvsf::columns(&full.b, cols),
+                        d: lpvsf::columns(&full.d, cols),
+                        ..full
+                    },
+                    Some(h),
+                )
+            }
+        };
+        let h = hinf_norm(&cl, cfg.analysis.hinf_tol);
+        let sampled_radius = crate::analysis::sampled_loop_radius(
+            &plant_point(params, &no_delay, v, s)?.gp,
+            &k,
+            cfg.analysis.sample_time,
+        );
+        analysis.push(AnalysisPoint {
+            rho: vec![v, s],
+            grid_point: gp,
+            in_envelope: cert.inside(&[v, s]),
+            controller: name.into(),
+            abscissa: h.abscissa,
+            hinf: h.value,
+            hinf_with_noise,
+            peak_freq: h.freq,
+            sampled_radius,
+            sampled_abscissa: sampled_radius.ln() / cfg.analysis.sample_time,
+            closed_loop: (gp || cfg.analysis.dense_matrices).then(|| {
+                [
+                    from_dmatrix(&cl.a),
+                    from_dmatrix(&cl.b),
+                    from_dmatrix(&cl.c),
+                    from_dmatrix(&cl.d),
+                ]
+            }),
+        });
+        dense_plants.push(pp);
+    }
+    Ok((analysis, dense_plants))
+}
+
 /// The time-varying check of the interpolated LPV closed loop (docs/synthesis.md 3.3 last paragraph,
 /// 7.4 iii-e): V and sigma sweep their box as triangle waves at exactly their rate bounds
 /// ([`Trajectory::box_triangles`]), the plant is the dense analysis grid's linearizations

@@ -3,6 +3,8 @@
 use super::baselines::{BaselineComparison, BlendPoint};
 use super::checks::AnalysisPoint;
 use super::config::Config;
+use super::plant::PlantPoint;
+use crate::lmi::Check;
 use crate::lpvsyn::Synthesis;
 use crate::tvsim::TvSim;
 use serde::Serialize;
@@ -76,6 +78,63 @@ pub struct Report {
     /// Wall time of the whole run \[s\].
     pub total_time: f64,
 }
+/// The report's summary: worst norms at the grid points, the dense points and outside the
+/// envelope, the sampled loop, the dense LMI check (`dense_lmi`, on `dense_points` points), the
+/// time-varying check.
+pub(super) fn summary(
+    gamma: f64,
+    gamma_star: f64,
+    relax: f64,
+    analysis: &[AnalysisPoint],
+    dense_lmi: &Check,
+    dense_points: usize,
+    tv: &TvSim,
+) -> serde_json::Value {
+    let worst = |f: &dyn Fn(&AnalysisPoint) -> bool| {
+        analysis
+            .iter()
+            .filter(|a| a.in_envelope && f(a))
+            .map(|a| a.hinf)
+            .fold(0.0f64, f64::max)
+    };
+    serde_json::json!({
+        "gamma": gamma,
+        "gamma_star": gamma_star,
+        "max_hinf_grid_points": worst(&|a| a.grid_point),
+        "max_hinf_dense_points": worst(&|a| !a.grid_point),
+        "max_abscissa": analysis.iter().map(|a| a.abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "max_sampled_radius": analysis.iter().filter(|a| a.in_envelope).map(|a| a.sampled_radius).fold(0.0f64, f64::max),
+        "max_sampled_abscissa": analysis.iter().filter(|a| a.in_envelope).map(|a| a.sampled_abscissa).fold(f64::NEG_INFINITY, f64::max),
+        "sampled_unstable_points": analysis.iter().filter(|a| a.in_envelope && a.sampled_radius >= 1.0).count(),
+        "max_hinf_outside_envelope": analysis.iter().filter(|a| !a.in_envelope).map(|a| a.hinf).fold(0.0f64, f64::max),
+        "relax_outside_envelope": relax,
+        "analysis_points": analysis.len(),
+        "points_in_envelope": analysis.iter().filter(|a| a.in_envelope).count(),
+        "dense_lmi_worst_eig": dense_lmi.worst,
+        "dense_lmi_worst_eig_normalized": dense_lmi.worst_normalized,
+        "dense_lmi_worst": dense_lmi.worst_label,
+        "dense_lmi_points": dense_points,
+        "time_varying_ratio": tv.ratio,
+        "time_varying_consistent": tv.consistent_with(gamma),
+    })
+}
+
+/// [`Report::plant_points`]: per grid point (V, sigma), the cavity radius at the transom, the trim
+/// fin immersion and the linearization.
+pub(super) fn plant_points(plants: &[PlantPoint]) -> Vec<serde_json::Value> {
+    plants
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "V": p.rho[0], "sigma": p.rho[1],
+                "cavity_radius_transom": p.cavity_radius_transom,
+                "fin_immersion_trim": p.fin_immersion,
+                "linearization": p.lin,
+            })
+        })
+        .collect()
+}
+
 /// The human-readable summary.
 pub fn markdown(r: &Report) -> String {
     let mut s = String::new();

@@ -1,0 +1,65 @@
+//! The controller data file of docs/interfaces.md 5 from the design's grid controllers.
+
+use super::config::Config;
+use super::genplant::controller_inputs;
+use super::plant::{PlantPoint, mixer, plant_digest};
+use crate::lpvsyn::LpvPoint;
+use hssv::lpv::data::{
+    ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling, VIRTUAL_CONTROLS,
+    from_dmatrix,
+};
+use hssv::vehicle::sixdof::{Envelope, PlantParams};
+
+/// The data file of the controllers `lpv` at the grid points `plants` (the config's grid,
+/// row-major), certified at `gamma` over `envelope`; validated. Its `content_sha256` is left
+/// empty ([`ControllerData::to_json`] fills it in).
+pub(super) fn controller_data(
+    cfg: &Config,
+    params: &PlantParams,
+    plants: &[PlantPoint],
+    lpv: &[LpvPoint],
+    envelope: &Envelope,
+    gamma: f64,
+) -> Result<ControllerData, String> {
+    let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
+    let mix = mixer();
+    let digest = plant_digest(params, vb, sb);
+    let points = plants
+        .iter()
+        .zip(lpv)
+        .map(|(p, k)| GridPoint {
+            rho: p.rho.clone(),
+            u_trim: PHYSICAL_CHANNELS
+                .iter()
+                .map(|c| p.lin.trim.input.get(c).unwrap_or(0.0))
+                .collect(),
+            ak0: from_dmatrix(&k.k0.ak),
+            ak_rho_dot: k.ak_rate.iter().map(from_dmatrix).collect(),
+            bk: from_dmatrix(&k.k0.bk),
+            ck: from_dmatrix(&k.k0.ck),
+            dk: from_dmatrix(&k.k0.dk),
+        })
+        .collect();
+    let data = ControllerData {
+        schema_version: SCHEMA_VERSION,
+        scheduling: Scheduling {
+            names: vec!["V".into(), "sigma".into()],
+            units: vec!["m/s".into(), "1".into()],
+            breakpoints: vec![vb.clone(), sb.clone()],
+            interpolation: "multilinear".into(),
+        },
+        rate_bounds: cfg.scheduling.rate_bounds.clone(),
+        inputs: controller_inputs(&cfg.weights),
+        virtual_controls: VIRTUAL_CONTROLS.iter().map(|s| s.to_string()).collect(),
+        physical_channels: PHYSICAL_CHANNELS.iter().map(|s| s.to_string()).collect(),
+        points,
+        mixer: from_dmatrix(&mix),
+        limits: vec![params.delta_max; 6],
+        gamma,
+        plant_digest: digest,
+        envelope: Some(envelope.clone()),
+        content_sha256: String::new(),
+    };
+    data.validate()?;
+    Ok(data)
+}
