@@ -14,7 +14,8 @@
 //! ```
 //!
 //! - **Interpolation.** Every gridded quantity is interpolated multilinearly in ρ on the (possibly
-//!   non-uniform) breakpoints; ρ is clamped to the gridded box first, so nothing is extrapolated
+//!   non-uniform) breakpoints (the cell search and the weights: [`super::grid`], which the
+//!   synthesis uses too); ρ is clamped to the gridded box first, so nothing is extrapolated
 //!   (the first clamp of each parameter is reported once through the step's callback). The mixer is
 //!   constant, so mixer·CK and mixer·DK are formed once per grid point at load time and
 //!   interpolated (interpolation commutes with the constant product). u_trim scales as 1/V²
@@ -58,12 +59,12 @@
 //!   cell at the upper edge), zero for a clamped parameter and on saturated channels.
 
 use super::data::ControllerData;
+use super::grid::Grid;
+pub use super::grid::{Cell, MAX_PARAMS};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Most scheduling parameters the runtime handles (fixed-size arrays keep the step allocation-light).
-pub const MAX_PARAMS: usize = 4;
 /// Controller inputs y (p_ref, q_ref, r_ref, p, q, r, alpha, beta): [`super::data::MEASURED_INPUTS`].
 pub const NY: usize = super::data::MEASURED_INPUTS.len();
 /// Physical channels.
@@ -93,27 +94,14 @@ fn same_step(a: f64, b: f64) -> bool {
 /// absurd number of squarings (and a step that long means a master error).
 const MAX_SCALED_NORM: f64 = 1e9;
 
-/// Where a scheduling point sits in the grid: the cell, the fractions inside it, and which
-/// parameters were clamped.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Cell {
-    np: usize,
-    lo: [usize; MAX_PARAMS],
-    t: [f64; MAX_PARAMS],
-    inv_dx: [f64; MAX_PARAMS],
-    /// Whether parameter j was outside the grid and clamped.
-    pub clamped: [bool; MAX_PARAMS],
-    /// The clamped scheduling values.
-    pub rho: [f64; MAX_PARAMS],
-}
-
 /// The immutable part of a loaded controller: the data file and its interpolation tables.
 #[derive(Debug)]
 pub struct Tables {
     data: ControllerData,
     np: usize,
     nk: usize,
-    strides: [usize; MAX_PARAMS],
+    /// The data file's breakpoints, for locating ρ and indexing the tables.
+    grid: Grid,
     /// Index of the parameter named `V` (then V²·u_trim is tabulated).
     v_index: Option<usize>,
     has_rate: bool,
@@ -160,12 +148,7 @@ impl Tables {
             ));
         }
         let nk = data.n_states();
-        let mut strides = [0; MAX_PARAMS];
-        let mut acc = 1;
-        for j in (0..np).rev() {
-            strides[j] = acc;
-            acc *= s.breakpoints[j].len();
-        }
+        let grid = Grid::new(s.breakpoints.clone())?;
         let has_rate = data.points.iter().any(|p| !p.ak_rho_dot.is_empty());
         if has_rate && data.points.iter().any(|p| p.ak_rho_dot.is_empty()) {
             return Err("AK_rho_dot is given at some grid points but not at others".into());
@@ -208,7 +191,7 @@ impl Tables {
         Ok(Tables {
             np,
             nk,
-            strides,
+            grid,
             v_index,
             has_rate,
             dyn_stride,
@@ -240,67 +223,23 @@ impl Tables {
         self.has_rate
     }
 
-    /// Locates ρ (data order, first `n_params` entries) in the grid, clamping it to the box.
+    /// Locates ρ (data order, first `n_params` entries) in the grid, clamping it to the box
+    /// ([`Grid::locate`]).
     pub fn locate(&self, rho: &[f64; MAX_PARAMS]) -> Cell {
-        let mut c = Cell {
-            np: self.np,
-            lo: [0; MAX_PARAMS],
-            t: [0.0; MAX_PARAMS],
-            inv_dx: [0.0; MAX_PARAMS],
-            clamped: [false; MAX_PARAMS],
-            rho: [0.0; MAX_PARAMS],
-        };
-        for (j, bp) in self.data.scheduling.breakpoints.iter().enumerate() {
-            let (first, last) = (bp[0], bp[bp.len() - 1]);
-            let r = rho[j].clamp(first, last);
-            c.clamped[j] = rho[j] < first || rho[j] > last;
-            c.rho[j] = r;
-            if bp.len() == 1 {
-                continue;
-            }
-            // The cell [b_lo, b_lo+1) holding r; the last cell at the upper edge.
-            let lo = bp
-                .partition_point(|&b| b <= r)
-                .saturating_sub(1)
-                .min(bp.len() - 2);
-            let dx = bp[lo + 1] - bp[lo];
-            c.lo[j] = lo;
-            c.t[j] = (r - bp[lo]) / dx;
-            c.inv_dx[j] = 1.0 / dx;
-        }
-        c
+        self.grid.locate(rho)
     }
 
-    /// Calls `f(flat point index, corner bits)` for every corner of a cell (bit j set: the upper
-    /// breakpoint of parameter j).
-    fn corners(&self, c: &Cell, mut f: impl FnMut(usize, u32)) {
-        'corner: for bits in 0u32..(1 << self.np) {
-            let mut idx = 0;
-            for j in 0..self.np {
-                let up = (bits >> j) & 1 == 1;
-                if up && c.inv_dx[j] == 0.0 {
-                    continue 'corner; // a parameter with a single breakpoint has one corner
-                }
-                idx += (c.lo[j] + usize::from(up)) * self.strides[j];
-            }
-            f(idx, bits);
-        }
+    /// Calls `f(flat point index, corner bits)` for every corner of a cell ([`Grid::corners`]).
+    #[inline]
+    fn corners(&self, c: &Cell, f: impl FnMut(usize, u32)) {
+        self.grid.corners(c, f);
     }
 
     /// The multilinear weight of corner `bits` of cell `c` (or its derivative with respect to
-    /// parameter `d`).
+    /// parameter `d`) ([`Cell::weight`]).
+    #[inline]
     fn weight(&self, c: &Cell, bits: u32, d: Option<usize>) -> f64 {
-        let mut w = 1.0;
-        for j in 0..self.np {
-            let up = (bits >> j) & 1 == 1;
-            w *= match (Some(j) == d, up) {
-                (false, true) => c.t[j],
-                (false, false) => 1.0 - c.t[j],
-                (true, true) => c.inv_dx[j],
-                (true, false) => -c.inv_dx[j],
-            };
-        }
-        w
+        c.weight(bits, d)
     }
 
     /// `out = Σ_corners w · table[corner]`, with the multilinear weights (or their derivative with

@@ -1,36 +1,19 @@
-//! Multilinear interpolation over the scheduling grid, as the controller FMU evaluates it.
+//! Multilinear interpolation over the scheduling grid with the controller runtime's own cell search
+//! and weights ([`hssv::lpv::grid::Grid`]), so the analysis evaluates the controller as the FMU
+//! does.
 
 use super::config::Config;
 use crate::analysis::{Controller, GenPlant};
+use hssv::lpv::grid::Grid;
 
 /// The multilinear interpolation weights at `rho` (clamped to the box) over the row-major
-/// (first parameter outer) grid of two breakpoint lists: `(flat index, weight)`, weights > 0.
+/// (first parameter outer) grid of two breakpoint lists: `(flat index, weight)` for the corners of
+/// the cell holding `rho` whose weight is not zero, in the runtime's order
+/// ([`Grid::weights`]). Panics unless both lists are non-empty, finite and strictly increasing.
 pub fn multilinear_weights(bps: [&[f64]; 2], rho: &[f64]) -> Vec<(usize, f64)> {
-    let mut idx = [0usize; 2];
-    let mut frac = [0.0; 2];
-    for j in 0..2 {
-        let bp = bps[j];
-        let x = rho[j].clamp(bp[0], bp[bp.len() - 1]);
-        let mut i = 0;
-        while i + 2 < bp.len() && x > bp[i + 1] {
-            i += 1;
-        }
-        if bp.len() > 1 {
-            idx[j] = i;
-            frac[j] = (x - bp[i]) / (bp[i + 1] - bp[i]);
-        }
-    }
-    let ns = bps[1].len();
-    let mut out = Vec::with_capacity(4);
-    for (di, wi) in [(0, 1.0 - frac[0]), (1, frac[0])] {
-        for (dj, wj) in [(0, 1.0 - frac[1]), (1, frac[1])] {
-            let w = wi * wj;
-            if w > 0.0 {
-                out.push(((idx[0] + di) * ns + idx[1] + dj, w));
-            }
-        }
-    }
-    out
+    Grid::new(bps.iter().map(|b| b.to_vec()).collect())
+        .unwrap_or_else(|e| panic!("interpolation grid: {e}"))
+        .weights(rho)
 }
 
 /// Multilinear interpolation of gridded controllers at `rho` (clamped), as the FMU does.
