@@ -60,3 +60,59 @@ pub fn interpolate_plant(bps: [&[f64]; 2], plants: &[GenPlant], rho: &[f64]) -> 
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The synthesis's own weights before they were the runtime's (the cell below an interior
+    /// grid line, the second parameter's corners inner), kept as the reference of the merge.
+    fn previous_weights(bps: [&[f64]; 2], rho: &[f64]) -> Vec<(usize, f64)> {
+        let mut idx = [0usize; 2];
+        let mut frac = [0.0; 2];
+        for j in 0..2 {
+            let bp = bps[j];
+            let x = rho[j].clamp(bp[0], bp[bp.len() - 1]);
+            let mut i = 0;
+            while i + 2 < bp.len() && x > bp[i + 1] {
+                i += 1;
+            }
+            if bp.len() > 1 {
+                idx[j] = i;
+                frac[j] = (x - bp[i]) / (bp[i + 1] - bp[i]);
+            }
+        }
+        let ns = bps[1].len();
+        let mut out = Vec::with_capacity(4);
+        for (di, wi) in [(0, 1.0 - frac[0]), (1, frac[0])] {
+            for (dj, wj) in [(0, 1.0 - frac[1]), (1, frac[1])] {
+                let w = wi * wj;
+                if w > 0.0 {
+                    out.push(((idx[0] + di) * ns + idx[1] + dj, w));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_runtime_weights_are_the_previous_ones_up_to_their_order() {
+        let v = [60.0, 70.0, 75.0, 80.0, 85.0, 90.0, 100.0];
+        let s = [0.02, 0.025, 0.03, 0.035];
+        let one = [80.0];
+        for (k, bps) in [[&v[..], &s[..]], [&one[..], &s[..]], [&v[..], &one[..]]]
+            .into_iter()
+            .enumerate()
+        {
+            for i in 0..=200 {
+                // Off the grid, inside, on grid lines and on grid points.
+                let rho = [55.0 + 0.25 * i as f64, 0.015 + 0.000125 * i as f64];
+                let mut new = multilinear_weights(bps, &rho);
+                let mut old = previous_weights(bps, &rho);
+                new.sort_by_key(|x| x.0);
+                old.sort_by_key(|x| x.0);
+                assert_eq!(new, old, "grid {k} at {rho:?}");
+            }
+        }
+    }
+}
