@@ -24,10 +24,10 @@
 //!   the rate bounds (docs/synthesis.md 1.4: never extrapolate beyond the rate box).
 //! - **Discretization.** The state is advanced by the exact zero-order-hold solution over the
 //!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
-//!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`). The controller is stiff
-//!   (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1), so explicit integration would be unusable; the
-//!   exact ZOH is stable for every h. Φ and Γ are cached and recomputed only when h (beyond
-//!   round-off, [`SAME_STEP`]), the clamped ρ or the
+//!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`; [`super::zoh`], which the
+//!   synthesis uses too). The controller is stiff (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1),
+//!   so explicit integration would be unusable; the exact ZOH is stable for every h. Φ and Γ are
+//!   cached and recomputed only when h (beyond round-off, [`SAME_STEP`]), the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
 //!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
 //! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 30-50
@@ -89,10 +89,6 @@ pub const SAME_STEP: f64 = 1e-10;
 fn same_step(a: f64, b: f64) -> bool {
     (a - b).abs() <= SAME_STEP * a.abs().max(b.abs())
 }
-
-/// Largest ‖[A B]·h‖₁ the discretization accepts: beyond it the matrix exponential would need an
-/// absurd number of squarings (and a step that long means a master error).
-const MAX_SCALED_NORM: f64 = 1e9;
 
 /// The immutable part of a loaded controller: the data file and its interpolation tables.
 #[derive(Debug)]
@@ -317,31 +313,13 @@ impl Tables {
         u
     }
 
-    /// The exact ZOH discretization of (A, B) over h: (Φ, Γ).
+    /// The exact ZOH discretization of (A, B) over h: (Φ, Γ) ([`super::zoh::discretize`]).
     pub fn discretize(
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
         h: f64,
     ) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
-        let (nk, ny) = (a.nrows(), b.ncols());
-        let n = nk + ny;
-        let mut m = DMatrix::zeros(n, n);
-        m.view_mut((0, 0), (nk, nk)).copy_from(&(a * h));
-        m.view_mut((0, nk), (nk, ny)).copy_from(&(b * h));
-        let norm = (0..n)
-            .map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>())
-            .fold(0.0, f64::max);
-        if !(norm.is_finite() && norm <= MAX_SCALED_NORM) {
-            return Err(format!(
-                "the controller matrices times the step h = {h} s have norm {norm:e}; the zero-order-hold \
-                 discretization accepts at most {MAX_SCALED_NORM:e}"
-            ));
-        }
-        let e = m.exp();
-        Ok((
-            e.view((0, 0), (nk, nk)).into_owned(),
-            e.view((0, nk), (nk, ny)).into_owned(),
-        ))
+        super::zoh::discretize(a, b, h)
     }
 }
 

@@ -1,8 +1,9 @@
 //! Independent analysis, free of LMIs and of the SDP solver: stability, the H-infinity norm by a
 //! Boyd-Balakrishnan Hamiltonian iteration whose axis crossings are confirmed by evaluating
 //! `sigma_max(G(jw))` (docs/synthesis.md 7.3 lesson), a Kronecker Lyapunov solver, closed-loop
-//! interconnection, and zero-order-hold simulation (nalgebra's matrix exponential).
+//! interconnection, and zero-order-hold simulation (the controller FMU's [`hssv::lpv::zoh`]).
 
+use hssv::lpv::zoh::discretize;
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// A continuous-time state-space system `(A, B, C, D)`.
@@ -412,31 +413,22 @@ pub fn closed_loop(p: &GenPlant, k: &Controller) -> Ss {
     }
 }
 
-/// Zero-order-hold discretization `(Ad, Bd)` for step `h` via `exp([A B; 0 0] h)`.
-pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, h: f64) -> (DMatrix<f64>, DMatrix<f64>) {
-    let (n, m) = (a.nrows(), b.ncols());
-    let mut big = DMatrix::zeros(n + m, n + m);
-    big.view_mut((0, 0), (n, n)).copy_from(&(a * h));
-    big.view_mut((0, n), (n, m)).copy_from(&(b * h));
-    let e = big.exp();
-    (
-        e.view((0, 0), (n, n)).into_owned(),
-        e.view((0, n), (n, m)).into_owned(),
-    )
-}
-
 /// Spectral radius of the sampled loop of `p` (its `u -> y` part, `D22 = 0`) under `k` as the
 /// co-simulation runs it with communication step `h` in Gauss-Seidel order (docs/fmi.md 1.7): the plant
 /// steps over `[t, t + h]` with the command held, the controller then reads `y(t + h)`, steps its
 /// exact zero-order-hold discretization (as the controller FMU does) and outputs the command the
 /// plant holds over `[t + h, t + 2 h]`. With `z = (x_p, x_k)`:
 /// `x_p+ = (Ad + Bd DK C) x_p + Bd CK x_k`, `x_k+ = Phi x_k + Gamma C x_p+`. Below 1: the sampled
-/// loop is stable; the continuous analysis cannot see the step's delay.
+/// loop is stable; the continuous analysis cannot see the step's delay. Both discretizations are
+/// the controller FMU's ([`hssv::lpv::zoh::discretize`]); infinite when one of them is refused
+/// (‖[A B] h‖ infinite or beyond [`hssv::lpv::zoh::MAX_SCALED_NORM`]) or the eigenvalues fail.
 pub fn sampled_loop_radius(p: &GenPlant, k: &Controller, h: f64) -> f64 {
     let (n, nk) = (p.n(), k.ak.nrows());
     let (c2, b2) = (p.c2(), p.b2());
-    let (ad, bd) = zoh(&p.a, &b2, h);
-    let (phi, gam) = zoh(&k.ak, &k.bk, h);
+    let (Ok((ad, bd)), Ok((phi, gam))) = (discretize(&p.a, &b2, h), discretize(&k.ak, &k.bk, h))
+    else {
+        return f64::INFINITY;
+    };
     let top_left = &ad + &bd * &k.dk * &c2;
     let top_right = &bd * &k.ck;
     let mut m = DMatrix::zeros(n + nk, n + nk);
@@ -453,13 +445,14 @@ pub fn sampled_loop_radius(p: &GenPlant, k: &Controller, h: f64) -> f64 {
 
 /// Simulates a (possibly time-varying) system with inputs held over each step:
 /// `sys_at(k)` gives the system on step `k` (`t = k h`), `input(k)` the input; returns the
-/// outputs at the start of every step and the final state. Zero initial state.
+/// outputs at the start of every step and the final state. Zero initial state. Each step is the
+/// controller FMU's zero-order hold ([`hssv::lpv::zoh::discretize`]), whose refusal is returned.
 pub fn simulate(
     steps: usize,
     h: f64,
     mut sys_at: impl FnMut(usize) -> Ss,
     mut input: impl FnMut(usize) -> DVector<f64>,
-) -> (Vec<DVector<f64>>, DVector<f64>) {
+) -> Result<(Vec<DVector<f64>>, DVector<f64>), String> {
     let mut out = Vec::with_capacity(steps);
     let mut x: Option<DVector<f64>> = None;
     for k in 0..steps {
@@ -467,10 +460,10 @@ pub fn simulate(
         let xs = x.take().unwrap_or_else(|| DVector::zeros(s.n()));
         let u = input(k);
         out.push(&s.c * &xs + &s.d * &u);
-        let (ad, bd) = zoh(&s.a, &s.b, h);
+        let (ad, bd) = discretize(&s.a, &s.b, h)?;
         x = Some(ad * xs + bd * u);
     }
-    (out, x.unwrap_or_else(|| DVector::zeros(0)))
+    Ok((out, x.unwrap_or_else(|| DVector::zeros(0))))
 }
 
 #[cfg(test)]
@@ -601,7 +594,7 @@ mod tests {
     #[test]
     fn zoh_matches_fine_euler_step_response() {
         let s = example();
-        let (ad, bd) = zoh(&s.a, &s.b, 0.1);
+        let (ad, bd) = discretize(&s.a, &s.b, 0.1).unwrap();
         let u = DVector::from_vec(vec![1.0, -0.5]);
         let mut x = DVector::zeros(4);
         let n = 100_000;

@@ -24,9 +24,10 @@
 //! parameters (no explicit integration, so stiff loops with `||AK|| ~ 3e4` are no problem); the
 //! midpoint freeze makes the time variation second-order accurate in `h`. Since only the response
 //! to this step's input is needed, the input enters the exponential as the single column `B d_k`
-//! (ZOH, [`zoh`] of size `n + 1`) or the two columns `B d_k`, `B (d_{k+1} - d_k)` (FOH,
-//! [`foh_step`], size `n + 2`), independent of the number of disturbance channels. Nothing is
-//! cached: every step rebuilds plant, controller, closed loop and exponential.
+//! (ZOH, the controller FMU's [`hssv::lpv::zoh::discretize`], size `n + 1`) or the two columns
+//! `B d_k`, `B (d_{k+1} - d_k)` (FOH, [`foh_step`], size `n + 2`), independent of the number of
+//! disturbance channels. Nothing is cached: every step rebuilds plant, controller, closed loop and
+//! exponential.
 //!
 //! An optional unforced tail ([`SimOptions::tail`]) continues the run with `d = 0`: the state
 //! must decay (evidence of stability along the trajectory, not just of a short run).
@@ -48,7 +49,8 @@
 //! about 52 us is the controller reconstruction by `Synthesis::controller` inside the caller's
 //! closure and 44 us the 18x18 exponential.
 
-use crate::analysis::{Controller, GenPlant, Ss, closed_loop, zoh};
+use crate::analysis::{Controller, GenPlant, Ss, closed_loop};
+use hssv::lpv::zoh::discretize;
 use nalgebra::{DMatrix, DVector};
 use std::sync::Arc;
 use std::time::Instant;
@@ -709,9 +711,9 @@ pub fn simulate_lpv(
 /// Simulates the closed loop of `plant_at(rho)` (raw generalized plant, D22 = 0) and
 /// `controller_at(rho, rho_dot)` along `traj` from zero initial state, driven by
 /// `disturbance(t)` (length `nd`), with step `opt.h` for `opt.duration` (module doc: midpoint
-/// freeze, exact ZOH/FOH of the frozen step, norms). A failing closure or a change of dimensions
-/// ends the run with [`Status::Failed`], divergence with [`Status::Diverged`]; the figures then
-/// cover the steps done. Never panics on a bad system.
+/// freeze, exact ZOH/FOH of the frozen step, norms). A failing closure, a change of dimensions or
+/// a refused ZOH discretization ends the run with [`Status::Failed`], divergence with
+/// [`Status::Diverged`]; the figures then cover the steps done. Never panics on a bad system.
 pub fn try_simulate_lpv(
     opt: &SimOptions,
     traj: &Trajectory,
@@ -797,11 +799,22 @@ pub fn try_simulate_lpv(
         let (xn, eb, dd) = match opt.hold {
             Hold::Zero => {
                 let bu = &cl.b * &d0;
-                let (ad, bd) = zoh(
+                let (ad, bd) = match discretize(
                     &cl.a,
                     &DMatrix::from_column_slice(bu.len(), 1, bu.as_slice()),
                     h,
-                );
+                ) {
+                    Ok(z) => z,
+                    Err(message) => {
+                        status = Status::Failed {
+                            step: k,
+                            t: t0,
+                            message,
+                        };
+                        x = Some(xs);
+                        break;
+                    }
+                };
                 let xn = ad * &xs + bd.column(0);
                 let eb = &cl.c * &xn + &cl.d * &d0;
                 (xn, eb, h * d0.norm_squared())
