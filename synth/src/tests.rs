@@ -190,7 +190,7 @@ fn balancing_pairing_cancels_in_the_closed_loop() {
 
 #[test]
 fn the_incidence_unit_follows_its_schedule_in_speed_and_sigma() {
-    use crate::hssv::IncidenceWeights;
+    use crate::design::IncidenceWeights;
     let w = IncidenceWeights {
         sigma_n: 0.001,
         max: [0.05, 0.04],
