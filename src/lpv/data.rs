@@ -133,7 +133,9 @@ pub struct ControllerData {
 const HASH_KEY: &str = "\"content_sha256\":";
 const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
 
-fn sha256_hex(bytes: &[u8]) -> String {
+/// SHA-256 of `bytes` as 64 lowercase hex digits: the form of `content_sha256` and of
+/// `plant_digest` (the synthesis computes the latter with this function too).
+pub fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
         .map(|b| format!("{b:02x}"))

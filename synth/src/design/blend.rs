@@ -85,6 +85,7 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
     }
     Ok(Basis { names, funcs })
 }
+
 /// The basis of X for the given regions: `{1}` for `lyapunov.x = "constant"` (the normative
 /// default), the blended Y basis ([`blended_basis`]) for `"affine"`.
 pub fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {

@@ -47,6 +47,7 @@ pub struct AnalysisPoint {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub closed_loop: Option<[Vec<Vec<f64>>; 4]>,
 }
+
 /// The breakpoints `bp` with every interval cut into `k` equal parts (the dense analysis grid).
 pub(super) fn subdivide(bp: &[f64], k: usize) -> Vec<f64> {
     let mut out = vec![bp[0]];

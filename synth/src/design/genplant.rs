@@ -261,6 +261,7 @@ pub fn controller_inputs(w: &WeightsConfig) -> Vec<String> {
     };
     names.iter().map(|s| s.to_string()).collect()
 }
+
 /// How the state-feedback controller reads the state of [`generalized_plant`] (see
 /// [`LyapunovConfig::feedback`]): the rate-loop states `(w, q, v, r, p)` from the gyros and the
 /// incidence estimate (`[p, q, r, alpha, beta] = C_y x_p`, inverted), the references `r_hat`

@@ -6,10 +6,9 @@
 use super::config::WeightsConfig;
 use super::genplant::generalized_plant;
 use crate::analysis::GenPlant;
-use hssv::lpv::data::{INCIDENCE_INPUTS, PHYSICAL_CHANNELS};
+use hssv::lpv::data::{INCIDENCE_INPUTS, PHYSICAL_CHANNELS, sha256_hex};
 use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
 use nalgebra::DMatrix;
-use sha2::{Digest, Sha256};
 
 /// The mixer (6 x 5): physical (delta_c_pitch, delta_c_yaw, delta_f1..4) = M virtual
 /// (delta_e, delta_c_p, delta_r, delta_c_y, delta_a): elevator f1 = -f3, rudder f2 = -f4, aileron
@@ -61,6 +60,7 @@ pub fn incidence_rows(lin: &Linearization) -> Result<DMatrix<f64>, String> {
     let c = lin.c_matrix();
     Ok(DMatrix::from_fn(2, 5, |i, j| c[(oi[i], si[j])]))
 }
+
 /// The cavity-memory coupling of the design model ([`WeightsConfig::memory_coupling`]):
 /// `A_qs - A_f = u w` on the rate-loop states, reached through a first-order lag `lag = L/V`.
 #[derive(Debug, Clone)]
@@ -156,7 +156,7 @@ pub fn grid_points(v: &[f64], s: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// The plant digest of docs/interfaces.md 5: SHA-256 of the plant parameters, the model version and
-/// the grid.
+/// the grid, in the data file's hex form ([`sha256_hex`]).
 pub fn plant_digest(params: &PlantParams, v: &[f64], s: &[f64]) -> String {
     let text = serde_json::json!({
         "plant_params": params,
@@ -164,11 +164,9 @@ pub fn plant_digest(params: &PlantParams, v: &[f64], s: &[f64]) -> String {
         "grid": {"V": v, "sigma": s},
     })
     .to_string();
-    Sha256::digest(text.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    sha256_hex(text.as_bytes())
 }
+
 /// The flyable envelope over the design box (trim authority at most
 /// [`sixdof::TRIM_AUTHORITY_FRACTION`], `hssv::vehicle::sixdof::envelope`), tabulated every 5 m/s
 /// and at every V breakpoint; for a single-point design, at that point.

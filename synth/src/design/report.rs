@@ -78,6 +78,7 @@ pub struct Report {
     /// Wall time of the whole run \[s\].
     pub total_time: f64,
 }
+
 /// The report's summary: worst norms at the grid points, the dense points and outside the
 /// envelope, the sampled loop, the dense LMI check (`dense_lmi`, on `dense_points` points), the
 /// time-varying check.

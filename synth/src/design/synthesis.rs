@@ -168,6 +168,7 @@ impl Design {
         }
     }
 }
+
 fn opts(cfg: &Config, ybasis: Basis, xbasis: Basis, backoff: Option<f64>) -> Options {
     let mut o = Options::new(xbasis, ybasis, &cfg.scheduling.rate_bounds);
     o.backoff = backoff;
