@@ -1,6 +1,7 @@
 //! The FMI 2.0 co-simulation shell.
 //!
-//! - [`model`]: the trait a model implements and its variable table.
+//! - [`model`]: the trait a model implements and its variable table, with the typed constructors
+//!   ([`Variable::input`], [`Variable::output`], [`Variable::parameter`], ...) the tables are written in.
 //! - [`units`]: the unit definitions every variable's unit must come from.
 //! - [`xml`]: `modelDescription.xml` and the GUID, generated from the variable table.
 //! - [`instance`]: the instance, its call-sequence state machine, FMU state snapshots.
@@ -15,9 +16,10 @@ pub mod types;
 pub mod units;
 pub mod xml;
 
+pub(crate) use model::field;
 pub use model::{
-    Access, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelInfo, NoLog, StepError,
-    Variability, Variable,
+    Access, Accessor, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelInfo, NoLog,
+    ScalarValue, StepError, Variability, Variable,
 };
 
 #[cfg(test)]

@@ -7,6 +7,23 @@
 //! that table: the getters and setters of the C ABI, which variables may be set in which state,
 //! `modelDescription.xml` with its ModelStructure, and the GUID.
 //!
+//! A table is written with the typed constructors, one row per variable, refined by the builder
+//! methods:
+//!
+//! ```ignore
+//! vec![
+//!     V::time(vr::TIME, |m| m.time),
+//!     V::input("thrust", vr::THRUST, field!(inputs.thrust), 2722.0).unit("N").describe("..."),
+//!     V::output("u", vr::U, |m| m.outputs.u).unit("m/s").describe("..."),
+//!     V::parameter("rho", vr::RHO, field!(params.rho), 1000.0).unit("kg/m3").describe("..."),
+//!     V::calculated("mass", vr::MASS, |m| m.mass()).unit("kg").describe("..."),
+//! ]
+//! ```
+//!
+//! with `type V = Variable<Model>`, the value references as constants of one module per model
+//! (written once, used by the table and by any code that matches on a reference), and `field!`
+//! the getter/setter pair of a field ([`Accessor`]).
+//!
 //! The model never sees a C type. Errors are `String`s that say what was wrong; the shell logs them
 //! through the importer's logger and maps them to FMI statuses.
 
@@ -215,7 +232,136 @@ pub struct Variable<M> {
     pub initial_depends_on: Option<&'static [&'static str]>,
 }
 
+/// The Rust type of an FMI 2.0 value: `f64` for Real, `i32` for Integer, `bool` for Boolean. The
+/// typed constructors ([`Variable::parameter`]) take the base type from it.
+pub trait ScalarValue: Copy + 'static {
+    /// The [`Access`] of a variable of this type.
+    fn access<M>(
+        get: fn(&M) -> Self,
+        set: Option<fn(&mut M, Self)>,
+        start: Option<Self>,
+    ) -> Access<M>;
+}
+
+impl ScalarValue for f64 {
+    fn access<M>(
+        get: fn(&M) -> f64,
+        set: Option<fn(&mut M, f64)>,
+        start: Option<f64>,
+    ) -> Access<M> {
+        Access::Real { get, set, start }
+    }
+}
+
+impl ScalarValue for i32 {
+    fn access<M>(
+        get: fn(&M) -> i32,
+        set: Option<fn(&mut M, i32)>,
+        start: Option<i32>,
+    ) -> Access<M> {
+        Access::Integer { get, set, start }
+    }
+}
+
+impl ScalarValue for bool {
+    fn access<M>(
+        get: fn(&M) -> bool,
+        set: Option<fn(&mut M, bool)>,
+        start: Option<bool>,
+    ) -> Access<M> {
+        Access::Boolean { get, set, start }
+    }
+}
+
+/// The getter and the setter of a settable variable. `field!(path)` (crate-internal) builds the
+/// pair for a field of the model, `field!(params.rho)` being
+/// `(|m| m.params.rho, |m, x| m.params.rho = x)`; a variable that converts writes its own pair.
+pub type Accessor<M, T> = (fn(&M) -> T, fn(&mut M, T));
+
+/// The [`Accessor`] of a field of the model, named by its path from the model: `field!(time)`,
+/// `field!(params.rho)`, `field!(inputs.delta_f[2])` (indices must be constants, so that both
+/// closures stay plain function pointers).
+macro_rules! field {
+    ($($path:tt)+) => {
+        (|m| m.$($path)+, |m, x| m.$($path)+ = x)
+    };
+}
+pub(crate) use field;
+
 impl<M> Variable<M> {
+    /// A variable with the given role and access, every other attribute at its default; the typed
+    /// constructors below and [`Variable::real`], [`Variable::integer`], [`Variable::boolean`]
+    /// are this with their roles filled in.
+    pub fn with_access(
+        name: &'static str,
+        vr: u32,
+        causality: Causality,
+        variability: Variability,
+        access: Access<M>,
+    ) -> Self {
+        Variable {
+            name,
+            vr,
+            causality,
+            variability,
+            initial: None,
+            access,
+            unit: None,
+            description: "",
+            min: None,
+            max: None,
+            depends_on: &[],
+            initial_depends_on: None,
+        }
+    }
+
+    /// The independent variable `time` \[s\], described as "Simulation time".
+    pub fn time(vr: u32, get: fn(&M) -> f64) -> Self {
+        Variable::real(
+            "time",
+            vr,
+            Causality::Independent,
+            Variability::Continuous,
+            get,
+        )
+        .unit("s")
+        .describe("Simulation time")
+    }
+
+    /// A continuous Real input the master sets, with its start value (FMI 2.0 requires one).
+    pub fn input(name: &'static str, vr: u32, (get, set): Accessor<M, f64>, start: f64) -> Self {
+        Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
+            .real_setter(set, start)
+    }
+
+    /// A continuous Real output (`initial` calculated by default: no start value).
+    pub fn output(name: &'static str, vr: u32, get: fn(&M) -> f64) -> Self {
+        Variable::real(name, vr, Causality::Output, Variability::Continuous, get)
+    }
+
+    /// A fixed parameter, Real, Integer or Boolean as `T` is, settable with its start value.
+    pub fn parameter<T: ScalarValue>(
+        name: &'static str,
+        vr: u32,
+        (get, set): Accessor<M, T>,
+        start: T,
+    ) -> Self {
+        let access = T::access(get, Some(set), Some(start));
+        Variable::with_access(name, vr, Causality::Parameter, Variability::Fixed, access)
+    }
+
+    /// A fixed calculated parameter (Real), computed from the parameters (`initial` calculated
+    /// by default: no start value).
+    pub fn calculated(name: &'static str, vr: u32, get: fn(&M) -> f64) -> Self {
+        Variable::real(
+            name,
+            vr,
+            Causality::CalculatedParameter,
+            Variability::Fixed,
+            get,
+        )
+    }
+
     /// A Real variable with the given role; refine it with the builder methods.
     pub fn real(
         name: &'static str,
@@ -224,24 +370,8 @@ impl<M> Variable<M> {
         variability: Variability,
         get: fn(&M) -> f64,
     ) -> Self {
-        Variable {
-            name,
-            vr,
-            causality,
-            variability,
-            initial: None,
-            access: Access::Real {
-                get,
-                set: None,
-                start: None,
-            },
-            unit: None,
-            description: "",
-            min: None,
-            max: None,
-            depends_on: &[],
-            initial_depends_on: None,
-        }
+        let access = f64::access(get, None, None);
+        Variable::with_access(name, vr, causality, variability, access)
     }
 
     /// An Integer variable.
@@ -252,14 +382,8 @@ impl<M> Variable<M> {
         variability: Variability,
         get: fn(&M) -> i32,
     ) -> Self {
-        Variable {
-            access: Access::Integer {
-                get,
-                set: None,
-                start: None,
-            },
-            ..Variable::real(name, vr, causality, variability, |_| 0.0)
-        }
+        let access = i32::access(get, None, None);
+        Variable::with_access(name, vr, causality, variability, access)
     }
 
     /// A Boolean variable.
@@ -270,14 +394,8 @@ impl<M> Variable<M> {
         variability: Variability,
         get: fn(&M) -> bool,
     ) -> Self {
-        Variable {
-            access: Access::Boolean {
-                get,
-                set: None,
-                start: None,
-            },
-            ..Variable::real(name, vr, causality, variability, |_| 0.0)
-        }
+        let access = bool::access(get, None, None);
+        Variable::with_access(name, vr, causality, variability, access)
     }
 
     /// Sets the description (meaning, frame, reference point, provenance).

@@ -506,3 +506,68 @@ fn outputs_kept_for_get_real_follow_every_change_of_the_model() {
     assert_eq!(i.enter_initialization_mode(), Status::Ok);
     assert_eq!(get(&mut i), [0.0, 0.0]);
 }
+
+#[test]
+fn the_typed_constructors_fill_in_the_roles_of_the_long_form() {
+    type V = Variable<Lag>;
+    let same = |a: &V, b: &V| {
+        assert_eq!(
+            (a.name, a.vr, a.causality, a.variability, a.initial),
+            (b.name, b.vr, b.causality, b.variability, b.initial)
+        );
+        assert_eq!(
+            (a.unit, a.description, a.min, a.max),
+            (b.unit, b.description, b.min, b.max)
+        );
+        assert_eq!(a.access.base_type(), b.access.base_type());
+        assert_eq!(
+            (a.access.settable(), a.access.has_start()),
+            (b.access.settable(), b.access.has_start())
+        );
+    };
+    use Causality::*;
+    use Variability::*;
+    same(
+        &V::time(0, |m| m.x),
+        &V::real("time", 0, Independent, Continuous, |m| m.x)
+            .unit("s")
+            .describe("Simulation time"),
+    );
+    same(
+        &V::input("u", 3, field!(u), 0.5),
+        &V::real("u", 3, Input, Continuous, |m| m.u).real_setter(|m, v| m.u = v, 0.5),
+    );
+    same(
+        &V::output("y", 4, |m| m.x),
+        &V::real("y", 4, Output, Continuous, |m| m.x),
+    );
+    same(
+        &V::parameter("tau", 1, field!(tau), 0.1),
+        &V::real("tau", 1, Parameter, Fixed, |m| m.tau).real_setter(|m, v| m.tau = v, 0.1),
+    );
+    same(
+        &V::parameter("n", 1, (|_| 2, |_, _| {}), 2),
+        &V::integer("n", 1, Parameter, Fixed, |_| 2).integer_setter(|_, _| {}, 2),
+    );
+    same(
+        &V::parameter("on", 1, (|_| true, |_, _| {}), true),
+        &V::boolean("on", 1, Parameter, Fixed, |_| true).boolean_setter(|_, _| {}, true),
+    );
+    same(
+        &V::calculated("k", 6, |m| 1.0 / m.tau),
+        &V::real("k", 6, CalculatedParameter, Fixed, |m| 1.0 / m.tau),
+    );
+    // field! reads and writes the same field.
+    let (get, set): Accessor<Lag, f64> = field!(limit);
+    let mut m = Lag::new(None).unwrap();
+    set(&mut m, 3.5);
+    assert_eq!((get(&m), m.limit), (3.5, 3.5));
+    match V::parameter("limit", 2, field!(limit), 10.0).access {
+        Access::Real {
+            start: Some(s),
+            set: Some(_),
+            ..
+        } => assert_eq!(s, 10.0),
+        _ => panic!("a Real parameter with a setter and a start value"),
+    }
+}

@@ -20,11 +20,11 @@
 //! parameters `thrust0` and `sigma0` (defaults: the plant's trim thrust at its default 75 m/s and
 //! σ = 0.03, i.e. the plant's input start values).
 //!
-//! Value references (Real): `time` 0; parameters `thrust0` 1, `sigma0` 2; outputs `p_ref` 10,
-//! `q_ref` 11, `r_ref` 12, `thrust` 13, `sigma` 14.
+//! Value references (Real) are written once, in the private module `vr`; the outputs' are
+//! consecutive, in [`SIGNALS`] order.
 
 use crate::cosim::input::InputTable;
-use crate::fmi2::{Causality, FmuModel, Log, ModelInfo, StepError, Variability, Variable};
+use crate::fmi2::{FmuModel, Log, ModelInfo, StepError, Variable, field};
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -42,7 +42,18 @@ pub const DEFAULT_STEP: f64 = 1e-3;
 /// the breakpoint.
 pub const SNAP: f64 = 1e-9;
 
-const VR_OUT0: u32 = 10;
+/// The value references (Real), one per variable.
+mod vr {
+    pub const TIME: u32 = 0;
+    pub const THRUST0: u32 = 1;
+    pub const SIGMA0: u32 = 2;
+    // The outputs, in `SIGNALS` order.
+    pub const P_REF: u32 = 10;
+    pub const Q_REF: u32 = 11;
+    pub const R_REF: u32 = 12;
+    pub const THRUST: u32 = 13;
+    pub const SIGMA: u32 = 14;
+}
 
 /// The maneuver FMU model: the scenario's signal table, the two hold parameters and the time.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -138,31 +149,6 @@ impl HssvManeuver {
     }
 }
 
-fn output(
-    name: &'static str,
-    k: usize,
-    unit: &'static str,
-    d: &'static str,
-) -> Variable<HssvManeuver> {
-    // A non-capturing closure per output keeps the accessor a plain fn pointer.
-    const GET: [fn(&HssvManeuver) -> f64; 5] = [
-        |m| m.out[0],
-        |m| m.out[1],
-        |m| m.out[2],
-        |m| m.out[3],
-        |m| m.out[4],
-    ];
-    Variable::real(
-        name,
-        VR_OUT0 + k as u32,
-        Causality::Output,
-        Variability::Continuous,
-        GET[k],
-    )
-    .unit(unit)
-    .describe(d)
-}
-
 impl FmuModel for HssvManeuver {
     fn info() -> ModelInfo {
         ModelInfo {
@@ -181,63 +167,52 @@ impl FmuModel for HssvManeuver {
     }
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::{Independent, Parameter};
-        use Variability::{Continuous, Fixed};
-        type M = HssvManeuver;
+        type V = Variable<HssvManeuver>;
         let trim = super::plant::default_trim_inputs();
         vec![
-            Variable::<M>::real("time", 0, Independent, Continuous, |m| m.time)
-                .unit("s")
-                .describe("Simulation time"),
-            Variable::<M>::real("thrust0", 1, Parameter, Fixed, |m| m.thrust0)
-                .real_setter(|m, v| m.thrust0 = v, trim.thrust)
+            V::time(vr::TIME, |m| m.time),
+            V::parameter("thrust0", vr::THRUST0, field!(thrust0), trim.thrust)
                 .unit("N")
                 .bounds(Some(0.0), None)
                 .describe(
                     "Thrust output while the scenario has no thrust schedule; default: the plant's trim \
                      thrust at its default 75 m/s and sigma 0.03 (the plant's thrust start value, COMPUTED)",
                 ),
-            Variable::<M>::real("sigma0", 2, Parameter, Fixed, |m| m.sigma0)
-                .real_setter(|m, v| m.sigma0 = v, trim.sigma)
+            V::parameter("sigma0", vr::SIGMA0, field!(sigma0), trim.sigma)
                 .unit("1")
                 .bounds(Some(0.0), None)
                 .describe(
                     "Cavitation-number output while the scenario has no sigma schedule; default 0.03, \
                      the plant's sigma start value",
                 ),
-            output(
-                "p_ref",
-                0,
-                "rad/s",
-                "Roll-rate reference, body x axis (c.g.), right wing down positive; connect to the \
-                 controller's p_ref",
-            ),
-            output(
-                "q_ref",
-                1,
-                "rad/s",
-                "Pitch-rate reference, body y axis (c.g.), nose up positive; connect to the controller's q_ref",
-            ),
-            output(
-                "r_ref",
-                2,
-                "rad/s",
-                "Yaw-rate reference, body z axis (c.g.), nose right positive; connect to the controller's r_ref",
-            ),
-            output(
-                "thrust",
-                3,
-                "N",
-                "Thrust along body x at the c.g. (the scenario's schedule, else thrust0); connect to the \
-                 plant's thrust",
-            ),
-            output(
-                "sigma",
-                4,
-                "1",
-                "Cavitation number (the scenario's schedule, else sigma0); connect to the plant's and the \
-                 controller's sigma",
-            ),
+            V::output("p_ref", vr::P_REF, |m| m.out[0])
+                .unit("rad/s")
+                .describe(
+                    "Roll-rate reference, body x axis (c.g.), right wing down positive; connect to the \
+                     controller's p_ref",
+                ),
+            V::output("q_ref", vr::Q_REF, |m| m.out[1])
+                .unit("rad/s")
+                .describe(
+                    "Pitch-rate reference, body y axis (c.g.), nose up positive; connect to the controller's q_ref",
+                ),
+            V::output("r_ref", vr::R_REF, |m| m.out[2])
+                .unit("rad/s")
+                .describe(
+                    "Yaw-rate reference, body z axis (c.g.), nose right positive; connect to the controller's r_ref",
+                ),
+            V::output("thrust", vr::THRUST, |m| m.out[3])
+                .unit("N")
+                .describe(
+                    "Thrust along body x at the c.g. (the scenario's schedule, else thrust0); connect to the \
+                     plant's thrust",
+                ),
+            V::output("sigma", vr::SIGMA, |m| m.out[4])
+                .unit("1")
+                .describe(
+                    "Cavitation number (the scenario's schedule, else sigma0); connect to the plant's and the \
+                     controller's sigma",
+                ),
         ]
     }
 
@@ -331,6 +306,37 @@ mod tests {
         m.time = 0.6;
         m.evaluate();
         assert_eq!(m.out[1], 0.0);
+    }
+
+    /// The outputs are the [`SIGNALS`], in their order, at consecutive value references (the
+    /// getters read `out` in that order).
+    #[test]
+    fn outputs_are_the_signals_in_value_reference_order() {
+        let outputs: Vec<_> = HssvManeuver::variables()
+            .into_iter()
+            .filter(|v| v.causality == crate::fmi2::Causality::Output)
+            .map(|v| (v.name, v.vr))
+            .collect();
+        let want: Vec<_> = SIGNALS
+            .iter()
+            .zip(vr::P_REF..)
+            .map(|(&n, r)| (n, r))
+            .collect();
+        assert_eq!(outputs, want);
+        let mut m = maneuver("[run]\nstop_time = 1.0\n");
+        m.out = [1.0, 2.0, 3.0, 4.0, 5.0];
+        for (k, v) in HssvManeuver::variables()
+            .iter()
+            .filter(|v| v.causality == crate::fmi2::Causality::Output)
+            .enumerate()
+        {
+            match v.access {
+                crate::fmi2::Access::Real { get, .. } => {
+                    assert_eq!(get(&m), m.out[k], "{}", v.name)
+                }
+                _ => panic!("{} is Real", v.name),
+            }
+        }
     }
 
     #[test]
