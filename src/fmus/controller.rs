@@ -7,9 +7,9 @@
 //! with it `modelDescription.xml` and the GUID, does not depend on the data file: a user may drop
 //! in another synthesized controller.
 //!
-//! Value references (Real): `time` 0; inputs `p_ref` 1, `q_ref` 2, `r_ref` 3, `p` 4, `q` 5, `r` 6,
-//! `V` 7, `sigma` 8, `V_dot` 9, `sigma_dot` 10, `alpha` 11, `beta` 12; outputs `delta_c_pitch` 20, `delta_c_yaw` 21,
-//! `delta_f1` … `delta_f4` 22..25.
+//! Value references are written once, in the private module `vr`, which the variable table and
+//! [`FmuModel::directional_derivative`] both read; the outputs' are consecutive, in
+//! [`PHYSICAL_CHANNELS`] order.
 //!
 //! Timing (docs/fmi.md 1.7): doStep(t, h) advances the controller state over [t, t + h] with the
 //! inputs set before the call held (zero-order hold); afterwards the outputs are
@@ -18,10 +18,8 @@
 //! ModelStructure); the measured rates act only through the state ([`FEEDTHROUGH`]).
 
 use super::domain;
-use crate::fmi2::{
-    Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
-};
-use crate::lpv::data::{ControllerData, PHYSICAL_CHANNELS};
+use crate::fmi2::{FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
+use crate::lpv::data::{CONTROLLER_INPUTS, ControllerData, PHYSICAL_CHANNELS};
 use crate::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, NU, NY};
 use crate::results::Table;
 use serde::{Deserialize, Serialize};
@@ -38,9 +36,36 @@ pub const DEFAULT_STOP_TIME: f64 = 1.0;
 /// DefaultExperiment communication step (s): 1 ms, the closed-loop step of docs/synthesis.md 4.2.
 pub const DEFAULT_STEP: f64 = 1e-3;
 
-/// Value reference of the first output; outputs follow in [`PHYSICAL_CHANNELS`] order.
-const VR_OUT0: u32 = 20;
-/// The scheduling inputs the FMU offers, in value-reference order 7, 8 (rates 9, 10).
+/// The value references, one per variable (Real unless marked).
+mod vr {
+    pub const TIME: u32 = 0;
+    // Inputs: the references and measured rates (`y[0..6]`, `CONTROLLER_INPUTS` order), the
+    // scheduling parameters (`sched`, `SCHEDULING_INPUTS` order) and their rates (`sched_dot`),
+    // the incidence measurements (`y[6..8]`, `INCIDENCE_INPUTS` order).
+    pub const P_REF: u32 = 1;
+    pub const Q_REF: u32 = 2;
+    pub const R_REF: u32 = 3;
+    pub const P: u32 = 4;
+    pub const Q: u32 = 5;
+    pub const R: u32 = 6;
+    pub const V: u32 = 7;
+    pub const SIGMA: u32 = 8;
+    pub const V_DOT: u32 = 9;
+    pub const SIGMA_DOT: u32 = 10;
+    pub const ALPHA: u32 = 11;
+    pub const BETA: u32 = 12;
+    // Outputs (`out`), `PHYSICAL_CHANNELS` order.
+    pub const DELTA_C_PITCH: u32 = 20;
+    pub const DELTA_C_YAW: u32 = 21;
+    pub const DELTA_F1: u32 = 22;
+    pub const DELTA_F2: u32 = 23;
+    pub const DELTA_F3: u32 = 24;
+    pub const DELTA_F4: u32 = 25;
+    // Boolean.
+    pub const EXACT_ZOH: u32 = 1;
+}
+/// The scheduling inputs the FMU offers, in value-reference order (`V`, `sigma`; their rates
+/// `V_dot`, `sigma_dot` likewise).
 const SCHEDULING_INPUTS: [&str; 2] = ["V", "sigma"];
 /// The inputs every output depends on at the same instant (ModelStructure `dependencies`, fixed
 /// so that the description and the GUID never depend on the data file, docs/interfaces.md 5): the
@@ -248,40 +273,6 @@ impl HssvLpvController {
     }
 }
 
-fn input(
-    name: &'static str,
-    vr: u32,
-    get: fn(&HssvLpvController) -> f64,
-    set: fn(&mut HssvLpvController, f64),
-    start: f64,
-    unit: &'static str,
-    d: &'static str,
-) -> Variable<HssvLpvController> {
-    let v = Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
-        .real_setter(set, start)
-        .unit(unit)
-        .describe(d);
-    // Angular rates and angles carry their physical domain (the scheduling inputs V and sigma get
-    // theirs below; V_dot and sigma_dot are clamped to the synthesis rate bounds before use).
-    match unit {
-        "rad/s" => v.bounds(Some(-domain::RATE_MAX), Some(domain::RATE_MAX)),
-        "rad" => v.bounds(Some(-domain::ANGLE_MAX), Some(domain::ANGLE_MAX)),
-        _ => v,
-    }
-}
-
-fn output(
-    name: &'static str,
-    vr: u32,
-    get: fn(&HssvLpvController) -> f64,
-    d: &'static str,
-) -> Variable<HssvLpvController> {
-    Variable::real(name, vr, Causality::Output, Variability::Continuous, get)
-        .unit("rad")
-        .describe(d)
-        .depends_on(FEEDTHROUGH)
-}
-
 impl FmuModel for HssvLpvController {
     fn info() -> ModelInfo {
         ModelInfo {
@@ -301,174 +292,125 @@ impl FmuModel for HssvLpvController {
     }
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::Independent;
-        use Variability::Continuous;
-        type M = HssvLpvController;
+        use domain::{ANGLE_MAX, RATE_MAX, SIGMA_MAX, SIGMA_MIN, SPEED_MAX, SPEED_MIN};
+        type V = Variable<HssvLpvController>;
+        // Angular rates and angles carry their physical domain, V and sigma theirs; V_dot and
+        // sigma_dot are clamped to the synthesis rate bounds before use.
         vec![
-            Variable::<M>::real("time", 0, Independent, Continuous, |m| m.time)
-                .unit("s")
-                .describe("Simulation time"),
-            input(
-                "p_ref",
-                1,
-                |m| m.y[0],
-                |m, v| m.y[0] = v,
-                0.0,
-                "rad/s",
-                "Roll-rate reference, body x axis (c.g.), right wing down positive",
-            ),
-            input(
-                "q_ref",
-                2,
-                |m| m.y[1],
-                |m, v| m.y[1] = v,
-                0.0,
-                "rad/s",
-                "Pitch-rate reference, body y axis (c.g.), nose up positive",
-            ),
-            input(
-                "r_ref",
-                3,
-                |m| m.y[2],
-                |m, v| m.y[2] = v,
-                0.0,
-                "rad/s",
-                "Yaw-rate reference, body z axis (c.g.), nose right positive",
-            ),
-            input(
-                "p",
-                4,
-                |m| m.y[3],
-                |m, v| m.y[3] = v,
-                0.0,
-                "rad/s",
-                "Measured roll rate, body x axis (rigid body, c.g.); connect to the plant's p",
-            ),
-            input(
-                "q",
-                5,
-                |m| m.y[4],
-                |m, v| m.y[4] = v,
-                0.0,
-                "rad/s",
-                "Measured pitch rate, body y axis (rigid body, c.g.); connect to the plant's q",
-            ),
-            input(
-                "r",
-                6,
-                |m| m.y[5],
-                |m, v| m.y[5] = v,
-                0.0,
-                "rad/s",
-                "Measured yaw rate, body z axis (rigid body, c.g.); connect to the plant's r",
-            ),
-            input(
-                "V",
-                7,
-                |m| m.sched[0],
-                |m, v| m.sched[0] = v,
-                DEFAULT_V,
-                "m/s",
-                "Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the \
-                 gridded envelope of the data file",
-            )
-            .bounds(Some(domain::SPEED_MIN), Some(domain::SPEED_MAX)),
-            input(
-                "sigma",
-                8,
-                |m| m.sched[1],
-                |m, v| m.sched[1] = v,
-                DEFAULT_SIGMA,
-                "1",
-                "Scheduling: cavitation number (the plant's sigma input); clamped to the gridded envelope",
-            )
-            .bounds(Some(domain::SIGMA_MIN), Some(domain::SIGMA_MAX)),
-            input(
-                "V_dot",
-                9,
-                |m| m.sched_dot[0],
-                |m, v| m.sched_dot[0] = v,
-                0.0,
-                "m/s2",
-                "Rate of V (plant output V_dot); used only when the data file has AK_rho_dot, then clamped \
-                 to the synthesis rate bound",
-            ),
-            input(
-                "sigma_dot",
-                10,
-                |m| m.sched_dot[1],
-                |m, v| m.sched_dot[1] = v,
-                0.0,
-                "1/s",
-                "Rate of sigma; used only when the data file has AK_rho_dot, then clamped to the synthesis \
-                 rate bound",
-            ),
-            input(
-                "alpha",
-                11,
-                |m| m.y[6],
-                |m, v| m.y[6] = v,
-                0.0,
-                "rad",
-                "Measured angle of attack atan2(w, u) at the c.g. (the vehicle's incidence estimate); \
-                 connect to the plant's alpha. Used only when the data file lists it among its inputs",
-            ),
-            input(
-                "beta",
-                12,
-                |m| m.y[7],
-                |m, v| m.y[7] = v,
-                0.0,
-                "rad",
-                "Measured sideslip angle atan2(v, u) at the c.g. (the vehicle's incidence estimate); \
-                 connect to the plant's beta. Used only when the data file lists it among its inputs",
-            ),
-            output(
-                "delta_c_pitch",
-                VR_OUT0,
-                |m| m.out[0],
-                "Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions \
-                 of docs/model.md 2.3; limited to the data file's limit",
-            ),
-            output(
-                "delta_c_yaw",
-                VR_OUT0 + 1,
-                |m| m.out[1],
-                "Commanded cavitator yaw deflection (absolute), body frame, conventions of docs/model.md 2.3; \
-                 limited to the data file's limit",
-            ),
-            output(
-                "delta_f1",
-                VR_OUT0 + 2,
-                |m| m.out[2],
-                "Commanded deflection of fin 1 (absolute), conventions of docs/model.md 2.4; limited",
-            ),
-            output(
-                "delta_f2",
-                VR_OUT0 + 3,
-                |m| m.out[3],
-                "Commanded deflection of fin 2 (absolute), conventions of docs/model.md 2.4; limited",
-            ),
-            output(
-                "delta_f3",
-                VR_OUT0 + 4,
-                |m| m.out[4],
-                "Commanded deflection of fin 3 (absolute), conventions of docs/model.md 2.4; limited",
-            ),
-            output(
-                "delta_f4",
-                VR_OUT0 + 5,
-                |m| m.out[5],
-                "Commanded deflection of fin 4 (absolute), conventions of docs/model.md 2.4; limited",
-            ),
-            Variable::boolean(
+            V::time(vr::TIME, |m| m.time),
+            V::input("p_ref", vr::P_REF, field!(y[0]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe("Roll-rate reference, body x axis (c.g.), right wing down positive"),
+            V::input("q_ref", vr::Q_REF, field!(y[1]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe("Pitch-rate reference, body y axis (c.g.), nose up positive"),
+            V::input("r_ref", vr::R_REF, field!(y[2]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe("Yaw-rate reference, body z axis (c.g.), nose right positive"),
+            V::input("p", vr::P, field!(y[3]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe(
+                    "Measured roll rate, body x axis (rigid body, c.g.); connect to the plant's p",
+                ),
+            V::input("q", vr::Q, field!(y[4]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe(
+                    "Measured pitch rate, body y axis (rigid body, c.g.); connect to the plant's q",
+                ),
+            V::input("r", vr::R, field!(y[5]), 0.0)
+                .unit("rad/s")
+                .bounds(Some(-RATE_MAX), Some(RATE_MAX))
+                .describe(
+                    "Measured yaw rate, body z axis (rigid body, c.g.); connect to the plant's r",
+                ),
+            V::input("V", vr::V, field!(sched[0]), DEFAULT_V)
+                .unit("m/s")
+                .bounds(Some(SPEED_MIN), Some(SPEED_MAX))
+                .describe(
+                    "Scheduling: speed of the c.g. relative to the water (plant output V); clamped to the \
+                     gridded envelope of the data file",
+                ),
+            V::input("sigma", vr::SIGMA, field!(sched[1]), DEFAULT_SIGMA)
+                .unit("1")
+                .bounds(Some(SIGMA_MIN), Some(SIGMA_MAX))
+                .describe(
+                    "Scheduling: cavitation number (the plant's sigma input); clamped to the gridded envelope",
+                ),
+            V::input("V_dot", vr::V_DOT, field!(sched_dot[0]), 0.0)
+                .unit("m/s2")
+                .describe(
+                    "Rate of V (plant output V_dot); used only when the data file has AK_rho_dot, then clamped \
+                     to the synthesis rate bound",
+                ),
+            V::input("sigma_dot", vr::SIGMA_DOT, field!(sched_dot[1]), 0.0)
+                .unit("1/s")
+                .describe(
+                    "Rate of sigma; used only when the data file has AK_rho_dot, then clamped to the synthesis \
+                     rate bound",
+                ),
+            V::input("alpha", vr::ALPHA, field!(y[6]), 0.0)
+                .unit("rad")
+                .bounds(Some(-ANGLE_MAX), Some(ANGLE_MAX))
+                .describe(
+                    "Measured angle of attack atan2(w, u) at the c.g. (the vehicle's incidence estimate); \
+                     connect to the plant's alpha. Used only when the data file lists it among its inputs",
+                ),
+            V::input("beta", vr::BETA, field!(y[7]), 0.0)
+                .unit("rad")
+                .bounds(Some(-ANGLE_MAX), Some(ANGLE_MAX))
+                .describe(
+                    "Measured sideslip angle atan2(v, u) at the c.g. (the vehicle's incidence estimate); \
+                     connect to the plant's beta. Used only when the data file lists it among its inputs",
+                ),
+            V::output("delta_c_pitch", vr::DELTA_C_PITCH, |m| m.out[0])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded cavitator pitch deflection (absolute: trim + feedback), body frame, conventions \
+                     of docs/model.md 2.3; limited to the data file's limit",
+                ),
+            V::output("delta_c_yaw", vr::DELTA_C_YAW, |m| m.out[1])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded cavitator yaw deflection (absolute), body frame, conventions of docs/model.md 2.3; \
+                     limited to the data file's limit",
+                ),
+            V::output("delta_f1", vr::DELTA_F1, |m| m.out[2])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded deflection of fin 1 (absolute), conventions of docs/model.md 2.4; limited",
+                ),
+            V::output("delta_f2", vr::DELTA_F2, |m| m.out[3])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded deflection of fin 2 (absolute), conventions of docs/model.md 2.4; limited",
+                ),
+            V::output("delta_f3", vr::DELTA_F3, |m| m.out[4])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded deflection of fin 3 (absolute), conventions of docs/model.md 2.4; limited",
+                ),
+            V::output("delta_f4", vr::DELTA_F4, |m| m.out[5])
+                .unit("rad")
+                .depends_on(FEEDTHROUGH)
+                .describe(
+                    "Commanded deflection of fin 4 (absolute), conventions of docs/model.md 2.4; limited",
+                ),
+            V::parameter(
                 "exact_zoh",
-                1,
-                Causality::Parameter,
-                Variability::Fixed,
-                |m: &M| m.ctrl.is_exact(),
+                vr::EXACT_ZOH,
+                (|m| m.ctrl.is_exact(), |m, x| m.ctrl.set_exact(x)),
+                false,
             )
-            .boolean_setter(|m, x| m.ctrl.set_exact(x), false)
             .describe(
                 "Discretize exactly (zero-order hold, one matrix exponential) at every scheduling point; \
                  false (default): exact at the corners of a sub-cell of the grid (64 per cell and \
@@ -541,20 +483,23 @@ impl FmuModel for HssvLpvController {
         let jac = self.ctrl.jacobian(&self.inputs());
         let n_params = self.ctrl.tables().n_params();
         for (out, &u) in dv_unknown.iter_mut().zip(unknowns) {
+            // The outputs' references are consecutive, in `out` order.
             let i = u
-                .checked_sub(VR_OUT0)
+                .checked_sub(vr::DELTA_C_PITCH)
                 .map(|i| i as usize)
                 .filter(|&i| i < NU)
                 .ok_or_else(|| format!("value reference {u} is not an output"))?;
             let mut acc = 0.0;
             for (&k, &dv) in knowns.iter().zip(dv_known) {
                 let d = match k {
-                    1..=6 => jac.dy[i][k as usize - 1],
-                    7 | 8 => (0..n_params)
-                        .find(|&j| self.map[j] == (k - 7) as usize)
+                    vr::P_REF..=vr::R => jac.dy[i][(k - vr::P_REF) as usize],
+                    vr::V | vr::SIGMA => (0..n_params)
+                        .find(|&j| self.map[j] == (k - vr::V) as usize)
                         .map_or(0.0, |j| jac.drho[j][i]),
-                    9 | 10 => 0.0,
-                    11 | 12 => jac.dy[i][k as usize - 5],
+                    vr::V_DOT | vr::SIGMA_DOT => 0.0,
+                    vr::ALPHA | vr::BETA => {
+                        jac.dy[i][CONTROLLER_INPUTS.len() + (k - vr::ALPHA) as usize]
+                    }
                     _ => return Err(format!("value reference {k} is not an input")),
                 };
                 acc += d * dv;
