@@ -11,9 +11,7 @@
 //! All states refer to the cavitator (nose): `z` its depth (Earth frame, down +), `θ` the pitch angle
 //! (nose up +), `w` its vertical velocity in body axes (body z, down +), `q` the pitch rate.
 
-use crate::fmi2::{
-    Access, Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
-};
+use crate::fmi2::{Access, FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
 use crate::integrate::{History, rk4_step, substeps};
 use crate::vehicle::benchmark::{Benchmark, BenchmarkParams, MAX_ANGLE, Planing};
 use serde::{Deserialize, Serialize};
@@ -48,6 +46,45 @@ pub const RESULT_COLUMNS: [&str; 9] = [
     "immersion",
     "cavity_radius_transom",
 ];
+
+/// The value references, one per variable (Real unless marked).
+mod vr {
+    pub const TIME: u32 = 0;
+    // Inputs.
+    pub const DELTA_F: u32 = 1;
+    pub const DELTA_C: u32 = 2;
+    // Outputs, in `RESULT_COLUMNS` order.
+    pub const Z: u32 = 10;
+    pub const THETA: u32 = 11;
+    pub const W: u32 = 12;
+    pub const Q: u32 = 13;
+    pub const ALPHA: u32 = 14;
+    pub const PLANING_FORCE: u32 = 15;
+    pub const IMMERSION: u32 = 16;
+    pub const CAVITY_RADIUS_TRANSOM: u32 = 17;
+    // Parameters.
+    pub const V: u32 = 20;
+    pub const SIGMA: u32 = 21;
+    pub const L: u32 = 22;
+    pub const R: u32 = 23;
+    pub const R_N: u32 = 24;
+    pub const N: u32 = 25;
+    pub const DENSITY_RATIO: u32 = 26;
+    pub const C_X0: u32 = 27;
+    pub const RHO: u32 = 28;
+    pub const G: u32 = 29;
+    pub const Z0: u32 = 30;
+    pub const THETA0: u32 = 31;
+    pub const W0: u32 = 32;
+    pub const Q0: u32 = 33;
+    pub const INTERNAL_STEP: u32 = 34;
+    pub const PLANING_COEFFICIENT: u32 = 35;
+    // Integer.
+    pub const CAVITY_VARIANT: u32 = 100;
+    // Boolean.
+    pub const MEMORY_EFFECT: u32 = 200;
+    pub const CAVITY_BUOYANCY: u32 = 201;
+}
 
 /// The benchmark plant as an FMU model: parameters, inputs, state, time and cavity history.
 ///
@@ -314,147 +351,182 @@ impl FmuModel for HssvLongitudinal {
     }
 
     fn variables() -> Vec<Variable<Self>> {
-        use Causality::{Independent, Input, Output, Parameter};
-        use Variability::{Continuous, Fixed};
+        use super::domain::DEFLECTION_MAX;
+        type V = Variable<HssvLongitudinal>;
         let defaults = BenchmarkParams::default();
         // Input start values: the trim at the default parameters (docs/model.md 1.7, V4). The
         // defaults are valid, so the trim exists; the fallback is never used.
         let trim = Benchmark::new(defaults.clone())
             .and_then(|b| b.trim())
             .unwrap_or([0.0; 2]);
-        let out = |name, vr, get: fn(&Self) -> f64, unit, d| {
-            Variable::<Self>::real(name, vr, Output, Continuous, get)
-                .unit(unit)
-                .describe(d)
-        };
-        let par = |name, vr, get: fn(&Self) -> f64, set: fn(&mut Self, f64), start, unit, d| {
-            Variable::<Self>::real(name, vr, Parameter, Fixed, get)
-                .real_setter(set, start)
-                .unit(unit)
-                .describe(d)
-        };
         vec![
-            Variable::<Self>::real("time", 0, Independent, Continuous, |m| m.time)
-                .unit("s")
-                .describe("Simulation time"),
-            Variable::<Self>::real("delta_f", 1, Input, Continuous, |m| m.input[0])
-                .real_setter(|m, v| m.input[0] = v, trim[0])
-                .bounds(Some(-super::domain::DEFLECTION_MAX), Some(super::domain::DEFLECTION_MAX))
+            V::time(vr::TIME, |m| m.time),
+            V::input("delta_f", vr::DELTA_F, field!(input[0]), trim[0])
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
                 .unit("rad")
                 .describe(
                     "Fin deflection at the transom (x = L aft of the nose), body frame; positive like a \
                      positive angle of attack (fin force upward, -z). Start value: the level trim at the default \
                      parameters (docs/model.md 1.7)",
                 ),
-            Variable::<Self>::real("delta_c", 2, Input, Continuous, |m| m.input[1])
-                .real_setter(|m, v| m.input[1] = v, trim[1])
-                .bounds(Some(-super::domain::DEFLECTION_MAX), Some(super::domain::DEFLECTION_MAX))
+            V::input("delta_c", vr::DELTA_C, field!(input[1]), trim[1])
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
                 .unit("rad")
                 .describe(
                     "Cavitator deflection at the nose, body frame; positive like a positive angle of attack \
                      (cavitator force upward, -z). Start value: the level trim at the default parameters \
                      (docs/model.md 1.7)",
                 ),
-            out("z", 10, |m| m.state[0], "m", "Depth of the cavitator (nose), Earth frame, down positive"),
-            out("theta", 11, |m| m.state[1], "rad", "Pitch angle of the body axis, nose up positive"),
-            out(
-                "w",
-                12,
-                |m| m.state[2],
-                "m/s",
-                "Vertical velocity of the cavitator (nose), body z axis, down positive",
+            V::output("z", vr::Z, |m| m.state[0])
+                .unit("m")
+                .describe("Depth of the cavitator (nose), Earth frame, down positive"),
+            V::output("theta", vr::THETA, |m| m.state[1])
+                .unit("rad")
+                .describe("Pitch angle of the body axis, nose up positive"),
+            V::output("w", vr::W, |m| m.state[2])
+                .unit("m/s")
+                .describe("Vertical velocity of the cavitator (nose), body z axis, down positive"),
+            V::output("q", vr::Q, |m| m.state[3])
+                .unit("rad/s")
+                .describe("Pitch rate, body frame, nose up positive"),
+            V::output("alpha", vr::ALPHA, |m| m.state[2] / m.model.params().v)
+                .unit("rad")
+                .describe("Angle of attack at the cavitator (nose), w/V, body frame"),
+            V::output("planing_force", vr::PLANING_FORCE, |m| m.planing_force_newton())
+                .unit("N")
+                .describe(
+                    "Planing force at the transom (x = L aft of the nose), body z axis, down positive: \
+                     rho*pi*R^2*F_planing (docs/model.md 1.5/1.6); zero inside the cavity",
+                ),
+            V::output("immersion", vr::IMMERSION, |m| m.planing.immersion)
+                .unit("m")
+                .describe(
+                    "Immersion of the transom into the cavity wall (radial, m); zero inside the cavity",
+                ),
+            V::output("cavity_radius_transom", vr::CAVITY_RADIUS_TRANSOM, |m| m.model.cavity().r_c)
+                .unit("m")
+                .describe(
+                    "Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (docs/model.md 1.4)",
+                ),
+            V::parameter("V", vr::V, field!(params.v), defaults.v)
+                .unit("m/s")
+                .describe("Forward speed, constant (body x). RECONSTRUCTED (docs/model.md 1.2)"),
+            V::parameter("sigma", vr::SIGMA, field!(params.sigma), defaults.sigma)
+                .unit("1")
+                .describe(
+                    "Cavitation number. RECONSTRUCTED (docs/model.md 1.2). Valid below about 0.0369 (cavity must clear \
+                     the body at the transom, docs/model.md 1.4)",
+                ),
+            V::parameter("L", vr::L, field!(params.l), defaults.l)
+                .unit("m")
+                .describe("Body length, cavitator (nose) to transom. RECONSTRUCTED (docs/model.md 1.2)"),
+            V::parameter("R", vr::R, field!(params.r), defaults.r)
+                .unit("m")
+                .describe("Body (cylinder) radius. RECONSTRUCTED (docs/model.md 1.2)"),
+            V::parameter("R_n", vr::R_N, field!(params.r_n), defaults.r_n)
+                .unit("m")
+                .describe("Cavitator (disk) radius, at the nose. RECONSTRUCTED (docs/model.md 1.2)"),
+            V::parameter("n", vr::N, field!(params.n), defaults.n)
+                .unit("1")
+                .describe(
+                    "Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (docs/model.md 1.2)",
+                ),
+            V::parameter(
+                "density_ratio",
+                vr::DENSITY_RATIO,
+                field!(params.density_ratio),
+                defaults.density_ratio,
+            )
+            .unit("1")
+            .describe(
+                "Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (docs/model.md 1.2)",
             ),
-            out("q", 13, |m| m.state[3], "rad/s", "Pitch rate, body frame, nose up positive"),
-            out(
-                "alpha",
-                14,
-                |m| m.state[2] / m.model.params().v,
-                "rad",
-                "Angle of attack at the cavitator (nose), w/V, body frame",
-            ),
-            out(
-                "planing_force",
-                15,
-                |m| m.planing_force_newton(),
-                "N",
-                "Planing force at the transom (x = L aft of the nose), body z axis, down positive: \
-                 rho*pi*R^2*F_planing (docs/model.md 1.5/1.6); zero inside the cavity",
-            ),
-            out(
-                "immersion",
-                16,
-                |m| m.planing.immersion,
-                "m",
-                "Immersion of the transom into the cavity wall (radial, m); zero inside the cavity",
-            ),
-            out(
-                "cavity_radius_transom",
-                17,
-                |m| m.model.cavity().r_c,
-                "m",
-                "Cavity radius at the transom (x = L aft of the cavitator), Logvinovich profile (docs/model.md 1.4)",
-            ),
-            par("V", 20, |m| m.params.v, |m, v| m.params.v = v, defaults.v, "m/s",
-                "Forward speed, constant (body x). RECONSTRUCTED (docs/model.md 1.2)"),
-            par("sigma", 21, |m| m.params.sigma, |m, v| m.params.sigma = v, defaults.sigma, "1",
-                "Cavitation number. RECONSTRUCTED (docs/model.md 1.2). Valid below about 0.0369 (cavity must clear \
-                 the body at the transom, docs/model.md 1.4)"),
-            par("L", 22, |m| m.params.l, |m, v| m.params.l = v, defaults.l, "m",
-                "Body length, cavitator (nose) to transom. RECONSTRUCTED (docs/model.md 1.2)"),
-            par("R", 23, |m| m.params.r, |m, v| m.params.r = v, defaults.r, "m",
-                "Body (cylinder) radius. RECONSTRUCTED (docs/model.md 1.2)"),
-            par("R_n", 24, |m| m.params.r_n, |m, v| m.params.r_n = v, defaults.r_n, "m",
-                "Cavitator (disk) radius, at the nose. RECONSTRUCTED (docs/model.md 1.2)"),
-            par("n", 25, |m| m.params.n, |m, v| m.params.n = v, defaults.n, "1",
-                "Fin effectiveness: fin lift over cavitator lift coefficient. RECONSTRUCTED (docs/model.md 1.2)"),
-            par("density_ratio", 26, |m| m.params.density_ratio, |m, v| m.params.density_ratio = v,
-                defaults.density_ratio, "1",
-                "Body density over water density (uniform cone + cylinder body). RECONSTRUCTED (docs/model.md 1.2)"),
-            par("C_x0", 27, |m| m.params.c_x0, |m, v| m.params.c_x0 = v, defaults.c_x0, "1",
-                "Disk drag coefficient at sigma = 0; C_x = C_x0 (1 + sigma). RECONSTRUCTED for the benchmark \
-                 (value VERIFIED in third-party code, docs/model.md 1.2)"),
-            par("rho", 28, |m| m.params.rho, |m, v| m.params.rho = v, defaults.rho, "kg/m3",
-                "Water density, for the dimensional planing force only (cancels from the normalised \
-                 equations). Project decision (docs/model.md 1.2)"),
-            par("g", 29, |m| m.params.g, |m, v| m.params.g = v, defaults.g, "m/s2",
-                "Gravitational acceleration, acting at the c.g. (17/28 L aft of the nose), Earth z down. \
-                 RECONSTRUCTED (docs/model.md 1.2)"),
-            par("z0", 30, |m| m.initial_state[0], |m, v| m.initial_state[0] = v, 0.0, "m",
-                "Initial depth of the cavitator (nose), Earth frame, down positive"),
-            par("theta0", 31, |m| m.initial_state[1], |m, v| m.initial_state[1] = v, 0.0, "rad",
-                "Initial pitch angle, nose up positive"),
-            par("w0", 32, |m| m.initial_state[2], |m, v| m.initial_state[2] = v, DEFAULT_W0, "m/s",
-                "Initial vertical velocity of the cavitator (nose), body z, down positive. Default 0.1: a \
-                 perturbation of the trim that shows the open-loop divergence (docs/model.md 1.7, V11)"),
-            par("q0", 33, |m| m.initial_state[3], |m, v| m.initial_state[3] = v, 0.0, "rad/s",
-                "Initial pitch rate, body frame, nose up positive"),
-            par("internal_step", 34, |m| m.internal_step, |m, v| m.internal_step = v, DEFAULT_INTERNAL_STEP,
-                "s",
+            V::parameter("C_x0", vr::C_X0, field!(params.c_x0), defaults.c_x0)
+                .unit("1")
+                .describe(
+                    "Disk drag coefficient at sigma = 0; C_x = C_x0 (1 + sigma). RECONSTRUCTED for the benchmark \
+                     (value VERIFIED in third-party code, docs/model.md 1.2)",
+                ),
+            V::parameter("rho", vr::RHO, field!(params.rho), defaults.rho)
+                .unit("kg/m3")
+                .describe(
+                    "Water density, for the dimensional planing force only (cancels from the normalised \
+                     equations). Project decision (docs/model.md 1.2)",
+                ),
+            V::parameter("g", vr::G, field!(params.g), defaults.g)
+                .unit("m/s2")
+                .describe(
+                    "Gravitational acceleration, acting at the c.g. (17/28 L aft of the nose), Earth z down. \
+                     RECONSTRUCTED (docs/model.md 1.2)",
+                ),
+            V::parameter("z0", vr::Z0, field!(initial_state[0]), 0.0)
+                .unit("m")
+                .describe("Initial depth of the cavitator (nose), Earth frame, down positive"),
+            V::parameter("theta0", vr::THETA0, field!(initial_state[1]), 0.0)
+                .unit("rad")
+                .describe("Initial pitch angle, nose up positive"),
+            V::parameter("w0", vr::W0, field!(initial_state[2]), DEFAULT_W0)
+                .unit("m/s")
+                .describe(
+                    "Initial vertical velocity of the cavitator (nose), body z, down positive. Default 0.1: a \
+                     perturbation of the trim that shows the open-loop divergence (docs/model.md 1.7, V11)",
+                ),
+            V::parameter("q0", vr::Q0, field!(initial_state[3]), 0.0)
+                .unit("rad/s")
+                .describe("Initial pitch rate, body frame, nose up positive"),
+            V::parameter(
+                "internal_step",
+                vr::INTERNAL_STEP,
+                field!(internal_step),
+                DEFAULT_INTERNAL_STEP,
+            )
+            .unit("s")
+            .describe(
                 "Fixed internal RK4 step; 0 < internal_step <= L/(2V). Default 1e-5 s as in the spec's \
-                 reference simulation (docs/model.md 1.7)"),
-            par("planing_coefficient", 35, |m| m.params.planing_coefficient,
-                |m, v| m.params.planing_coefficient = v, defaults.planing_coefficient, "1",
+                 reference simulation (docs/model.md 1.7)",
+            ),
+            V::parameter(
+                "planing_coefficient",
+                vr::PLANING_COEFFICIENT,
+                field!(params.planing_coefficient),
+                defaults.planing_coefficient,
+            )
+            .unit("1")
+            .describe(
                 "Leading coefficient of the planing force (multiplies rho*pi*R^2*V^2). Default 1. \
-                 RECONSTRUCTED (docs/model.md 1.5: the pi and 1/2 factors are uncertain)"),
-            Variable::<Self>::integer("cavity_variant", 100, Parameter, Fixed, |m| m.params.cavity_variant)
-                .integer_setter(|m, v| m.params.cavity_variant = v, defaults.cavity_variant)
-                .bounds(Some(1.0), Some(2.0))
-                .describe(
-                    "Cavity profile at the transom: 1 = K1 = 1 - x/L_c (recommended default), 2 = K1 = \
-                     1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (docs/model.md 1.4)",
-                ),
-            Variable::<Self>::boolean("memory_effect", 200, Parameter, Fixed, |m| m.params.memory_effect)
-                .boolean_setter(|m, v| m.params.memory_effect = v, defaults.memory_effect)
-                .describe(
-                    "Planing immersion against the cavity section formed L/V earlier, centred on the nose's \
-                     past depth (docs/model.md 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED",
-                ),
-            Variable::<Self>::boolean("cavity_buoyancy", 201, Parameter, Fixed, |m| m.params.cavity_buoyancy)
-                .boolean_setter(|m, v| m.params.cavity_buoyancy = v, defaults.cavity_buoyancy)
-                .describe(
-                    "With memory_effect: the cavity section formed L/V earlier has risen by g (L/V)^2/2 \
-                     (buoyant drift, about 2.8 mm at the defaults; docs/model.md 1.6, optional term). RECONSTRUCTED",
-                ),
+                 RECONSTRUCTED (docs/model.md 1.5: the pi and 1/2 factors are uncertain)",
+            ),
+            V::parameter(
+                "cavity_variant",
+                vr::CAVITY_VARIANT,
+                field!(params.cavity_variant),
+                defaults.cavity_variant,
+            )
+            .bounds(Some(1.0), Some(2.0))
+            .describe(
+                "Cavity profile at the transom: 1 = K1 = 1 - x/L_c (recommended default), 2 = K1 = \
+                 1 - (x - 2 R_n)/L_c (Semenenko offset). The variant is RECONSTRUCTED (docs/model.md 1.4)",
+            ),
+            V::parameter(
+                "memory_effect",
+                vr::MEMORY_EFFECT,
+                field!(params.memory_effect),
+                defaults.memory_effect,
+            )
+            .describe(
+                "Planing immersion against the cavity section formed L/V earlier, centred on the nose's \
+                 past depth (docs/model.md 1.6); false: the memoryless benchmark form (1.5). RECONSTRUCTED",
+            ),
+            V::parameter(
+                "cavity_buoyancy",
+                vr::CAVITY_BUOYANCY,
+                field!(params.cavity_buoyancy),
+                defaults.cavity_buoyancy,
+            )
+            .describe(
+                "With memory_effect: the cavity section formed L/V earlier has risen by g (L/V)^2/2 \
+                 (buoyant drift, about 2.8 mm at the defaults; docs/model.md 1.6, optional term). RECONSTRUCTED",
+            ),
         ]
     }
 
@@ -560,7 +632,7 @@ impl super::Documented for HssvLongitudinal {
 mod tests {
     //! Reference numbers cite docs/model.md (section / V-number); tolerances are stated per check.
     use super::*;
-    use crate::fmi2::{BaseType, NoLog, units};
+    use crate::fmi2::{BaseType, Causality, NoLog, Variability, units};
     use std::collections::HashSet;
 
     /// Counts the Events messages and remembers them.
@@ -674,6 +746,30 @@ mod tests {
             .find(|v| v.name == "cavity_variant")
             .expect("declared");
         assert_eq!(int.access.base_type(), BaseType::Integer);
+    }
+
+    /// The outputs are [`RESULT_COLUMNS`] after `time`, in table order at consecutive value
+    /// references, and their getters read what [`HssvLongitudinal::outputs`] returns.
+    #[test]
+    fn outputs_are_the_result_columns() {
+        let mut m = fresh();
+        run_to(&mut m, 0.35, 1e-3);
+        assert!(m.planing().active(), "every output non-trivial");
+        let outputs: Vec<_> = HssvLongitudinal::variables()
+            .into_iter()
+            .filter(|v| v.causality == Causality::Output)
+            .collect();
+        let names: Vec<_> = outputs.iter().map(|v| v.name).collect();
+        assert_eq!(names, RESULT_COLUMNS[1..]);
+        for (k, v) in outputs.iter().enumerate() {
+            assert_eq!(v.vr, vr::Z + k as u32, "{}", v.name);
+            match v.access {
+                Access::Real { get, .. } => {
+                    assert_eq!(get(&m).to_bits(), m.outputs()[k].to_bits(), "{}", v.name)
+                }
+                _ => panic!("{} is Real", v.name),
+            }
+        }
     }
 
     /// V4 (docs/model.md 1.7): input start values are the trim, δ_f = 0.09933, δ_c = 0.03214 rad;
