@@ -3,15 +3,11 @@
 //!
 //! The struct holds the parameters, the inputs, the start-state parameters and, after
 //! initialization, the [`Plant`] with its cavity history; `Clone` and serde make the whole instance
-//! an FMU state. Value references (unique per base type): Real `time` 0, inputs 1..8, outputs
-//! 10..38, parameters 100.., initial-state parameters 150.., calculated parameters 200..;
-//! Integer `cavity_variant` 1, `cavitator_model` 2; Boolean `memory_effect` 1, `start_trimmed` 2,
-//! `planing_drag` 3, `buoyant_drift` 4.
+//! an FMU state. Value references (unique per base type) are written once, in the private module
+//! `vr`.
 
 use super::domain;
-use crate::fmi2::{
-    Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variability, Variable,
-};
+use crate::fmi2::{Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
 use crate::vehicle::sixdof::plant::Adaptive;
 use crate::vehicle::sixdof::{
     CavitatorModel, CavityVariant, Plant, PlantInputs, PlantOutputs, PlantParams, trim,
@@ -85,49 +81,80 @@ pub fn default_trim_inputs() -> PlantInputs {
 
 type M = HssvPlant;
 
-fn output(
-    name: &'static str,
-    vr: u32,
-    get: fn(&M) -> f64,
-    unit: &'static str,
-    d: &'static str,
-) -> Variable<M> {
-    Variable::real(name, vr, Causality::Output, Variability::Continuous, get)
-        .unit(unit)
-        .describe(d)
-}
-
-fn param(
-    name: &'static str,
-    vr: u32,
-    get: fn(&M) -> f64,
-    set: fn(&mut M, f64),
-    start: f64,
-    unit: &'static str,
-    d: &'static str,
-) -> Variable<M> {
-    Variable::real(name, vr, Causality::Parameter, Variability::Fixed, get)
-        .real_setter(set, start)
-        .unit(unit)
-        .describe(d)
-}
-
-fn calculated(
-    name: &'static str,
-    vr: u32,
-    get: fn(&M) -> f64,
-    unit: &'static str,
-    d: &'static str,
-) -> Variable<M> {
-    Variable::real(
-        name,
-        vr,
-        Causality::CalculatedParameter,
-        Variability::Fixed,
-        get,
-    )
-    .unit(unit)
-    .describe(d)
+/// The value references, one per variable, unique per base type. Real: `time` 0, the inputs from
+/// 1 (`INPUT_NAMES` order), the outputs from 10 (`PlantOutputs::named` order), the parameters
+/// from 100, the initial rigid state from 150 (`RIGID_STATE_NAMES` order), the calculated
+/// parameters from 200; then the Integer and the Boolean parameters, each from 1.
+mod vr {
+    pub const TIME: u32 = 0;
+    // Inputs.
+    pub const DELTA_C_PITCH: u32 = 1;
+    pub const DELTA_C_YAW: u32 = 2;
+    pub const DELTA_F: [u32; 4] = [3, 4, 5, 6];
+    pub const THRUST: u32 = 7;
+    pub const SIGMA: u32 = 8;
+    // Outputs.
+    pub const U: u32 = 10;
+    pub const V: u32 = 11;
+    pub const W: u32 = 12;
+    pub const P: u32 = 13;
+    pub const Q: u32 = 14;
+    pub const R: u32 = 15;
+    pub const X_N: u32 = 16;
+    pub const Y_E: u32 = 17;
+    pub const Z_D: u32 = 18;
+    pub const PHI: u32 = 19;
+    pub const THETA: u32 = 20;
+    pub const PSI: u32 = 21;
+    pub const ALPHA: u32 = 22;
+    pub const BETA: u32 = 23;
+    pub const SPEED: u32 = 24;
+    pub const SPEED_DOT: u32 = 25;
+    pub const PLANING_FORCE: u32 = 26;
+    pub const FIN_IMMERSION: [u32; 4] = [27, 28, 29, 30];
+    pub const CAVITY_RADIUS_TRANSOM: u32 = 31;
+    pub const TRANSOM_OFFSET: u32 = 32;
+    pub const APPLIED: [u32; 6] = [33, 34, 35, 36, 37, 38];
+    // Parameters.
+    pub const RHO: u32 = 100;
+    pub const G: u32 = 101;
+    pub const LENGTH: u32 = 102;
+    pub const RADIUS: u32 = 103;
+    pub const CAVITATOR_RADIUS: u32 = 104;
+    pub const SPAN: u32 = 105;
+    pub const CHORD: u32 = 106;
+    pub const DENSITY_RATIO: u32 = 107;
+    pub const CALIBRATION_SIGMA: u32 = 108;
+    pub const MASS_SCALE: u32 = 109;
+    pub const INERTIA_SCALE: u32 = 110;
+    pub const C_X0: u32 = 111;
+    pub const FIN_EFFECTIVENESS: u32 = 112;
+    pub const SWEEP: u32 = 113;
+    pub const C_D0_F: u32 = 114;
+    pub const PLANING_COEFFICIENT: u32 = 115;
+    pub const TAU_ACT: u32 = 116;
+    pub const DELTA_MAX: u32 = 117;
+    pub const HISTORY_SPAN: u32 = 118;
+    pub const V0: u32 = 119;
+    pub const INTERNAL_STEP: u32 = 120;
+    pub const TOLERANCE: u32 = 121;
+    pub const HISTORY_STEP: u32 = 122;
+    pub const X0: [u32; 12] = [150, 151, 152, 153, 154, 155, 156, 157, 158, 159, 160, 161];
+    // Calculated parameters.
+    pub const MASS: u32 = 200;
+    pub const X_G: u32 = 201;
+    pub const I_XX: u32 = 202;
+    pub const I_CG: u32 = 203;
+    pub const FIN_LIFT_SLOPE: u32 = 204;
+    // Integer.
+    pub const CAVITY_VARIANT: u32 = 1;
+    pub const CAVITATOR_MODEL: u32 = 2;
+    pub const INTEGRATOR: u32 = 3;
+    // Boolean.
+    pub const MEMORY_EFFECT: u32 = 1;
+    pub const START_TRIMMED: u32 = 2;
+    pub const PLANING_DRAG: u32 = 3;
+    pub const BUOYANT_DRIFT: u32 = 4;
 }
 
 fn derived(m: &M, f: fn(&crate::vehicle::sixdof::Derived) -> f64) -> f64 {
@@ -176,659 +203,430 @@ impl FmuModel for HssvPlant {
     }
 
     fn variables() -> Vec<Variable<Self>> {
+        use domain::{DEFLECTION_MAX, SIGMA_MAX, SIGMA_MIN, THRUST_MAX, THRUST_MIN};
+        type V = Variable<HssvPlant>;
         let u0 = default_trim_inputs();
         let p0 = PlantParams::default();
+        let (tl, th) = TOLERANCE_RANGE;
+        let (hl, hh) = HISTORY_STEP_RANGE;
         let mut v = vec![
-            Variable::real(
-                "time",
-                0,
-                Causality::Independent,
-                Variability::Continuous,
-                |m: &M| m.time,
+            V::time(vr::TIME, |m| m.time),
+            // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03,
+            // docs/interfaces.md 4). Every input carries its physical domain (super::domain):
+            // deflections within a quarter turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the
+            // shell refuses values outside).
+            V::input(
+                "delta_c_pitch",
+                vr::DELTA_C_PITCH,
+                field!(inputs.delta_c_pitch),
+                u0.delta_c_pitch,
+            )
+            .unit("rad")
+            .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+            .describe(
+                "Commanded cavitator pitch deflection (positive: cavitator force up, body -z); docs/model.md 2.3",
+            ),
+            V::input("delta_c_yaw", vr::DELTA_C_YAW, field!(inputs.delta_c_yaw), u0.delta_c_yaw)
+                .unit("rad")
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+                .describe(
+                    "Commanded cavitator yaw deflection (positive: cavitator force toward body -y); docs/model.md 2.3",
+                ),
+            V::input("delta_f1", vr::DELTA_F[0], field!(inputs.delta_f[0]), u0.delta_f[0])
+                .unit("rad")
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+                .describe(
+                    "Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; docs/model.md 2.4",
+                ),
+            V::input("delta_f2", vr::DELTA_F[1], field!(inputs.delta_f[1]), u0.delta_f[1])
+                .unit("rad")
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+                .describe("Commanded deflection of fin 2 (bottom, roll angle 90 deg); docs/model.md 2.4"),
+            V::input("delta_f3", vr::DELTA_F[2], field!(inputs.delta_f[2]), u0.delta_f[2])
+                .unit("rad")
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+                .describe("Commanded deflection of fin 3 (port, roll angle 180 deg); docs/model.md 2.4"),
+            V::input("delta_f4", vr::DELTA_F[3], field!(inputs.delta_f[3]), u0.delta_f[3])
+                .unit("rad")
+                .bounds(Some(-DEFLECTION_MAX), Some(DEFLECTION_MAX))
+                .describe("Commanded deflection of fin 4 (top, roll angle 270 deg); docs/model.md 2.4"),
+            V::input("thrust", vr::THRUST, field!(inputs.thrust), u0.thrust)
+                .unit("N")
+                .bounds(Some(THRUST_MIN), Some(THRUST_MAX))
+                .describe("Thrust along body +x through the c.g."),
+            V::input("sigma", vr::SIGMA, field!(inputs.sigma), u0.sigma)
+                .unit("1")
+                .bounds(Some(SIGMA_MIN), Some(SIGMA_MAX))
+                .describe(
+                    "Cavitation number of the cavity being formed at the cavitator (sections keep their formation sigma)",
+                ),
+            // Outputs, in PlantOutputs::named order.
+            V::output("u", vr::U, |m| m.outputs.u)
+                .unit("m/s")
+                .describe("Velocity of the c.g. relative to the water, body x"),
+            V::output("v", vr::V, |m| m.outputs.v)
+                .unit("m/s")
+                .describe("Velocity of the c.g. relative to the water, body y (starboard)"),
+            V::output("w", vr::W, |m| m.outputs.w)
+                .unit("m/s")
+                .describe("Velocity of the c.g. relative to the water, body z (down)"),
+            V::output("p", vr::P, |m| m.outputs.p)
+                .unit("rad/s")
+                .describe("Roll rate, body x"),
+            V::output("q", vr::Q, |m| m.outputs.q)
+                .unit("rad/s")
+                .describe("Pitch rate, body y"),
+            V::output("r", vr::R, |m| m.outputs.r)
+                .unit("rad/s")
+                .describe("Yaw rate, body z"),
+            V::output("x_n", vr::X_N, |m| m.outputs.x_n)
+                .unit("m")
+                .describe("Position of the c.g., Earth North"),
+            V::output("y_e", vr::Y_E, |m| m.outputs.y_e)
+                .unit("m")
+                .describe("Position of the c.g., Earth East"),
+            V::output("z_d", vr::Z_D, |m| m.outputs.z_d)
+                .unit("m")
+                .describe("Position of the c.g., Earth Down (depth change)"),
+            V::output("phi", vr::PHI, |m| m.outputs.phi)
+                .unit("rad")
+                .describe("Roll angle, 3-2-1 Euler, body relative to Earth"),
+            V::output("theta", vr::THETA, |m| m.outputs.theta)
+                .unit("rad")
+                .describe("Pitch angle, 3-2-1 Euler (nose up positive)"),
+            V::output("psi", vr::PSI, |m| m.outputs.psi)
+                .unit("rad")
+                .describe("Heading, 3-2-1 Euler"),
+            V::output("alpha", vr::ALPHA, |m| m.outputs.alpha)
+                .unit("rad")
+                .describe("Angle of attack atan2(w, u) at the c.g."),
+            V::output("beta", vr::BETA, |m| m.outputs.beta)
+                .unit("rad")
+                .describe("Sideslip atan2(v, u) at the c.g."),
+            V::output("V", vr::SPEED, |m| m.outputs.speed)
+                .unit("m/s")
+                .describe("Speed |v_B| of the c.g. relative to the water"),
+            V::output("V_dot", vr::SPEED_DOT, |m| m.outputs.speed_dot)
+                .unit("m/s2")
+                .depends_on(VDOT_DEP)
+                .describe("Rate of change of V, from the state derivatives"),
+            V::output("planing_force", vr::PLANING_FORCE, |m| m.outputs.planing_force)
+                .unit("N")
+                .depends_on(SIGMA_DEP)
+                .describe(
+                    "Magnitude of the radial planing force at the transom (body y-z plane); 0 inside the cavity",
+                ),
+            V::output("fin_immersion1", vr::FIN_IMMERSION[0], |m| m.outputs.fin_immersion[0])
+                .unit("1")
+                .depends_on(SIGMA_DEP)
+                .describe("Relative wetted span of fin 1 (starboard)"),
+            V::output("fin_immersion2", vr::FIN_IMMERSION[1], |m| m.outputs.fin_immersion[1])
+                .unit("1")
+                .depends_on(SIGMA_DEP)
+                .describe("Relative wetted span of fin 2 (bottom)"),
+            V::output("fin_immersion3", vr::FIN_IMMERSION[2], |m| m.outputs.fin_immersion[2])
+                .unit("1")
+                .depends_on(SIGMA_DEP)
+                .describe("Relative wetted span of fin 3 (port)"),
+            V::output("fin_immersion4", vr::FIN_IMMERSION[3], |m| m.outputs.fin_immersion[3])
+                .unit("1")
+                .depends_on(SIGMA_DEP)
+                .describe("Relative wetted span of fin 4 (top)"),
+            V::output(
+                "cavity_radius_transom",
+                vr::CAVITY_RADIUS_TRANSOM,
+                |m| m.outputs.cavity_radius_transom,
+            )
+            .unit("m")
+            .depends_on(SIGMA_DEP)
+            .describe(
+                "Radius of the cavity section at the transom (L aft of the cavitator), formation sigma",
+            ),
+            V::output("transom_offset", vr::TRANSOM_OFFSET, |m| m.outputs.transom_offset)
+                .unit("m")
+                .depends_on(SIGMA_DEP)
+                .describe(
+                    "Distance |d_t| from the body axis at the transom to the cavity-section centre (body y-z plane)",
+                ),
+            V::output("delta_c_pitch_act", vr::APPLIED[0], |m| m.outputs.applied[0])
+                .unit("rad")
+                .describe("Applied cavitator pitch deflection (lag and limit)"),
+            V::output("delta_c_yaw_act", vr::APPLIED[1], |m| m.outputs.applied[1])
+                .unit("rad")
+                .describe("Applied cavitator yaw deflection (lag and limit)"),
+            V::output("delta_f1_act", vr::APPLIED[2], |m| m.outputs.applied[2])
+                .unit("rad")
+                .describe("Applied deflection of fin 1 (lag and limit)"),
+            V::output("delta_f2_act", vr::APPLIED[3], |m| m.outputs.applied[3])
+                .unit("rad")
+                .describe("Applied deflection of fin 2 (lag and limit)"),
+            V::output("delta_f3_act", vr::APPLIED[4], |m| m.outputs.applied[4])
+                .unit("rad")
+                .describe("Applied deflection of fin 3 (lag and limit)"),
+            V::output("delta_f4_act", vr::APPLIED[5], |m| m.outputs.applied[5])
+                .unit("rad")
+                .describe("Applied deflection of fin 4 (lag and limit)"),
+            // Parameters (defaults and provenance: docs/model.md 1.2, 2.2-2.7).
+            V::parameter("rho", vr::RHO, field!(params.rho), p0.rho)
+                .unit("kg/m3")
+                .describe("Water density; project decision (the benchmark is normalised)"),
+            V::parameter("g", vr::G, field!(params.g), p0.g)
+                .unit("m/s2")
+                .describe("Gravity; RECONSTRUCTED (benchmark)"),
+            V::parameter("L", vr::LENGTH, field!(params.length), p0.length)
+                .unit("m")
+                .describe("Body length, cavitator to transom; RECONSTRUCTED (benchmark)"),
+            V::parameter("R", vr::RADIUS, field!(params.radius), p0.radius)
+                .unit("m")
+                .describe("Body (cylinder) radius; RECONSTRUCTED (benchmark)"),
+            V::parameter(
+                "R_n",
+                vr::CAVITATOR_RADIUS,
+                field!(params.cavitator_radius),
+                p0.cavitator_radius,
+            )
+            .unit("m")
+            .describe("Cavitator disk radius; RECONSTRUCTED (benchmark)"),
+            V::parameter("span", vr::SPAN, field!(params.fin_span), p0.fin_span)
+                .unit("m")
+                .describe("Fin span from the body surface; NOT RECOVERED, arbitrary default 2R"),
+            V::parameter("chord", vr::CHORD, field!(params.fin_chord), p0.fin_chord)
+                .unit("m")
+                .describe(
+                    "Fin chord; NOT RECOVERED, arbitrary default R (absorbed by the lift-slope calibration)",
+                ),
+            V::parameter(
+                "density_ratio",
+                vr::DENSITY_RATIO,
+                field!(params.density_ratio),
+                p0.density_ratio,
+            )
+            .unit("1")
+            .describe("Body density over water density; RECONSTRUCTED (benchmark)"),
+            V::parameter(
+                "calibration_sigma",
+                vr::CALIBRATION_SIGMA,
+                field!(params.calibration_sigma),
+                p0.calibration_sigma,
+            )
+            .unit("1")
+            .describe(
+                "Cavitation number of the fin lift-slope calibration (docs/model.md 2.4); the sigma input never changes it",
+            ),
+            V::parameter("mass_scale", vr::MASS_SCALE, field!(params.mass_scale), p0.mass_scale)
+                .unit("1")
+                .describe("Multiplier on the cone+cylinder mass"),
+            V::parameter(
+                "inertia_scale",
+                vr::INERTIA_SCALE,
+                field!(params.inertia_scale),
+                p0.inertia_scale,
+            )
+            .unit("1")
+            .describe("Multiplier on the cone+cylinder moments of inertia"),
+            V::parameter("C_x0", vr::C_X0, field!(params.c_x0), p0.c_x0)
+                .unit("1")
+                .describe("Disk drag coefficient at sigma = 0; RECONSTRUCTED (benchmark)"),
+            V::parameter(
+                "fin_effectiveness",
+                vr::FIN_EFFECTIVENESS,
+                field!(params.fin_effectiveness),
+                p0.fin_effectiveness,
+            )
+            .unit("1")
+            .describe(
+                "Benchmark fin effectiveness n from which the fin lift slope is calibrated; RECONSTRUCTED",
+            ),
+            V::parameter("sweep", vr::SWEEP, field!(params.fin_sweep), p0.fin_sweep)
+                .unit("rad")
+                .describe("Fin sweepback angle; NOT RECOVERED (the calibration absorbs cos sweep)"),
+            V::parameter(
+                "C_D0_f",
+                vr::C_D0_F,
+                field!(params.fin_drag_coefficient),
+                p0.fin_drag_coefficient,
+            )
+            .unit("1")
+            .describe(
+                "Fin profile drag coefficient; NOT RECOVERED, default 0 (non-zero breaks the benchmark collapse)",
+            ),
+            V::parameter(
+                "planing_coefficient",
+                vr::PLANING_COEFFICIENT,
+                field!(params.planing_coefficient),
+                p0.planing_coefficient,
+            )
+            .unit("1")
+            .describe("Leading coefficient of the planing force rho pi R^2 V^2 [..]; RECONSTRUCTED"),
+            V::parameter("tau_act", vr::TAU_ACT, field!(params.tau_act), p0.tau_act)
+                .unit("s")
+                .describe("Time constant of every actuator's first-order lag"),
+            V::parameter("delta_max", vr::DELTA_MAX, field!(params.delta_max), p0.delta_max)
+                .unit("rad")
+                .describe("Position limit of every deflection (symmetric)"),
+            V::parameter(
+                "history_span",
+                vr::HISTORY_SPAN,
+                field!(params.history_span),
+                p0.history_span,
             )
             .unit("s")
-            .describe("Simulation time"),
-        ];
-        // Inputs (start values: the zero-incidence trim at V0 = 75 m/s, sigma = 0.03,
-        // docs/interfaces.md 4). Every input carries its physical domain (super::domain):
-        // deflections within a quarter turn, thrust in [0, 1e5] N, sigma in [0.001, 0.25] (the
-        // shell refuses values outside).
-        let inp = |name, vr, get: fn(&M) -> f64, set: fn(&mut M, f64), start, unit, d| {
-            let (lo, hi) = match name {
-                "thrust" => (domain::THRUST_MIN, domain::THRUST_MAX),
-                "sigma" => (domain::SIGMA_MIN, domain::SIGMA_MAX),
-                _ => (-domain::DEFLECTION_MAX, domain::DEFLECTION_MAX),
-            };
-            Variable::real(name, vr, Causality::Input, Variability::Continuous, get)
-                .real_setter(set, start)
-                .bounds(Some(lo), Some(hi))
-                .unit(unit)
-                .describe(d)
-        };
-        v.push(inp("delta_c_pitch", 1, |m| m.inputs.delta_c_pitch, |m, x| m.inputs.delta_c_pitch = x, u0.delta_c_pitch, "rad",
-            "Commanded cavitator pitch deflection (positive: cavitator force up, body -z); docs/model.md 2.3"));
-        v.push(inp("delta_c_yaw", 2, |m| m.inputs.delta_c_yaw, |m, x| m.inputs.delta_c_yaw = x, u0.delta_c_yaw, "rad",
-            "Commanded cavitator yaw deflection (positive: cavitator force toward body -y); docs/model.md 2.3"));
-        v.push(inp("delta_f1", 3, |m| m.inputs.delta_f[0], |m, x| m.inputs.delta_f[0] = x, u0.delta_f[0], "rad",
-            "Commanded deflection of fin 1 (starboard, roll angle 0); alpha = delta + v_f.n/|v_f|; docs/model.md 2.4"));
-        v.push(inp(
-            "delta_f2",
-            4,
-            |m| m.inputs.delta_f[1],
-            |m, x| m.inputs.delta_f[1] = x,
-            u0.delta_f[1],
-            "rad",
-            "Commanded deflection of fin 2 (bottom, roll angle 90 deg); docs/model.md 2.4",
-        ));
-        v.push(inp(
-            "delta_f3",
-            5,
-            |m| m.inputs.delta_f[2],
-            |m, x| m.inputs.delta_f[2] = x,
-            u0.delta_f[2],
-            "rad",
-            "Commanded deflection of fin 3 (port, roll angle 180 deg); docs/model.md 2.4",
-        ));
-        v.push(inp(
-            "delta_f4",
-            6,
-            |m| m.inputs.delta_f[3],
-            |m, x| m.inputs.delta_f[3] = x,
-            u0.delta_f[3],
-            "rad",
-            "Commanded deflection of fin 4 (top, roll angle 270 deg); docs/model.md 2.4",
-        ));
-        v.push(inp(
-            "thrust",
-            7,
-            |m| m.inputs.thrust,
-            |m, x| m.inputs.thrust = x,
-            u0.thrust,
-            "N",
-            "Thrust along body +x through the c.g.",
-        ));
-        v.push(inp("sigma", 8, |m| m.inputs.sigma, |m, x| m.inputs.sigma = x, u0.sigma, "1",
-            "Cavitation number of the cavity being formed at the cavitator (sections keep their formation sigma)"));
-
-        // Outputs.
-        v.push(output(
-            "u",
-            10,
-            |m| m.outputs.u,
-            "m/s",
-            "Velocity of the c.g. relative to the water, body x",
-        ));
-        v.push(output(
-            "v",
-            11,
-            |m| m.outputs.v,
-            "m/s",
-            "Velocity of the c.g. relative to the water, body y (starboard)",
-        ));
-        v.push(output(
-            "w",
-            12,
-            |m| m.outputs.w,
-            "m/s",
-            "Velocity of the c.g. relative to the water, body z (down)",
-        ));
-        v.push(output(
-            "p",
-            13,
-            |m| m.outputs.p,
-            "rad/s",
-            "Roll rate, body x",
-        ));
-        v.push(output(
-            "q",
-            14,
-            |m| m.outputs.q,
-            "rad/s",
-            "Pitch rate, body y",
-        ));
-        v.push(output(
-            "r",
-            15,
-            |m| m.outputs.r,
-            "rad/s",
-            "Yaw rate, body z",
-        ));
-        v.push(output(
-            "x_n",
-            16,
-            |m| m.outputs.x_n,
-            "m",
-            "Position of the c.g., Earth North",
-        ));
-        v.push(output(
-            "y_e",
-            17,
-            |m| m.outputs.y_e,
-            "m",
-            "Position of the c.g., Earth East",
-        ));
-        v.push(output(
-            "z_d",
-            18,
-            |m| m.outputs.z_d,
-            "m",
-            "Position of the c.g., Earth Down (depth change)",
-        ));
-        v.push(output(
-            "phi",
-            19,
-            |m| m.outputs.phi,
-            "rad",
-            "Roll angle, 3-2-1 Euler, body relative to Earth",
-        ));
-        v.push(output(
-            "theta",
-            20,
-            |m| m.outputs.theta,
-            "rad",
-            "Pitch angle, 3-2-1 Euler (nose up positive)",
-        ));
-        v.push(output(
-            "psi",
-            21,
-            |m| m.outputs.psi,
-            "rad",
-            "Heading, 3-2-1 Euler",
-        ));
-        v.push(output(
-            "alpha",
-            22,
-            |m| m.outputs.alpha,
-            "rad",
-            "Angle of attack atan2(w, u) at the c.g.",
-        ));
-        v.push(output(
-            "beta",
-            23,
-            |m| m.outputs.beta,
-            "rad",
-            "Sideslip atan2(v, u) at the c.g.",
-        ));
-        v.push(output(
-            "V",
-            24,
-            |m| m.outputs.speed,
-            "m/s",
-            "Speed |v_B| of the c.g. relative to the water",
-        ));
-        v.push(
-            output(
-                "V_dot",
-                25,
-                |m| m.outputs.speed_dot,
-                "m/s2",
-                "Rate of change of V, from the state derivatives",
+            .describe("Length of the cavitator path kept for the cavity memory"),
+            V::parameter("V0", vr::V0, field!(v0), DEFAULT_V0)
+                .unit("m/s")
+                .describe("Initial speed of the trimmed start (start_trimmed)"),
+            V::parameter(
+                "internal_step",
+                vr::INTERNAL_STEP,
+                field!(internal_step),
+                DEFAULT_INTERNAL_STEP,
             )
-            .depends_on(VDOT_DEP),
-        );
-        v.push(output("planing_force", 26, |m| m.outputs.planing_force, "N",
-            "Magnitude of the radial planing force at the transom (body y-z plane); 0 inside the cavity")
-            .depends_on(SIGMA_DEP));
-        v.push(
-            output(
-                "fin_immersion1",
-                27,
-                |m| m.outputs.fin_immersion[0],
-                "1",
-                "Relative wetted span of fin 1 (starboard)",
+            .unit("s")
+            .describe(
+                "Upper bound of the internal integration step (integrator 1); the fixed RK4 step and cavity history \
+                 sampling step (integrator 2)",
+            ),
+            V::parameter("tolerance", vr::TOLERANCE, field!(tolerance), DEFAULT_TOLERANCE)
+                .unit("1")
+                .bounds(Some(tl), Some(th))
+                .describe(
+                    "Relative tolerance of the adaptive integrator's local error estimate (integrator 1)",
+                ),
+            V::parameter(
+                "history_step",
+                vr::HISTORY_STEP,
+                field!(history_step),
+                DEFAULT_HISTORY_STEP,
             )
-            .depends_on(SIGMA_DEP),
-        );
-        v.push(
-            output(
-                "fin_immersion2",
-                28,
-                |m| m.outputs.fin_immersion[1],
-                "1",
-                "Relative wetted span of fin 2 (bottom)",
+            .unit("s")
+            .bounds(Some(hl), Some(hh))
+            .describe(
+                "Spacing of the cavity-history samples, independent of the integration step (integrator 1)",
+            ),
+            // The initial rigid state (start_trimmed = false), RIGID_STATE_NAMES order.
+            V::parameter("u_0", vr::X0[0], field!(x0[0]), DEFAULT_V0)
+                .unit("m/s")
+                .describe("Initial body x velocity of the c.g. (start_trimmed = false)"),
+            V::parameter("v_0", vr::X0[1], field!(x0[1]), 0.0)
+                .unit("m/s")
+                .describe("Initial body y velocity of the c.g. (start_trimmed = false)"),
+            V::parameter("w_0", vr::X0[2], field!(x0[2]), 0.0)
+                .unit("m/s")
+                .describe("Initial body z velocity of the c.g. (start_trimmed = false)"),
+            V::parameter("p_0", vr::X0[3], field!(x0[3]), 0.0)
+                .unit("rad/s")
+                .describe("Initial roll rate (start_trimmed = false)"),
+            V::parameter("q_0", vr::X0[4], field!(x0[4]), 0.0)
+                .unit("rad/s")
+                .describe("Initial pitch rate (start_trimmed = false)"),
+            V::parameter("r_0", vr::X0[5], field!(x0[5]), 0.0)
+                .unit("rad/s")
+                .describe("Initial yaw rate (start_trimmed = false)"),
+            V::parameter("x_n_0", vr::X0[6], field!(x0[6]), 0.0)
+                .unit("m")
+                .describe("Initial North position of the c.g. (start_trimmed = false)"),
+            V::parameter("y_e_0", vr::X0[7], field!(x0[7]), 0.0)
+                .unit("m")
+                .describe("Initial East position of the c.g. (start_trimmed = false)"),
+            V::parameter("z_d_0", vr::X0[8], field!(x0[8]), 0.0)
+                .unit("m")
+                .describe("Initial Down position of the c.g. (start_trimmed = false)"),
+            V::parameter("phi_0", vr::X0[9], field!(x0[9]), 0.0)
+                .unit("rad")
+                .describe("Initial roll angle (start_trimmed = false)"),
+            V::parameter("theta_0", vr::X0[10], field!(x0[10]), 0.0)
+                .unit("rad")
+                .describe("Initial pitch angle (start_trimmed = false)"),
+            V::parameter("psi_0", vr::X0[11], field!(x0[11]), 0.0)
+                .unit("rad")
+                .describe("Initial heading (start_trimmed = false)"),
+            // Calculated parameters (COMPUTED from the geometry, docs/model.md 1.2, 2.4).
+            V::calculated("mass", vr::MASS, |m| derived(m, |d| d.mass))
+                .unit("kg")
+                .describe("Mass of the cone+cylinder body times mass_scale"),
+            V::calculated("x_g", vr::X_G, |m| derived(m, |d| d.x_g))
+                .unit("m")
+                .describe("Centre of gravity aft of the cavitator, (17/28) L"),
+            V::calculated("I_xx", vr::I_XX, |m| derived(m, |d| d.i_xx))
+                .unit("kg.m2")
+                .describe("Roll moment of inertia about the c.g."),
+            V::calculated("I_cg", vr::I_CG, |m| derived(m, |d| d.i_cg))
+                .unit("kg.m2")
+                .describe("Pitch = yaw moment of inertia about the c.g."),
+            V::calculated(
+                "fin_lift_slope",
+                vr::FIN_LIFT_SLOPE,
+                |m| derived(m, |d| d.fin_lift_slope_cos_sweep),
             )
-            .depends_on(SIGMA_DEP),
-        );
-        v.push(
-            output(
-                "fin_immersion3",
-                29,
-                |m| m.outputs.fin_immersion[2],
-                "1",
-                "Relative wetted span of fin 3 (port)",
+            .unit("1/rad")
+            .describe("Calibrated fin lift slope C_La,f cos(sweep) (docs/model.md 2.4)"),
+            // Integer and Boolean parameters.
+            V::parameter(
+                "cavity_variant",
+                vr::CAVITY_VARIANT,
+                (
+                    |m| match m.params.cavity_variant {
+                        CavityVariant::Variant1 => 1,
+                        CavityVariant::Variant2 => 2,
+                    },
+                    |m, x| {
+                        m.params.cavity_variant = if x == 2 {
+                            CavityVariant::Variant2
+                        } else {
+                            CavityVariant::Variant1
+                        }
+                    },
+                ),
+                1,
             )
-            .depends_on(SIGMA_DEP),
-        );
-        v.push(
-            output(
-                "fin_immersion4",
-                30,
-                |m| m.outputs.fin_immersion[3],
-                "1",
-                "Relative wetted span of fin 4 (top)",
-            )
-            .depends_on(SIGMA_DEP),
-        );
-        v.push(output("cavity_radius_transom", 31, |m| m.outputs.cavity_radius_transom, "m",
-            "Radius of the cavity section at the transom (L aft of the cavitator), formation sigma")
-            .depends_on(SIGMA_DEP));
-        v.push(output("transom_offset", 32, |m| m.outputs.transom_offset, "m",
-            "Distance |d_t| from the body axis at the transom to the cavity-section centre (body y-z plane)")
-            .depends_on(SIGMA_DEP));
-        v.push(output(
-            "delta_c_pitch_act",
-            33,
-            |m| m.outputs.applied[0],
-            "rad",
-            "Applied cavitator pitch deflection (lag and limit)",
-        ));
-        v.push(output(
-            "delta_c_yaw_act",
-            34,
-            |m| m.outputs.applied[1],
-            "rad",
-            "Applied cavitator yaw deflection (lag and limit)",
-        ));
-        v.push(output(
-            "delta_f1_act",
-            35,
-            |m| m.outputs.applied[2],
-            "rad",
-            "Applied deflection of fin 1 (lag and limit)",
-        ));
-        v.push(output(
-            "delta_f2_act",
-            36,
-            |m| m.outputs.applied[3],
-            "rad",
-            "Applied deflection of fin 2 (lag and limit)",
-        ));
-        v.push(output(
-            "delta_f3_act",
-            37,
-            |m| m.outputs.applied[4],
-            "rad",
-            "Applied deflection of fin 3 (lag and limit)",
-        ));
-        v.push(output(
-            "delta_f4_act",
-            38,
-            |m| m.outputs.applied[5],
-            "rad",
-            "Applied deflection of fin 4 (lag and limit)",
-        ));
-
-        // Parameters (defaults and provenance: docs/model.md 1.2, 2.2-2.7).
-        v.push(param(
-            "rho",
-            100,
-            |m| m.params.rho,
-            |m, x| m.params.rho = x,
-            p0.rho,
-            "kg/m3",
-            "Water density; project decision (the benchmark is normalised)",
-        ));
-        v.push(param(
-            "g",
-            101,
-            |m| m.params.g,
-            |m, x| m.params.g = x,
-            p0.g,
-            "m/s2",
-            "Gravity; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param(
-            "L",
-            102,
-            |m| m.params.length,
-            |m, x| m.params.length = x,
-            p0.length,
-            "m",
-            "Body length, cavitator to transom; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param(
-            "R",
-            103,
-            |m| m.params.radius,
-            |m, x| m.params.radius = x,
-            p0.radius,
-            "m",
-            "Body (cylinder) radius; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param(
-            "R_n",
-            104,
-            |m| m.params.cavitator_radius,
-            |m, x| m.params.cavitator_radius = x,
-            p0.cavitator_radius,
-            "m",
-            "Cavitator disk radius; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param(
-            "span",
-            105,
-            |m| m.params.fin_span,
-            |m, x| m.params.fin_span = x,
-            p0.fin_span,
-            "m",
-            "Fin span from the body surface; NOT RECOVERED, arbitrary default 2R",
-        ));
-        v.push(param("chord", 106, |m| m.params.fin_chord, |m, x| m.params.fin_chord = x, p0.fin_chord, "m",
-            "Fin chord; NOT RECOVERED, arbitrary default R (absorbed by the lift-slope calibration)"));
-        v.push(param(
-            "density_ratio",
-            107,
-            |m| m.params.density_ratio,
-            |m, x| m.params.density_ratio = x,
-            p0.density_ratio,
-            "1",
-            "Body density over water density; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param("calibration_sigma", 108, |m| m.params.calibration_sigma, |m, x| m.params.calibration_sigma = x,
-            p0.calibration_sigma, "1", "Cavitation number of the fin lift-slope calibration (docs/model.md 2.4); the sigma input never changes it"));
-        v.push(param(
-            "mass_scale",
-            109,
-            |m| m.params.mass_scale,
-            |m, x| m.params.mass_scale = x,
-            p0.mass_scale,
-            "1",
-            "Multiplier on the cone+cylinder mass",
-        ));
-        v.push(param(
-            "inertia_scale",
-            110,
-            |m| m.params.inertia_scale,
-            |m, x| m.params.inertia_scale = x,
-            p0.inertia_scale,
-            "1",
-            "Multiplier on the cone+cylinder moments of inertia",
-        ));
-        v.push(param(
-            "C_x0",
-            111,
-            |m| m.params.c_x0,
-            |m, x| m.params.c_x0 = x,
-            p0.c_x0,
-            "1",
-            "Disk drag coefficient at sigma = 0; RECONSTRUCTED (benchmark)",
-        ));
-        v.push(param("fin_effectiveness", 112, |m| m.params.fin_effectiveness, |m, x| m.params.fin_effectiveness = x,
-            p0.fin_effectiveness, "1", "Benchmark fin effectiveness n from which the fin lift slope is calibrated; RECONSTRUCTED"));
-        v.push(param(
-            "sweep",
-            113,
-            |m| m.params.fin_sweep,
-            |m, x| m.params.fin_sweep = x,
-            p0.fin_sweep,
-            "rad",
-            "Fin sweepback angle; NOT RECOVERED (the calibration absorbs cos sweep)",
-        ));
-        v.push(param("C_D0_f", 114, |m| m.params.fin_drag_coefficient, |m, x| m.params.fin_drag_coefficient = x,
-            p0.fin_drag_coefficient, "1", "Fin profile drag coefficient; NOT RECOVERED, default 0 (non-zero breaks the benchmark collapse)"));
-        v.push(param(
-            "planing_coefficient",
-            115,
-            |m| m.params.planing_coefficient,
-            |m, x| m.params.planing_coefficient = x,
-            p0.planing_coefficient,
-            "1",
-            "Leading coefficient of the planing force rho pi R^2 V^2 [..]; RECONSTRUCTED",
-        ));
-        v.push(param(
-            "tau_act",
-            116,
-            |m| m.params.tau_act,
-            |m, x| m.params.tau_act = x,
-            p0.tau_act,
-            "s",
-            "Time constant of every actuator's first-order lag",
-        ));
-        v.push(param(
-            "delta_max",
-            117,
-            |m| m.params.delta_max,
-            |m, x| m.params.delta_max = x,
-            p0.delta_max,
-            "rad",
-            "Position limit of every deflection (symmetric)",
-        ));
-        v.push(param(
-            "history_span",
-            118,
-            |m| m.params.history_span,
-            |m, x| m.params.history_span = x,
-            p0.history_span,
-            "s",
-            "Length of the cavitator path kept for the cavity memory",
-        ));
-        v.push(param(
-            "V0",
-            119,
-            |m| m.v0,
-            |m, x| m.v0 = x,
-            DEFAULT_V0,
-            "m/s",
-            "Initial speed of the trimmed start (start_trimmed)",
-        ));
-        v.push(param(
-            "internal_step",
-            120,
-            |m| m.internal_step,
-            |m, x| m.internal_step = x,
-            DEFAULT_INTERNAL_STEP,
-            "s",
-            "Upper bound of the internal integration step (integrator 1); the fixed RK4 step and cavity history \
-             sampling step (integrator 2)",
-        ));
-        v.push(param(
-            "tolerance",
-            121,
-            |m| m.tolerance,
-            |m, x| m.tolerance = x,
-            DEFAULT_TOLERANCE,
-            "1",
-            "Relative tolerance of the adaptive integrator's local error estimate (integrator 1)",
-        )
-        .bounds(Some(TOLERANCE_RANGE.0), Some(TOLERANCE_RANGE.1)));
-        v.push(param(
-            "history_step",
-            122,
-            |m| m.history_step,
-            |m, x| m.history_step = x,
-            DEFAULT_HISTORY_STEP,
-            "s",
-            "Spacing of the cavity-history samples, independent of the integration step (integrator 1)",
-        )
-        .bounds(Some(HISTORY_STEP_RANGE.0), Some(HISTORY_STEP_RANGE.1)));
-        const X0_NAMES: [(&str, &str, &str); 12] = [
-            (
-                "u_0",
-                "m/s",
-                "Initial body x velocity of the c.g. (start_trimmed = false)",
+            .bounds(Some(1.0), Some(2.0))
+            .describe(
+                "Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; docs/model.md 1.4, RECONSTRUCTED",
             ),
-            (
-                "v_0",
-                "m/s",
-                "Initial body y velocity of the c.g. (start_trimmed = false)",
-            ),
-            (
-                "w_0",
-                "m/s",
-                "Initial body z velocity of the c.g. (start_trimmed = false)",
-            ),
-            ("p_0", "rad/s", "Initial roll rate (start_trimmed = false)"),
-            ("q_0", "rad/s", "Initial pitch rate (start_trimmed = false)"),
-            ("r_0", "rad/s", "Initial yaw rate (start_trimmed = false)"),
-            (
-                "x_n_0",
-                "m",
-                "Initial North position of the c.g. (start_trimmed = false)",
-            ),
-            (
-                "y_e_0",
-                "m",
-                "Initial East position of the c.g. (start_trimmed = false)",
-            ),
-            (
-                "z_d_0",
-                "m",
-                "Initial Down position of the c.g. (start_trimmed = false)",
-            ),
-            ("phi_0", "rad", "Initial roll angle (start_trimmed = false)"),
-            (
-                "theta_0",
-                "rad",
-                "Initial pitch angle (start_trimmed = false)",
-            ),
-            ("psi_0", "rad", "Initial heading (start_trimmed = false)"),
-        ];
-        let x0_get: [fn(&M) -> f64; 12] = [
-            |m| m.x0[0],
-            |m| m.x0[1],
-            |m| m.x0[2],
-            |m| m.x0[3],
-            |m| m.x0[4],
-            |m| m.x0[5],
-            |m| m.x0[6],
-            |m| m.x0[7],
-            |m| m.x0[8],
-            |m| m.x0[9],
-            |m| m.x0[10],
-            |m| m.x0[11],
-        ];
-        let x0_set: [fn(&mut M, f64); 12] = [
-            |m, x| m.x0[0] = x,
-            |m, x| m.x0[1] = x,
-            |m, x| m.x0[2] = x,
-            |m, x| m.x0[3] = x,
-            |m, x| m.x0[4] = x,
-            |m, x| m.x0[5] = x,
-            |m, x| m.x0[6] = x,
-            |m, x| m.x0[7] = x,
-            |m, x| m.x0[8] = x,
-            |m, x| m.x0[9] = x,
-            |m, x| m.x0[10] = x,
-            |m, x| m.x0[11] = x,
-        ];
-        for (k, (name, unit, d)) in X0_NAMES.iter().enumerate() {
-            let start = if k == 0 { DEFAULT_V0 } else { 0.0 };
-            v.push(param(
-                name,
-                150 + k as u32,
-                x0_get[k],
-                x0_set[k],
-                start,
-                unit,
-                d,
-            ));
-        }
-        // Calculated parameters (COMPUTED from the geometry, docs/model.md 1.2, 2.4).
-        v.push(calculated(
-            "mass",
-            200,
-            |m| derived(m, |d| d.mass),
-            "kg",
-            "Mass of the cone+cylinder body times mass_scale",
-        ));
-        v.push(calculated(
-            "x_g",
-            201,
-            |m| derived(m, |d| d.x_g),
-            "m",
-            "Centre of gravity aft of the cavitator, (17/28) L",
-        ));
-        v.push(calculated(
-            "I_xx",
-            202,
-            |m| derived(m, |d| d.i_xx),
-            "kg.m2",
-            "Roll moment of inertia about the c.g.",
-        ));
-        v.push(calculated(
-            "I_cg",
-            203,
-            |m| derived(m, |d| d.i_cg),
-            "kg.m2",
-            "Pitch = yaw moment of inertia about the c.g.",
-        ));
-        v.push(calculated(
-            "fin_lift_slope",
-            204,
-            |m| derived(m, |d| d.fin_lift_slope_cos_sweep),
-            "1/rad",
-            "Calibrated fin lift slope C_La,f cos(sweep) (docs/model.md 2.4)",
-        ));
-
-        // Integer and Boolean parameters.
-        v.push(Variable::integer("cavity_variant", 1, Causality::Parameter, Variability::Fixed, |m: &M| {
-            match m.params.cavity_variant { CavityVariant::Variant1 => 1, CavityVariant::Variant2 => 2 }
-        })
-        .integer_setter(|m, x| m.params.cavity_variant = if x == 2 { CavityVariant::Variant2 } else { CavityVariant::Variant1 }, 1)
-        .bounds(Some(1.0), Some(2.0))
-        .describe("Cavity profile K1 form: 1 = 1 - x/L_c (default), 2 = 1 - (x - 2 R_n)/L_c; docs/model.md 1.4, RECONSTRUCTED"));
-        v.push(
-            Variable::integer(
+            V::parameter(
                 "cavitator_model",
-                2,
-                Causality::Parameter,
-                Variability::Fixed,
-                |m: &M| match m.params.cavitator_model {
-                    CavitatorModel::BenchmarkLift => 1,
-                    CavitatorModel::DiskNormal => 2,
-                },
-            )
-            .integer_setter(
-                |m, x| {
-                    m.params.cavitator_model = if x == 2 {
-                        CavitatorModel::DiskNormal
-                    } else {
-                        CavitatorModel::BenchmarkLift
-                    }
-                },
+                vr::CAVITATOR_MODEL,
+                (
+                    |m| match m.params.cavitator_model {
+                        CavitatorModel::BenchmarkLift => 1,
+                        CavitatorModel::DiskNormal => 2,
+                    },
+                    |m, x| {
+                        m.params.cavitator_model = if x == 2 {
+                            CavitatorModel::DiskNormal
+                        } else {
+                            CavitatorModel::BenchmarkLift
+                        }
+                    },
+                ),
                 1,
             )
             .bounds(Some(1.0), Some(2.0))
             .describe(
                 "Cavitator force model: 1 benchmark_lift (default), 2 disk_normal; docs/model.md 2.3",
             ),
-        );
-        v.push(
-            Variable::integer(
-                "integrator",
-                3,
-                Causality::Parameter,
-                Variability::Fixed,
-                |m: &M| m.integrator,
-            )
-            .integer_setter(|m, x| m.integrator = x, INTEGRATOR_ADAPTIVE)
-            .bounds(Some(1.0), Some(2.0))
-            .describe(
-                "Plant integrator: 1 adaptive Dormand-Prince 5(4) with located kinks (default), 2 fixed-step RK4 at internal_step",
-            ),
-        );
-        v.push(Variable::boolean("memory_effect", 1, Causality::Parameter, Variability::Fixed, |m: &M| m.params.memory_effect)
-            .boolean_setter(|m, x| m.params.memory_effect = x, true)
-            .describe("Cavity memory on (sections centred where the cavitator passed) or a straight tube along -v_c"));
-        v.push(Variable::boolean("start_trimmed", 2, Causality::Parameter, Variability::Fixed, |m: &M| m.start_trimmed)
-            .boolean_setter(|m, x| m.start_trimmed = x, true)
-            .describe("Start at the zero-incidence level trim at V0 and the start sigma (else from the *_0 parameters)"));
-        v.push(
-            Variable::boolean(
-                "planing_drag",
-                3,
-                Causality::Parameter,
-                Variability::Fixed,
-                |m: &M| m.params.planing_drag,
-            )
-            .boolean_setter(|m, x| m.params.planing_drag = x, false)
-            .describe(
-                "Optional planing drag along body -x at the transom; RECONSTRUCTED, default off",
-            ),
-        );
-        v.push(Variable::boolean("buoyant_drift", 4, Causality::Parameter, Variability::Fixed, |m: &M| m.params.buoyant_drift)
-            .boolean_setter(|m, x| m.params.buoyant_drift = x, false)
-            .describe("Optional buoyant rise g tau^2/2 of the cavity sections; RECONSTRUCTED, default off"));
+            V::parameter("integrator", vr::INTEGRATOR, field!(integrator), INTEGRATOR_ADAPTIVE)
+                .bounds(Some(1.0), Some(2.0))
+                .describe(
+                    "Plant integrator: 1 adaptive Dormand-Prince 5(4) with located kinks (default), 2 fixed-step RK4 at internal_step",
+                ),
+            V::parameter("memory_effect", vr::MEMORY_EFFECT, field!(params.memory_effect), true)
+                .describe(
+                    "Cavity memory on (sections centred where the cavitator passed) or a straight tube along -v_c",
+                ),
+            V::parameter("start_trimmed", vr::START_TRIMMED, field!(start_trimmed), true)
+                .describe(
+                    "Start at the zero-incidence level trim at V0 and the start sigma (else from the *_0 parameters)",
+                ),
+            V::parameter("planing_drag", vr::PLANING_DRAG, field!(params.planing_drag), false)
+                .describe(
+                    "Optional planing drag along body -x at the transom; RECONSTRUCTED, default off",
+                ),
+            V::parameter("buoyant_drift", vr::BUOYANT_DRIFT, field!(params.buoyant_drift), false)
+                .describe(
+                    "Optional buoyant rise g tau^2/2 of the cavity sections; RECONSTRUCTED, default off",
+                ),
+        ];
         // InitialUnknowns (docs/fmi.md 2.5): at initialization the actuator states start at the
         // clamped commanded deflections, so each applied deflection depends on its command and
         // V_dot (from the state derivatives, with the fin and cavitator forces) on all of them,
@@ -1077,6 +875,40 @@ mod tests {
         }
         let info = M::info();
         assert_eq!((info.stop_time, info.step_size), (0.5, 1e-3));
+    }
+
+    /// The inputs are INPUT_NAMES and the outputs PlantOutputs::named, in their orders at
+    /// consecutive value references (the x0 parameters likewise RIGID_STATE_NAMES with `_0`), and
+    /// every getter reads the value of its name.
+    #[test]
+    fn the_table_follows_the_plant_lists() {
+        use crate::vehicle::sixdof::plant::INPUT_NAMES;
+        use crate::vehicle::sixdof::rigid_body::RIGID_STATE_NAMES;
+        let vars = M::variables();
+        let mut m = M::new(None).unwrap();
+        m.initialize(0.0, &mut NoLog).unwrap();
+        m.inputs.delta_f[1] += 0.05;
+        for k in 0..50 {
+            m.do_step(k as f64 * 1e-3, 1e-3, &mut NoLog).unwrap();
+        }
+        let of = |c: Causality| -> Vec<_> { vars.iter().filter(|v| v.causality == c).collect() };
+        let inputs = of(Causality::Input);
+        assert_eq!(inputs.len(), INPUT_NAMES.len());
+        for ((v, name), x) in inputs.iter().zip(INPUT_NAMES).zip(m.inputs.to_array()) {
+            assert_eq!(v.name, name);
+            assert_eq!(get_real(&m, v.name).to_bits(), x.to_bits(), "{name}");
+        }
+        let outputs = of(Causality::Output);
+        let named = m.outputs.named();
+        assert_eq!(outputs.len(), named.len());
+        for (k, (v, (name, x))) in outputs.iter().zip(named).enumerate() {
+            assert_eq!((v.name, v.vr), (name, vr::U + k as u32));
+            assert_eq!(get_real(&m, v.name).to_bits(), x.to_bits(), "{name}");
+        }
+        for (k, name) in RIGID_STATE_NAMES.iter().enumerate() {
+            let v = vars.iter().find(|v| v.vr == vr::X0[0] + k as u32).unwrap();
+            assert_eq!(v.name, format!("{name}_0"));
+        }
     }
 
     #[test]
