@@ -21,23 +21,15 @@
 //! (1.6), so the right-hand side needs the delayed state `[z, θ, w](t − τ)`.
 //!
 //! Provenance tags (docs/model.md 0): VERIFIED, RECONSTRUCTED, COMPUTED. Every RECONSTRUCTED
-//! number is either a field of [`BenchmarkParams`] or a named constant of this module.
+//! number is either a field of [`BenchmarkParams`], a named constant of this module, or one of the
+//! cavity profile's, which the 6-DOF plant shares ([`super::logvinovich`]).
 //!
 //! Nothing here knows FMI; the FMU adapter is `crate::fmus::longitudinal`.
 
+use super::logvinovich::{CavityVariant, Closed, Scales, Station};
 use nalgebra::{Matrix2, Matrix4, Matrix4x2, Vector2};
 use serde::{Deserialize, Serialize};
 
-/// Logvinovich's cavity-profile exponent κ (RECONSTRUCTED, docs/model.md 1.4): the profile exponent
-/// is `2/κ = 40/17`.
-pub const PROFILE_KAPPA: f64 = 0.85;
-/// Ratio `R_1/R_n ≈ 1.92` of the cavity radius at the start of the profile to the cavitator radius;
-/// also the `1.92` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, docs/model.md 1.4).
-pub const PROFILE_R1_RATIO: f64 = 1.92;
-/// The `3` of `L_c = R_n (1.92/σ − 3)` (RECONSTRUCTED, docs/model.md 1.4).
-pub const PROFILE_LENGTH_OFFSET: f64 = 3.0;
-/// The `4.5` of `a = 1 − 4.5 σ/(1 + σ)` (RECONSTRUCTED, docs/model.md 1.4).
-pub const PROFILE_A_FACTOR: f64 = 4.5;
 /// The largest `|w|/V` and `|θ|` (rad) for which the small-angle, linear-lift model is used.
 ///
 /// Project choice (not from the spec): beyond 0.3 rad (17°) the linear lift laws and `cos θ ≈ 1` of
@@ -287,7 +279,8 @@ impl BenchmarkParams {
         )
     }
 
-    /// The cavity at `x` (m aft of the cavitator), docs/model.md 1.4:
+    /// The cavity at `x` (m aft of the cavitator), docs/model.md 1.4: the Logvinovich profile of
+    /// [`super::logvinovich`] (shared with the 6-DOF plant),
     ///
     /// ```text
     /// R_k = R_n sqrt(C_x/σ),  L_c = R_n (1.92/σ − 3),  a = 1 − 4.5 σ/(1+σ)
@@ -296,41 +289,45 @@ impl BenchmarkParams {
     /// dR_c/dx = R_k (20/17) a sign(K1) |K1|^(23/17) / (L_c K2),  Ṙ_c = V dR_c/dx
     /// ```
     ///
+    /// `cavity_variant` 2 selecting the second form of `K1`, any other value the first (values
+    /// other than 1 and 2 are refused by [`Self::validate`]).
+    ///
     /// Errs when `L_c ≤ 0`, `a ≤ 0` or `1 − a|K1|^(40/17) ≤ 0` (the profile's validity limit), naming
     /// the limit and `σ`. Does not require `R' > 0` (ahead of the body's widest point the cavity is
     /// narrower than the body); [`Self::transom_cavity`] does.
     pub fn cavity_profile(&self, x: f64) -> Result<CavitySection, String> {
         let sigma = self.sigma;
-        let r_k = self.r_n * (self.c_x() / sigma).sqrt();
-        let l_c = self.r_n * (PROFILE_R1_RATIO / sigma - PROFILE_LENGTH_OFFSET);
+        // The profile is the shared definition; the checks of L_c and a (NaN included) are the
+        // benchmark's own, in this order, before the profile's check at the station.
+        let scales = Scales::new(self.r_n, self.c_x0, sigma);
+        let Scales { r_k, l_c, a, .. } = scales;
         if l_c.is_nan() || l_c <= 0.0 {
             return Err(format!(
                 "sigma = {sigma}: cavity length scale L_c = R_n (1.92/sigma - 3) = {l_c} m must be > 0"
             ));
         }
-        let a = 1.0 - PROFILE_A_FACTOR * sigma / (1.0 + sigma);
         if a.is_nan() || a <= 0.0 {
             return Err(format!(
                 "sigma = {sigma}: profile factor a = 1 - 4.5 sigma/(1 + sigma) = {a} must be > 0"
             ));
         }
-        let x_eff = if self.cavity_variant == 2 {
-            x - 2.0 * self.r_n
+        let variant = if self.cavity_variant == 2 {
+            CavityVariant::Variant2
         } else {
-            x
+            CavityVariant::Variant1
         };
-        let k1 = 1.0 - x_eff / l_c;
-        let p = 2.0 / PROFILE_KAPPA;
-        let radicand = 1.0 - a * k1.abs().powf(p);
-        if radicand.is_nan() || radicand <= 0.0 {
-            return Err(format!(
+        let station = scales.at(x, variant).map_err(|Closed { k1, radicand }| {
+            format!(
                 "sigma = {sigma}: cavity profile invalid at x = {x} m, 1 - a|K1|^(40/17) = {radicand} must be > 0 \
                  (K1 = {k1}, a = {a}; the cavity has closed ahead of this station)"
-            ));
-        }
-        let k2 = radicand.sqrt();
-        let r_c = r_k * k2;
-        let dr_dx = r_k * (p / 2.0) * a * k1.signum() * k1.abs().powf(p - 1.0) / (l_c * k2);
+            )
+        })?;
+        let Station {
+            k1,
+            k2,
+            r_c,
+            dr_dxi,
+        } = station;
         Ok(CavitySection {
             r_k,
             l_c,
@@ -338,8 +335,8 @@ impl BenchmarkParams {
             k1,
             k2,
             r_c,
-            dr_dx,
-            r_dot: self.v * dr_dx,
+            dr_dx: dr_dxi,
+            r_dot: self.v * dr_dxi,
             clearance: (r_c - self.r) / self.r,
         })
     }

@@ -1,6 +1,6 @@
-//! The cavity: the steady Logvinovich profile (docs/model.md 1.4) and the cavity section at a body
-//! station, with memory (docs/model.md 2.6), as a straight tube, or frozen (d = 0, for trim and
-//! linearization).
+//! The cavity: the steady Logvinovich profile (docs/model.md 1.4, defined once in
+//! [`crate::vehicle::logvinovich`]) and the cavity section at a body station, with memory
+//! (docs/model.md 2.6), as a straight tube, or frozen (d = 0, for trim and linearization).
 //!
 //! # The memory model (docs/model.md 2.6; principle VERIFIED, implementation RECONSTRUCTED)
 //!
@@ -27,78 +27,52 @@
 //! blended in over the first internal step.
 
 use super::PlantError;
-use super::params::{CavityVariant, PlantParams};
+use super::params::PlantParams;
 use crate::integrate::History;
+use crate::vehicle::logvinovich::{Closed, Scales};
 use nalgebra::{Matrix3, Vector3};
 use std::cell::Cell;
 
 /// Number of history channels (see the module documentation).
 pub const HIST_WIDTH: usize = 8;
 
-/// Logvinovich profile: `L_c = R_n (LC_NUMERATOR / sigma - LC_OFFSET)`, the distance scale to the
-/// maximum-radius section (docs/model.md 1.4, RECONSTRUCTED: Semenenko RTO-EN-010 form).
-pub const LC_NUMERATOR: f64 = 1.92;
-/// See [`LC_NUMERATOR`].
-pub const LC_OFFSET: f64 = 3.0;
-/// Logvinovich profile: `a = 1 - A_FACTOR sigma / (1 + sigma)` (`= 1 - R_1^2/R_k^2` with
-/// `R_1 = 1.92 R_n`), docs/model.md 1.4, RECONSTRUCTED.
-pub const A_FACTOR: f64 = 4.5;
-/// Logvinovich profile exponent `kappa` (`K2 = sqrt(1 - a |K1|^(2/kappa))`, `2/kappa = 40/17`),
-/// docs/model.md 1.4, RECONSTRUCTED.
-pub const KAPPA: f64 = 0.85;
-/// Variant 2 offset of the profile abscissa in cavitator radii (`x1 = x - 2 R_n`),
-/// docs/model.md 1.4.
-pub const VARIANT2_OFFSET_RN: f64 = 2.0;
-
 /// The steady cavity profile `(R_c, dR_c/dxi)` at a distance `xi` aft of the cavitator for
-/// cavitation number `sigma` (docs/model.md 1.4, RECONSTRUCTED, Logvinovich/Semenenko form).
+/// cavitation number `sigma` (docs/model.md 1.4, RECONSTRUCTED): the Logvinovich profile of
+/// [`crate::vehicle::logvinovich`], shared with the longitudinal benchmark.
 ///
 /// `R_c` in m, `dR_c/dxi` dimensionless (the wall contraction rate seen by a body station moving at
 /// speed `V` is `V dR_c/dxi`). Errors name `sigma` when the profile does not exist (sigma not in
 /// (0, 0.64), or the cavity closes ahead of the station: `1 - a |K1|^(40/17) <= 0`).
 pub fn profile(p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), PlantError> {
+    // The plant's own checks, which differ from the benchmark's (and are kept, with their
+    // messages and results): sigma first; `L_c <= 0` without NaN (a NaN `L_c` fails the station's
+    // check instead); no check of `a = 1 - 4.5 sigma/(1 + sigma)`, so 0.2857 < sigma < 0.64 gives
+    // a profile (with a < 0) where the benchmark refuses one.
     if !(sigma.is_finite() && sigma > 0.0) {
         return Err(PlantError::new(
             "sigma",
             format!("cavitation number sigma must be finite and > 0, got {sigma}"),
         ));
     }
-    let rn = p.cavitator_radius;
-    let c_x = p.c_x0 * (1.0 + sigma);
-    let r_k = rn * (c_x / sigma).sqrt();
-    let l_c = rn * (LC_NUMERATOR / sigma - LC_OFFSET);
-    if l_c <= 0.0 {
+    let scales = Scales::new(p.cavitator_radius, p.c_x0, sigma);
+    if scales.l_c <= 0.0 {
         return Err(PlantError::new(
             "sigma",
             format!("cavity length scale L_c = R_n (1.92/sigma - 3) <= 0 at sigma = {sigma}"),
         ));
     }
-    let a = 1.0 - A_FACTOR * sigma / (1.0 + sigma);
-    let x = match p.cavity_variant {
-        CavityVariant::Variant1 => xi,
-        CavityVariant::Variant2 => xi - VARIANT2_OFFSET_RN * rn,
-    };
-    let k1 = 1.0 - x / l_c;
-    let k1a = k1.abs();
-    // 2/kappa = 40/17, 2/kappa - 1 = 23/17, 1/kappa = 20/17.
-    let e2 = 2.0 / KAPPA;
-    let k1a_e2 = k1a.powf(e2);
-    let arg = 1.0 - a * k1a_e2;
-    if arg.is_nan() || arg <= 0.0 {
-        return Err(PlantError::new(
-            "sigma",
-            format!(
-                "the cavity closes ahead of the station {xi} m aft of the cavitator at sigma = \
-                 {sigma} (1 - a|K1|^(40/17) = {arg} <= 0)"
-            ),
-        ));
-    }
-    let k2 = arg.sqrt();
-    let r_c = r_k * k2;
-    // |K1|^(2/kappa - 1) = |K1|^(2/kappa) / |K1| (one power; |K1| = 0 gives slope 0).
-    let k1a_e2m1 = if k1a > 0.0 { k1a_e2 / k1a } else { 0.0 };
-    let dr = r_k * (1.0 / KAPPA) * a * k1.signum() * k1a_e2m1 / (l_c * k2);
-    Ok((r_c, dr))
+    let station = scales
+        .at(xi, p.cavity_variant)
+        .map_err(|Closed { radicand, .. }| {
+            PlantError::new(
+                "sigma",
+                format!(
+                    "the cavity closes ahead of the station {xi} m aft of the cavitator at sigma = \
+                     {sigma} (1 - a|K1|^(40/17) = {radicand} <= 0)"
+                ),
+            )
+        })?;
+    Ok((station.r_c, station.dr_dxi))
 }
 
 /// The last [`profile`] evaluated, for one parameter set: the plant asks for the profile at the

@@ -6,18 +6,9 @@
 
 use super::PlantError;
 use super::cavity::profile;
+pub use crate::vehicle::logvinovich::CavityVariant;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-
-/// Which form of the cavity profile's `K1` is used (docs/model.md 1.4; the benchmark's form is
-/// uncertain, RECONSTRUCTED).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum CavityVariant {
-    /// `K1 = 1 - x/L_c` (recommended default, docs/model.md 1.4).
-    Variant1,
-    /// `K1 = 1 - (x - 2 R_n)/L_c` (Semenenko's offset `x1 = 2 R_n`).
-    Variant2,
-}
 
 /// The cavitator force model (docs/model.md 2.3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
