@@ -9,6 +9,7 @@ use hssv::fmi2::instance::Instance;
 use hssv::fmi2::types::Status;
 use hssv::fmi2::{Causality, FmuModel, xml};
 use hssv::fmus::controller::{self, HssvLpvController};
+use hssv::lpv::data::{CONTROLLER_INPUTS, INCIDENCE_INPUTS, PHYSICAL_CHANNELS};
 use hssv::lpv::runtime::{LpvController, MAX_PARAMS};
 use std::cell::RefCell;
 use std::rc::Rc;
@@ -64,28 +65,26 @@ fn vr(name: &str) -> u32 {
         .unwrap_or_else(|| panic!("no variable {name}"))
 }
 
-const OUTPUTS: [&str; 6] = [
-    "delta_c_pitch",
-    "delta_c_yaw",
-    "delta_f1",
-    "delta_f2",
-    "delta_f3",
-    "delta_f4",
-];
-const INPUTS: [&str; 12] = [
-    "p_ref",
-    "q_ref",
-    "r_ref",
-    "p",
-    "q",
-    "r",
-    "V",
-    "sigma",
-    "V_dot",
-    "sigma_dot",
-    "alpha",
-    "beta",
-];
+const OUTPUTS: [&str; 6] = PHYSICAL_CHANNELS;
+/// docs/interfaces.md 3: the references and measured rates, the scheduling parameters and their
+/// rates, the incidence measurements.
+const INPUTS: [&str; 12] = {
+    let (c, i) = (CONTROLLER_INPUTS, INCIDENCE_INPUTS);
+    [
+        c[0],
+        c[1],
+        c[2],
+        c[3],
+        c[4],
+        c[5],
+        "V",
+        "sigma",
+        "V_dot",
+        "sigma_dot",
+        i[0],
+        i[1],
+    ]
+};
 
 fn outputs(inst: &mut Instance<HssvLpvController>) -> [f64; 6] {
     let vrs: Vec<u32> = OUTPUTS.iter().map(|n| vr(n)).collect();
@@ -124,16 +123,7 @@ fn variable_table_passes_the_checks_and_matches_interfaces_md() {
     };
     assert_eq!(start("V"), Some(75.0));
     assert_eq!(start("sigma"), Some(0.03));
-    for n in [
-        "p_ref",
-        "q_ref",
-        "r_ref",
-        "p",
-        "q",
-        "r",
-        "V_dot",
-        "sigma_dot",
-    ] {
+    for n in CONTROLLER_INPUTS.into_iter().chain(["V_dot", "sigma_dot"]) {
         assert_eq!(start(n), Some(0.0), "{n}");
     }
     let info = HssvLpvController::info();

@@ -613,18 +613,23 @@ fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(),
     Ok(())
 }
 
-const RESERVED_PLANT: [&str; 10] = [
-    "V0",
-    "sigma",
-    "thrust",
-    "delta_c_pitch",
-    "delta_c_yaw",
-    "delta_f1",
-    "delta_f2",
-    "delta_f3",
-    "delta_f4",
-    "start_trimmed",
-];
+/// The plant variables a campaign sets from each point's trim: every input, `V0` and
+/// `start_trimmed` (only ever searched, so their order does not matter).
+const RESERVED_PLANT: [&str; 10] = {
+    let i = crate::vehicle::sixdof::plant::INPUT_NAMES;
+    [
+        "V0",
+        i[0],
+        i[1],
+        i[2],
+        i[3],
+        i[4],
+        i[5],
+        i[6],
+        i[7],
+        "start_trimmed",
+    ]
+};
 
 /// Reads and expands a campaign file.
 pub fn load(path: &Path) -> Result<Campaign, String> {

@@ -8,7 +8,7 @@
 
 use super::domain;
 use crate::fmi2::{Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
-use crate::vehicle::sixdof::plant::Adaptive;
+use crate::vehicle::sixdof::plant::{APPLIED_NAMES, Adaptive, INPUT_NAMES};
 use crate::vehicle::sixdof::{
     CavitatorModel, CavityVariant, Plant, PlantInputs, PlantOutputs, PlantParams, trim,
 };
@@ -163,17 +163,9 @@ fn derived(m: &M, f: fn(&crate::vehicle::sixdof::Derived) -> f64) -> f64 {
 
 const SIGMA_DEP: &[&str] = &["sigma"];
 const VDOT_DEP: &[&str] = &["thrust", "sigma"];
-/// What V_dot depends on at initialization: the actuator states start at the commands.
-const INITIAL_VDOT_DEP: &[&str] = &[
-    "delta_c_pitch",
-    "delta_c_yaw",
-    "delta_f1",
-    "delta_f2",
-    "delta_f3",
-    "delta_f4",
-    "thrust",
-    "sigma",
-];
+/// The plant's inputs in a static, so that dependency lists can borrow them, or one of them, for
+/// `'static`.
+static INPUTS: [&str; 8] = INPUT_NAMES;
 
 impl HssvPlant {
     fn refresh_outputs(&mut self) -> Result<(), String> {
@@ -636,15 +628,12 @@ impl FmuModel for HssvPlant {
             if var.causality != Causality::Output {
                 continue;
             }
-            var.initial_depends_on = Some(match var.name {
-                "delta_c_pitch_act" => &["delta_c_pitch"],
-                "delta_c_yaw_act" => &["delta_c_yaw"],
-                "delta_f1_act" => &["delta_f1"],
-                "delta_f2_act" => &["delta_f2"],
-                "delta_f3_act" => &["delta_f3"],
-                "delta_f4_act" => &["delta_f4"],
-                "V_dot" => INITIAL_VDOT_DEP,
-                _ => SIGMA_DEP,
+            let applied = APPLIED_NAMES.iter().position(|&n| n == var.name);
+            var.initial_depends_on = Some(match (applied, var.name) {
+                // Applied deflection k starts at command k, input k (DEFLECTION_NAMES order).
+                (Some(k), _) => std::slice::from_ref(&INPUTS[k]),
+                (None, "V_dot") => &INPUTS,
+                (None, _) => SIGMA_DEP,
             });
         }
         v

@@ -12,15 +12,9 @@ use sha2::{Digest, Sha256};
 /// The schema version this code reads and writes.
 pub const SCHEMA_VERSION: u32 = 1;
 
-/// Physical channels, in the normative order (rad).
-pub const PHYSICAL_CHANNELS: [&str; 6] = [
-    "delta_c_pitch",
-    "delta_c_yaw",
-    "delta_f1",
-    "delta_f2",
-    "delta_f3",
-    "delta_f4",
-];
+/// Physical channels, in the normative order (rad): the plant's deflection channels
+/// ([`DEFLECTION_NAMES`](crate::vehicle::sixdof::plant::DEFLECTION_NAMES)).
+pub const PHYSICAL_CHANNELS: [&str; 6] = crate::vehicle::sixdof::plant::DEFLECTION_NAMES;
 
 /// Virtual controls, in the normative order (docs/synthesis.md 4.1): elevator, cavitator pitch,
 /// rudder, cavitator yaw, aileron (rad).
@@ -38,7 +32,10 @@ pub const INCIDENCE_INPUTS: [&str; 2] = ["alpha", "beta"];
 /// Every measured input the controller FMU offers, in data-file column order:
 /// [`CONTROLLER_INPUTS`] then [`INCIDENCE_INPUTS`]. A data file's `inputs` is either the first six
 /// (a rate-only design, schema 1 as first published) or all eight.
-pub const MEASURED_INPUTS: [&str; 8] = ["p_ref", "q_ref", "r_ref", "p", "q", "r", "alpha", "beta"];
+pub const MEASURED_INPUTS: [&str; 8] = {
+    let (c, i) = (CONTROLLER_INPUTS, INCIDENCE_INPUTS);
+    [c[0], c[1], c[2], c[3], c[4], c[5], i[0], i[1]]
+};
 
 /// A dense matrix as row-major nested arrays.
 pub type Matrix = Vec<Vec<f64>>;

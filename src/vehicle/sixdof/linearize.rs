@@ -20,43 +20,54 @@
 use super::PlantError;
 use super::cavity::{self, CavityMode};
 use super::params::PlantParams;
-use super::plant::{INPUT_NAMES, PlantInputs, PlantOutputs, Vehicle, rigid_rhs, transom_query};
+use super::plant::{
+    INPUT_NAMES, N_OUTPUTS, OUTPUT_NAMES, PlantInputs, PlantOutputs, Vehicle, rigid_rhs,
+    transom_query,
+};
 use super::rigid_body::RIGID_STATE_NAMES;
 use super::trim::trim;
 use nalgebra::DMatrix;
 use serde::Serialize;
 use serde::ser::{SerializeMap, Serializer};
 
-/// The outputs of the linear model, by plant FMU variable name (docs/interfaces.md 3).
-pub const LINEAR_OUTPUTS: [&str; 27] = [
-    "u",
-    "v",
-    "w",
-    "p",
-    "q",
-    "r",
-    "x_n",
-    "y_e",
-    "z_d",
-    "phi",
-    "theta",
-    "psi",
-    "alpha",
-    "beta",
-    "V",
-    "V_dot",
-    "fin_immersion1",
-    "fin_immersion2",
-    "fin_immersion3",
-    "fin_immersion4",
-    "cavity_radius_transom",
-    "delta_c_pitch_act",
-    "delta_c_yaw_act",
-    "delta_f1_act",
-    "delta_f2_act",
-    "delta_f3_act",
-    "delta_f4_act",
-];
+/// The plant outputs the linear model leaves out: magnitudes, identically zero with the memory
+/// frozen and not differentiable there.
+pub const UNLINEARIZED_OUTPUTS: [&str; 2] = ["planing_force", "transom_offset"];
+
+/// The outputs of the linear model, by plant FMU variable name (docs/interfaces.md 3): every
+/// plant output ([`OUTPUT_NAMES`]) but the [`UNLINEARIZED_OUTPUTS`], in their order.
+pub const LINEAR_OUTPUTS: [&str; N_OUTPUTS - UNLINEARIZED_OUTPUTS.len()] = {
+    const fn same(a: &str, b: &str) -> bool {
+        let (a, b) = (a.as_bytes(), b.as_bytes());
+        if a.len() != b.len() {
+            return false;
+        }
+        let mut i = 0;
+        while i < a.len() {
+            if a[i] != b[i] {
+                return false;
+            }
+            i += 1;
+        }
+        true
+    }
+    let mut out = [""; N_OUTPUTS - UNLINEARIZED_OUTPUTS.len()];
+    let (mut i, mut k) = (0, 0);
+    while i < N_OUTPUTS {
+        let name = OUTPUT_NAMES[i];
+        let mut j = 0;
+        while j < UNLINEARIZED_OUTPUTS.len() && !same(name, UNLINEARIZED_OUTPUTS[j]) {
+            j += 1;
+        }
+        if j == UNLINEARIZED_OUTPUTS.len() {
+            out[k] = name;
+            k += 1;
+        }
+        i += 1;
+    }
+    assert!(k == out.len(), "every left-out output is a plant output");
+    out
+};
 
 /// Named values serialized as a JSON object in the given order.
 #[derive(Debug, Clone, PartialEq)]

@@ -21,7 +21,9 @@ use super::PlantError;
 use super::cavity::{self, CavityMode, CavitySection, StationQuery, dcm_body_to_earth};
 use super::forces::{self, BodyMotion, FinInputs, PlaningInputs, PlaningState};
 use super::params::{Derived, PlantParams};
-use super::rigid_body::{Attitude, AttitudeBase, MassProperties, rigid_body_derivatives_at};
+use super::rigid_body::{
+    Attitude, AttitudeBase, MassProperties, RIGID_STATE_NAMES, rigid_body_derivatives_at,
+};
 use crate::integrate::{Dp5Step, History, dopri5_step, rk4_step, step_factor, substeps};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -43,27 +45,35 @@ pub const MIN_FORWARD_SPEED: f64 = 1.0;
 /// longitudinal benchmark FMU. Beyond it a step ends in an error naming `alpha` or `beta`.
 pub const MAX_INCIDENCE: f64 = 0.3;
 
-/// Names of the plant inputs (docs/interfaces.md 3), in the order of [`PlantInputs::to_array`].
-pub const INPUT_NAMES: [&str; 8] = [
+/// Defines the deflection channels once: their names and, from them, the names of the applied
+/// deflections.
+macro_rules! deflection_channels {
+    ($($name:literal),* $(,)?) => {
+        /// Names of the six deflection channels (docs/interfaces.md 3), in actuator order: the
+        /// plant's commanded deflections (its first six inputs) and the controller's outputs
+        /// ([`crate::lpv::data::PHYSICAL_CHANNELS`]).
+        pub const DEFLECTION_NAMES: [&str; 6] = [$($name),*];
+        /// Names of the applied deflections (outputs), in actuator-state order: each channel's
+        /// name with `_act`.
+        pub const APPLIED_NAMES: [&str; 6] = [$(concat!($name, "_act")),*];
+    };
+}
+
+deflection_channels!(
     "delta_c_pitch",
     "delta_c_yaw",
     "delta_f1",
     "delta_f2",
     "delta_f3",
     "delta_f4",
-    "thrust",
-    "sigma",
-];
+);
 
-/// Names of the applied deflections (outputs), in actuator-state order.
-pub const APPLIED_NAMES: [&str; 6] = [
-    "delta_c_pitch_act",
-    "delta_c_yaw_act",
-    "delta_f1_act",
-    "delta_f2_act",
-    "delta_f3_act",
-    "delta_f4_act",
-];
+/// Names of the plant inputs (docs/interfaces.md 3), in the order of [`PlantInputs::to_array`]:
+/// the [`DEFLECTION_NAMES`], thrust and sigma.
+pub const INPUT_NAMES: [&str; 8] = {
+    let d = DEFLECTION_NAMES;
+    [d[0], d[1], d[2], d[3], d[4], d[5], "thrust", "sigma"]
+};
 
 /// The parameters together with the quantities derived from them (always consistent: only built
 /// by [`Vehicle::new`]).
@@ -196,7 +206,7 @@ pub fn transom_query_at(
 /// The name of plant state `k`.
 fn state_name(k: usize) -> &'static str {
     if k < 12 {
-        super::rigid_body::RIGID_STATE_NAMES[k]
+        RIGID_STATE_NAMES[k]
     } else if k == IDX_PATH {
         "path_length"
     } else {
@@ -254,7 +264,7 @@ pub fn check_state(x: &[f64; 12]) -> Result<(), PlantError> {
     }
     for (k, xi) in x.iter().enumerate() {
         if !xi.is_finite() {
-            let name = super::rigid_body::RIGID_STATE_NAMES[k];
+            let name = RIGID_STATE_NAMES[k];
             return Err(PlantError::new(
                 name,
                 format!("state {name} is not finite ({xi})"),
@@ -408,6 +418,44 @@ pub struct PlantOutputs {
 /// Number of named outputs (see [`PlantOutputs::named`]).
 pub const N_OUTPUTS: usize = 29;
 
+/// Names of the plant outputs (docs/interfaces.md 3), in the order of [`PlantOutputs::named`]:
+/// the rigid-body states ([`RIGID_STATE_NAMES`]), the incidence, speed and planing quantities,
+/// and the applied deflections ([`APPLIED_NAMES`]).
+pub const OUTPUT_NAMES: [&str; N_OUTPUTS] = {
+    let (x, a) = (RIGID_STATE_NAMES, APPLIED_NAMES);
+    [
+        x[0],
+        x[1],
+        x[2],
+        x[3],
+        x[4],
+        x[5],
+        x[6],
+        x[7],
+        x[8],
+        x[9],
+        x[10],
+        x[11],
+        "alpha",
+        "beta",
+        "V",
+        "V_dot",
+        "planing_force",
+        "fin_immersion1",
+        "fin_immersion2",
+        "fin_immersion3",
+        "fin_immersion4",
+        "cavity_radius_transom",
+        "transom_offset",
+        a[0],
+        a[1],
+        a[2],
+        a[3],
+        a[4],
+        a[5],
+    ]
+};
+
 impl PlantOutputs {
     /// Builds the outputs from the rigid state, the applied deflections and an evaluation.
     pub fn from_evaluation(x: &[f64; 12], applied: &[f64; 6], e: &Evaluation) -> Self {
@@ -438,41 +486,43 @@ impl PlantOutputs {
         }
     }
 
-    /// `(FMU variable name, value)` of every output (docs/interfaces.md 3).
+    /// `(FMU variable name, value)` of every output (docs/interfaces.md 3), names from
+    /// [`OUTPUT_NAMES`].
     pub fn named(&self) -> [(&'static str, f64); N_OUTPUTS] {
         let a = &self.applied;
         let f = &self.fin_immersion;
-        [
-            ("u", self.u),
-            ("v", self.v),
-            ("w", self.w),
-            ("p", self.p),
-            ("q", self.q),
-            ("r", self.r),
-            ("x_n", self.x_n),
-            ("y_e", self.y_e),
-            ("z_d", self.z_d),
-            ("phi", self.phi),
-            ("theta", self.theta),
-            ("psi", self.psi),
-            ("alpha", self.alpha),
-            ("beta", self.beta),
-            ("V", self.speed),
-            ("V_dot", self.speed_dot),
-            ("planing_force", self.planing_force),
-            ("fin_immersion1", f[0]),
-            ("fin_immersion2", f[1]),
-            ("fin_immersion3", f[2]),
-            ("fin_immersion4", f[3]),
-            ("cavity_radius_transom", self.cavity_radius_transom),
-            ("transom_offset", self.transom_offset),
-            (APPLIED_NAMES[0], a[0]),
-            (APPLIED_NAMES[1], a[1]),
-            (APPLIED_NAMES[2], a[2]),
-            (APPLIED_NAMES[3], a[3]),
-            (APPLIED_NAMES[4], a[4]),
-            (APPLIED_NAMES[5], a[5]),
-        ]
+        let values = [
+            self.u,
+            self.v,
+            self.w,
+            self.p,
+            self.q,
+            self.r,
+            self.x_n,
+            self.y_e,
+            self.z_d,
+            self.phi,
+            self.theta,
+            self.psi,
+            self.alpha,
+            self.beta,
+            self.speed,
+            self.speed_dot,
+            self.planing_force,
+            f[0],
+            f[1],
+            f[2],
+            f[3],
+            self.cavity_radius_transom,
+            self.transom_offset,
+            a[0],
+            a[1],
+            a[2],
+            a[3],
+            a[4],
+            a[5],
+        ];
+        std::array::from_fn(|k| (OUTPUT_NAMES[k], values[k]))
     }
 }
 
