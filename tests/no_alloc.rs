@@ -23,6 +23,8 @@ use hssv::fmi2::types::Status;
 use hssv::fmi2::{FmuModel, xml};
 use hssv::fmus::controller::HssvLpvController;
 use hssv::fmus::plant::HssvPlant;
+use hssv::lpv::data::PHYSICAL_CHANNELS;
+use hssv::vehicle::sixdof::plant::DEFLECTION_NAMES;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
@@ -110,30 +112,11 @@ fn plant_and_controller_steps_allocate_nothing() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let mut plant = instance::<HssvPlant>(None);
     let mut ctrl = instance::<HssvLpvController>(Some(&root().join("data")));
-    let plant_in = vrs(
-        &plant,
-        &[
-            "delta_c_pitch",
-            "delta_c_yaw",
-            "delta_f1",
-            "delta_f2",
-            "delta_f3",
-            "delta_f4",
-        ],
-    );
+    // The plant's commanded deflections, which the controller's commands feed.
+    let plant_in = vrs(&plant, &DEFLECTION_NAMES);
     let plant_out = outputs(&plant);
     let ctrl_in = vrs(&ctrl, &["q_ref", "p", "q", "r", "V", "sigma"]);
-    let ctrl_cmd = vrs(
-        &ctrl,
-        &[
-            "delta_c_pitch",
-            "delta_c_yaw",
-            "delta_f1",
-            "delta_f2",
-            "delta_f3",
-            "delta_f4",
-        ],
-    );
+    let ctrl_cmd = vrs(&ctrl, &PHYSICAL_CHANNELS);
     let ctrl_out = outputs(&ctrl);
     let idx = |name: &str| {
         let vr = plant.table().by_name(name).unwrap().vr;
