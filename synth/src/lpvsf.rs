@@ -179,14 +179,14 @@ fn build(
     let xconst = opt.xbasis.is_constant_on(pts);
     let id = |k: usize| DMatrix::<f64>::identity(k, k);
     for (i, (rho, p)) in pts.iter().zip(norm).enumerate() {
-        let (nd, ne, nu) = (p.b1.ncols(), p.c1.nrows(), p.b2.ncols());
-        let e1 = ne - nu;
-        let c11 = p.c1.rows(0, e1).into_owned();
-        let c12 = p.c1.rows(e1, nu).into_owned();
-        let d11_r1 = p.d11.rows(0, e1).into_owned();
-        let d11_r2 = p.d11.rows(e1, nu).into_owned();
-        let ahat = &p.a - &p.b2 * &c12;
-        let bhat = &p.b1 - &p.b2 * &d11_r2;
+        let (nd, e1) = (p.b1.ncols(), p.c1.nrows() - p.b2.ncols());
+        let crate::riccati::SfLmiData {
+            ahat,
+            bhat,
+            c11,
+            d: d11_r1,
+            ..
+        } = lmi_data(p);
         let (fx, dfx) = opt.xbasis.eval(rho);
         let js: Vec<usize> = (0..np)
             .filter(|&j| dfx.iter().any(|d| d[j] != 0.0))
@@ -419,14 +419,16 @@ impl RiccatiStages {
     }
 }
 
-/// The stage-1 LMI's data at one normalized point (the blocks [`build`] writes).
+/// The stage-1 LMI's data at one normalized point: the blocks [`build`] writes and the Riccati
+/// bisection reads.
 fn lmi_data(p: &SfPlant) -> crate::riccati::SfLmiData {
     let (ne, nu) = (p.c1.nrows(), p.b2.ncols());
     let e1 = ne - nu;
     let c12 = p.c1.rows(e1, nu).into_owned();
+    let d11_r2 = p.d11.rows(e1, nu).into_owned();
     crate::riccati::SfLmiData {
         ahat: &p.a - &p.b2 * &c12,
-        bhat: &p.b1 - &p.b2 * p.d11.rows(e1, nu),
+        bhat: &p.b1 - &p.b2 * &d11_r2,
         b2: p.b2.clone(),
         c11: p.c1.rows(0, e1).into_owned(),
         d: p.d11.rows(0, e1).into_owned(),
