@@ -233,3 +233,52 @@ fn lpv_against_the_single_point_baseline() {
         "the LPV controller flies every scenario"
     );
 }
+
+/// Away from the FMUs' start values (75 m/s, sigma = 0.03), the closed loop still starts in
+/// equilibrium: at initialization each FMU's outputs follow the start values set in
+/// initialization mode, so the Gauss-Seidel master hands the plant the controller's trim command
+/// at (60, 0.0275) and the controller the plant's V. Before, both read the other's outputs of its
+/// default start: the actuators started at the 75 m/s trim (0.099 of 0.184 rad of elevator) and
+/// the loop moved by w = 0.04 m/s, q = 0.004 rad/s in its first 50 ms without any command.
+#[test]
+fn the_closed_loop_starts_in_equilibrium_off_the_default_point() {
+    use hssv::vehicle::sixdof::{PlantParams, trim};
+    let (v, sigma) = (60.0, 0.0275);
+    let tr = trim(&PlantParams::default(), v, sigma).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hold.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "description = \"level flight at ({v}, {sigma}), no command\"\n\
+             [run]\nstop_time = 0.3\nstep = 0.001\n\
+             [start.plant]\nV0 = {v}\nsigma = {sigma}\nthrust = {}\nmemory_effect = true\n\
+             [start.controller]\nV = {v}\nsigma = {sigma}\n",
+            tr.inputs.thrust
+        ),
+    )
+    .unwrap();
+    let scenario = Scenario::load(&path).unwrap();
+    let (flight, _) = fly(&scenario, &fmu("HssvLpvController"));
+    let t = &flight.table;
+    let col = |n: &str| t.column(n).unwrap_or_else(|| panic!("column {n}"));
+    let elevator = tr.inputs.deflections()[2];
+    let (applied, command) = (col("plant.delta_f1_act"), col("controller.delta_f1"));
+    assert!(
+        (applied[0] - elevator).abs() < 1e-12,
+        "the elevator starts at {} rad, the trim is {elevator} rad",
+        applied[0]
+    );
+    // The controller's trim schedule holds the plant's trim at its grid points (docs/interfaces.md 5).
+    assert!(
+        (command[0] - elevator).abs() < 1e-9,
+        "the controller commands {} rad at the start, the trim is {elevator} rad",
+        command[0]
+    );
+    let peak = |n: &str| col(n).iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (q, w) = (peak("plant.q"), peak("plant.w"));
+    assert!(
+        q < 1e-6 && w < 1e-5,
+        "the loop moved without a command: peak |q| {q} rad/s, |w| {w} m/s"
+    );
+}

@@ -203,6 +203,10 @@ pub struct Core<M> {
     /// serialized, and a restored state rebuilds it at its next step.
     #[serde(skip)]
     computed: Vec<f64>,
+    /// In initialization mode: variables were set since the outputs were last brought up to date
+    /// ([`FmuModel::initialization_outputs`]), so the next read refreshes them first.
+    #[serde(skip)]
+    initial_outputs_stale: bool,
 }
 
 impl<M> Core<M> {
@@ -217,6 +221,7 @@ impl<M> Core<M> {
             last_successful_time: 0.0,
             terminated: false,
             computed: Vec::new(),
+            initial_outputs_stale: false,
         }
     }
 }
@@ -664,7 +669,35 @@ impl<M: FmuModel> Instance<M> {
             );
         }
         self.core.state = State::InitializationMode;
+        self.core.initial_outputs_stale = true;
+        self.core.computed.clear();
         Status::Ok
+    }
+
+    /// Before a read in initialization mode: when variables were set since the last read, the model
+    /// brings its outputs up to date with them ([`FmuModel::initialization_outputs`]), so that a
+    /// Gauss-Seidel master propagates the initial values the start values imply (an output is an
+    /// InitialUnknown of the inputs and parameters it depends on, docs/fmi.md 2.5). `Err` is the
+    /// status to answer with (a model that cannot compute them yet logs a warning; the read then
+    /// gives the previous values, and fmi2ExitInitializationMode reports the cause again).
+    #[inline]
+    fn refresh_initial_outputs(&mut self, function: &str) -> Status {
+        if self.core.state != State::InitializationMode || !self.core.initial_outputs_stale {
+            return Status::Ok;
+        }
+        self.core.initial_outputs_stale = false;
+        self.core.computed.clear();
+        match self.core.model.initialization_outputs(self.core.start_time) {
+            Ok(()) => Status::Ok,
+            Err(e) => {
+                let msg = format!(
+                    "{function}: the outputs could not be brought up to date with the values set in \
+                     initialization mode ({e}); they keep their previous values"
+                );
+                self.log(LogCategory::Warning, &msg);
+                Status::Warning
+            }
+        }
     }
 
     /// fmi2ExitInitializationMode: the model validates its parameters and computes its initial state.
@@ -760,6 +793,7 @@ impl<M: FmuModel> Instance<M> {
         read: impl Fn(&Access<M>, &M) -> Option<T>,
         as_f64: impl Fn(&T) -> f64,
     ) -> Status {
+        let status = self.refresh_initial_outputs(function);
         for k in 0..n {
             let vr = vr_at(k);
             let Some(i) = self.table.index.get(ty, vr) else {
@@ -773,7 +807,7 @@ impl<M: FmuModel> Instance<M> {
                 put(k, x);
             }
         }
-        Status::Ok
+        status
     }
 
     /// The first Real output or local variable that is not finite, as fmi2Error with a message; `None`
@@ -993,6 +1027,7 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         self.core.computed.clear();
+        self.core.initial_outputs_stale |= self.core.state == State::InitializationMode;
         for k in 0..n {
             if let Some(i) = self.table.index.get(ty, vr_at(k)) {
                 write(

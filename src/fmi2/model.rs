@@ -618,6 +618,20 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// time.
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError>;
 
+    /// Called in initialization mode before a read that follows writes: bring the outputs up to
+    /// date with the inputs and parameters set now, as the initial state `initialize` will build
+    /// from them at `start_time` implies (outputs are InitialUnknowns of what they depend on, so
+    /// that a master propagating them through its connections before fmi2ExitInitializationMode
+    /// starts every input at a consistent value). `Err` says why they cannot be computed yet (the
+    /// shell logs it as a warning; `initialize` reports it again).
+    ///
+    /// Default: `initialize` itself, without its log (every model here builds its initial state
+    /// from the values set alone, so running it early and again at fmi2ExitInitializationMode
+    /// gives the same state).
+    fn initialization_outputs(&mut self, start_time: f64) -> Result<(), String> {
+        self.initialize(start_time, &mut NoLog)
+    }
+
     /// Called after the master changed inputs or tunable parameters in step-complete mode, so that
     /// outputs with direct feedthrough reflect them. Returns whether any output may have changed
     /// (the shell then checks them for non-finite values). Default: nothing, `false`.

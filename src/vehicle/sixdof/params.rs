@@ -25,6 +25,7 @@ pub enum CavitatorModel {
 /// Defaults reproduce the Dzielski-Kurdila geometry (docs/model.md 1.2, 2.2), so that the 6-DOF
 /// model collapses onto the longitudinal benchmark in the pitch plane (V13).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct PlantParams {
     /// Water density `rho` \[kg/m^3\]. Default 1000: a project decision (docs/model.md 1.2; the
     /// benchmark is normalised and does not fix it).
