@@ -203,10 +203,13 @@ pub struct Core<M> {
     /// serialized, and a restored state rebuilds it at its next step.
     #[serde(skip)]
     computed: Vec<f64>,
-    /// In initialization mode: variables were set since the outputs were last brought up to date
-    /// ([`FmuModel::initialization_outputs`]), so the next read refreshes them first.
-    #[serde(skip)]
-    initial_outputs_stale: bool,
+    /// Variables were set since the outputs were last brought up to date, so the next read
+    /// refreshes them first: in initialization mode by [`FmuModel::initialization_outputs`], after
+    /// a step by [`FmuModel::inputs_changed`] (outputs with direct feedthrough). Lazy, so that a
+    /// master that sets the inputs and then steps, as every master does each step, pays for no
+    /// refresh that a step recomputes anyway (issue 11). Part of a snapshot: a restored state
+    /// refreshes as the saved one would have.
+    outputs_stale: bool,
 }
 
 impl<M> Core<M> {
@@ -221,7 +224,7 @@ impl<M> Core<M> {
             last_successful_time: 0.0,
             terminated: false,
             computed: Vec::new(),
-            initial_outputs_stale: false,
+            outputs_stale: false,
         }
     }
 }
@@ -669,34 +672,49 @@ impl<M: FmuModel> Instance<M> {
             );
         }
         self.core.state = State::InitializationMode;
-        self.core.initial_outputs_stale = true;
+        self.core.outputs_stale = true;
         self.core.computed.clear();
         Status::Ok
     }
 
-    /// Before a read in initialization mode: when variables were set since the last read, the model
-    /// brings its outputs up to date with them ([`FmuModel::initialization_outputs`]), so that a
-    /// Gauss-Seidel master propagates the initial values the start values imply (an output is an
-    /// InitialUnknown of the inputs and parameters it depends on, docs/fmi.md 2.5). `Err` is the
-    /// status to answer with (a model that cannot compute them yet logs a warning; the read then
-    /// gives the previous values, and fmi2ExitInitializationMode reports the cause again).
+    /// Before a read: when variables were set since the outputs were last computed, the model
+    /// brings them up to date ([`Core::outputs_stale`]). In initialization mode
+    /// ([`FmuModel::initialization_outputs`]) a Gauss-Seidel master then propagates the initial
+    /// values the start values imply (an output is an InitialUnknown of the inputs and parameters
+    /// it depends on, docs/fmi.md 2.5); a model that cannot compute them yet logs a warning, the
+    /// read gives the previous values, and fmi2ExitInitializationMode reports the cause again.
+    /// After a step ([`FmuModel::inputs_changed`]) the outputs with direct feedthrough follow the
+    /// inputs; a non-finite one is this read's fmi2Error. Returns the status to answer with.
     #[inline]
-    fn refresh_initial_outputs(&mut self, function: &str) -> Status {
-        if self.core.state != State::InitializationMode || !self.core.initial_outputs_stale {
+    fn refresh_before_read(&mut self, function: &str) -> Status {
+        if !self.core.outputs_stale {
             return Status::Ok;
         }
-        self.core.initial_outputs_stale = false;
-        self.core.computed.clear();
-        match self.core.model.initialization_outputs(self.core.start_time) {
-            Ok(()) => Status::Ok,
-            Err(e) => {
-                let msg = format!(
-                    "{function}: the outputs could not be brought up to date with the values set in \
-                     initialization mode ({e}); they keep their previous values"
-                );
-                self.log(LogCategory::Warning, &msg);
-                Status::Warning
+        self.core.outputs_stale = false;
+        match self.core.state {
+            State::InitializationMode => {
+                self.core.computed.clear();
+                match self.core.model.initialization_outputs(self.core.start_time) {
+                    Ok(()) => Status::Ok,
+                    Err(e) => {
+                        let msg = format!(
+                            "{function}: the outputs could not be brought up to date with the values \
+                             set in initialization mode ({e}); they keep their previous values"
+                        );
+                        self.log(LogCategory::Warning, &msg);
+                        Status::Warning
+                    }
+                }
             }
+            State::StepComplete => {
+                if self.core.model.inputs_changed()
+                    && let Some(s) = self.non_finite_output(function)
+                {
+                    return s;
+                }
+                Status::Ok
+            }
+            _ => Status::Ok,
         }
     }
 
@@ -710,6 +728,7 @@ impl<M: FmuModel> Instance<M> {
             warned: false,
         };
         self.core.computed.clear();
+        self.core.outputs_stale = false;
         match self.core.model.initialize(t0, &mut log) {
             Ok(()) => {
                 let warned = log.warned;
@@ -793,7 +812,10 @@ impl<M: FmuModel> Instance<M> {
         read: impl Fn(&Access<M>, &M) -> Option<T>,
         as_f64: impl Fn(&T) -> f64,
     ) -> Status {
-        let status = self.refresh_initial_outputs(function);
+        let status = self.refresh_before_read(function);
+        if status == Status::Error {
+            return status;
+        }
         for k in 0..n {
             let vr = vr_at(k);
             let Some(i) = self.table.index.get(ty, vr) else {
@@ -856,6 +878,17 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         mut put: impl FnMut(usize, f64),
     ) -> Status {
+        if self.core.outputs_stale {
+            let status = self.refresh_before_read("fmi2GetReal");
+            if status != Status::Ok {
+                // A warning or error (logged): answer through the general path with that status.
+                if status == Status::Error {
+                    return status;
+                }
+                let read = self.get_real_general(n, vr_at, put);
+                return if read == Status::Ok { status } else { read };
+            }
+        }
         if !self.core.computed.is_empty() {
             // The values kept by the last call that computed them, the rest from their getters.
             let f = "fmi2GetReal";
@@ -878,6 +911,16 @@ impl<M: FmuModel> Instance<M> {
             }
             return Status::Ok;
         }
+        self.get_real_general(n, vr_at, put)
+    }
+
+    /// fmi2GetReal through the getters (nothing kept from the last computation).
+    fn get_real_general(
+        &mut self,
+        n: usize,
+        vr_at: impl Fn(usize) -> u32,
+        put: impl FnMut(usize, f64),
+    ) -> Status {
         self.get_values(
             ("fmi2GetReal", BaseType::Real),
             n,
@@ -1027,7 +1070,10 @@ impl<M: FmuModel> Instance<M> {
             }
         }
         self.core.computed.clear();
-        self.core.initial_outputs_stale |= self.core.state == State::InitializationMode;
+        self.core.outputs_stale |= matches!(
+            self.core.state,
+            State::InitializationMode | State::StepComplete
+        );
         for k in 0..n {
             if let Some(i) = self.table.index.get(ty, vr_at(k)) {
                 write(
@@ -1036,12 +1082,6 @@ impl<M: FmuModel> Instance<M> {
                     value_at(k),
                 );
             }
-        }
-        if self.core.state == State::StepComplete
-            && self.core.model.inputs_changed()
-            && let Some(s) = self.non_finite_output(function)
-        {
-            return s;
         }
         Status::Ok
     }
@@ -1167,8 +1207,10 @@ impl<M: FmuModel> Instance<M> {
             categories: &self.categories,
             warned: false,
         };
-        // Adopt the master's time: integrate from the internal time to tc + h.
+        // Adopt the master's time: integrate from the internal time to tc + h. The step computes
+        // the outputs at the inputs set now, so a pending refresh is moot.
         self.core.computed.clear();
+        self.core.outputs_stale = false;
         match self.core.model.do_step(t, t_end - t, &mut log) {
             Ok(()) => {
                 let warned = log.warned;

@@ -17,6 +17,9 @@ struct Lag {
     limit: f64,
     u: f64,
     x: f64,
+    /// Calls of `inputs_changed` (feedthrough refreshes) and of `initialization_outputs`.
+    refreshes: usize,
+    initial_refreshes: usize,
 }
 
 impl FmuModel for Lag {
@@ -69,10 +72,21 @@ impl FmuModel for Lag {
             limit: 10.0,
             u: 0.0,
             x: 0.0,
+            refreshes: 0,
+            initial_refreshes: 0,
         })
     }
     fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), String> {
         Ok(())
+    }
+    fn initialization_outputs(&mut self, _t0: f64) -> Result<(), String> {
+        self.initial_refreshes += 1;
+        Ok(())
+    }
+    fn inputs_changed(&mut self) -> bool {
+        // yd's getter reads the input directly: nothing to recompute, nothing to check.
+        self.refreshes += 1;
+        false
     }
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), StepError> {
         // Exact solution over the step.
@@ -570,4 +584,50 @@ fn the_typed_constructors_fill_in_the_roles_of_the_long_form() {
         } => assert_eq!(s, 10.0),
         _ => panic!("a Real parameter with a setter and a start value"),
     }
+}
+
+/// Outputs are brought up to date lazily, at the first read after a write: a master that sets the
+/// inputs and steps pays for no refresh (issue 11); one that reads in between gets fresh outputs,
+/// in initialization mode too (the initial outputs follow the start values, issue 10).
+#[test]
+fn outputs_refresh_at_the_first_read_after_writes_only() {
+    let (mut i, _m) = instance();
+    assert_eq!(i.setup_experiment(0.0, None), Status::Ok);
+    assert_eq!(i.enter_initialization_mode(), Status::Ok);
+    let mut y = [0.0; 2];
+    assert_eq!(i.get_real(&[4, 5], &mut y), Status::Ok);
+    assert_eq!(
+        i.snapshot().model.initial_refreshes,
+        1,
+        "the first read in initialization mode"
+    );
+    assert_eq!(i.get_real(&[4, 5], &mut y), Status::Ok);
+    assert_eq!(i.set_real(&[3], &[0.5]), Status::Ok);
+    assert_eq!(i.set_real(&[3], &[1.5]), Status::Ok);
+    assert_eq!(
+        i.snapshot().model.initial_refreshes,
+        1,
+        "writes alone do not refresh"
+    );
+    assert_eq!(i.get_real(&[5], &mut y[..1]), Status::Ok);
+    assert_eq!(y[0], 1.5, "yd = x + u at the start");
+    assert_eq!(
+        i.snapshot().model.initial_refreshes,
+        2,
+        "one refresh for the two writes"
+    );
+    assert_eq!(i.exit_initialization_mode(), Status::Ok);
+    // Set, step, read: the step computes the outputs; no feedthrough refresh.
+    for k in 0..3 {
+        assert_eq!(i.set_real(&[3], &[1.0 + k as f64]), Status::Ok);
+        assert_eq!(i.do_step(0.01 * k as f64, 0.01), Status::Ok);
+        assert_eq!(i.get_real(&[4, 5], &mut y), Status::Ok);
+    }
+    assert_eq!(i.snapshot().model.refreshes, 0);
+    // Set, read: one refresh, and the read shows the write.
+    assert_eq!(i.set_real(&[3], &[7.0]), Status::Ok);
+    assert_eq!(i.get_real(&[4, 5], &mut y), Status::Ok);
+    assert_eq!(y[1], y[0] + 7.0);
+    assert_eq!(i.get_boolean(&[], &mut []), Status::Ok);
+    assert_eq!(i.snapshot().model.refreshes, 1);
 }
