@@ -737,9 +737,26 @@ impl Seq<'_> {
                     .since(mark)
                     .iter()
                     .any(|m| m.message.contains("not finite"));
+                // In initialization mode the outputs follow the values set so far; when those do
+                // not allow an initial state yet (a sigma whose cavity does not clear the transom,
+                // say), the read answers fmi2Warning with the previous values and says so.
+                let stale = self.insts[k]
+                    .cb
+                    .sink()
+                    .since(mark)
+                    .iter()
+                    .any(|m| m.message.contains("could not be brought up to date"));
                 if s == Status::Error && said {
                     self.insts[k].st = St::Error;
                     Ok(())
+                } else if s == Status::Warning && stale && self.insts[k].st == St::Init {
+                    match out.iter().position(|x| !x.is_finite()) {
+                        Some(i) => fail(format!(
+                            "after {after}: output vr {} = {} returned with fmi2Warning",
+                            vrs[i], out[i]
+                        )),
+                        None => Ok(()),
+                    }
                 } else {
                     fail(format!("after {after}: reading the outputs answered {s:?}"))
                 }
@@ -877,11 +894,22 @@ impl Seq<'_> {
                 .iter()
                 .any(|m| m.message.contains("is not finite"))
         };
+        // In initialization mode the outputs follow the values set so far, and a read answers
+        // fmi2Warning (values kept, the reason logged) while those allow no initial state yet.
+        let stale = || {
+            self.insts[k]
+                .cb
+                .sink()
+                .since(mark)
+                .iter()
+                .any(|m| m.message.contains("could not be brought up to date"))
+        };
         if kind == "valid"
             && ty < 3
             && allowed(Group::Get, st) == Some(true)
             && s != Status::Ok
             && !(s == Status::Error && guarded())
+            && !(s == Status::Warning && st == St::Init && stale())
         {
             return fail(format!(
                 "Get(type {ty}) of known variables in {st:?} answered {s:?}"
