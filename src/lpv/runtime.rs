@@ -24,14 +24,14 @@
 //!   the rate bounds (docs/synthesis.md 1.4: never extrapolate beyond the rate box).
 //! - **Discretization.** The state is advanced by the exact zero-order-hold solution over the
 //!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
-//!   x⁺ = Φ x + Γ y (nalgebra's Padé scaling-and-squaring `exp`; [`super::zoh`], which the
-//!   synthesis uses too). The controller is stiff (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1),
+//!   x⁺ = Φ x + Γ y (Padé scaling and squaring for the block-triangular generator; [`super::zoh`],
+//!   which the synthesis uses too). The controller is stiff (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1),
 //!   so explicit integration would be unusable; the exact ZOH is stable for every h. Φ and Γ are
-//!   cached and recomputed only when h (beyond round-off, [`SAME_STEP`]), the clamped ρ or the
+//!   cached and recomputed only when h (beyond round-off, [`STEP_DIGITS`]), the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
 //!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
-//! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 30-50
-//!   µs, and V moves every step in flight. Instead, every grid cell is divided into
+//! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 60 µs
+//!   for the shipped 25-state controller, and V moves every step in flight. Instead, every grid cell is divided into
 //!   [`SUBDIVISIONS`] sub-cells per parameter; (Φ, Γ) are computed exactly (as above) at the
 //!   corners of the sub-cell holding ρ, cached ([`NODE_CACHE`] nodes, reused by neighbouring
 //!   sub-cells), and blended multilinearly inside it. Inside a grid cell the interpolated [A B]
@@ -78,16 +78,20 @@ pub const SUBDIVISIONS: usize = 256;
 /// the rest serve the neighbouring sub-cells when the scheduling point moves back and forth).
 pub const NODE_CACHE: usize = 32;
 
-/// Steps whose sizes differ by at most this fraction are the same step for the discretization
-/// caches. A master computes h as `(t + h) − t` in floating point, so a constant communication
-/// step arrives with round-off of a few ulp of t: about 1e-12 of a 1 ms step at t = 2.5 s. Reusing
-/// (Φ, Γ) of h for h(1 + ε) changes them by about ε‖A h‖ ≈ 3e-9 at ε = 1e-10 (‖A h‖ ≈ 30 on the
-/// shipped controller), far below the interpolation error, and covers flights of some 400 s at
-/// 1 ms.
-pub const SAME_STEP: f64 = 1e-10;
+/// Significant digits to which a step size is kept for the discretization caches: steps that agree
+/// to these digits are the same step, discretized at the same rounded size. A master computes h as
+/// `(t + h) − t` in floating point, so a constant communication step arrives with round-off of a
+/// few ulp of t: about 1e-12 of a 1 ms step at t = 2.5 s, and 1e-10 after some 400 s. Rounding
+/// removes that noise, keeps every step a master specifies with at most this many digits exactly,
+/// and changes (Φ, Γ) by about ε‖A h‖ for a relative change ε <= 5e-10 of h, far below the
+/// interpolation error. Because the rounded step, not the first h that arrived, is discretized, a
+/// cache rebuilt after an FMU state is restored gives the same (Φ, Γ) bit for bit.
+pub const STEP_DIGITS: i32 = 9;
 
-fn same_step(a: f64, b: f64) -> bool {
-    (a - b).abs() <= SAME_STEP * a.abs().max(b.abs())
+/// `h` rounded to [`STEP_DIGITS`] significant digits (see there).
+pub fn canonical_step(h: f64) -> f64 {
+    let scale = 10f64.powi(STEP_DIGITS - 1 - h.abs().log10().floor() as i32);
+    (h * scale).round() / scale
 }
 
 /// The immutable part of a loaded controller: the data file and its interpolation tables.
@@ -104,7 +108,9 @@ pub struct Tables {
     /// Per grid point: AK0, AK_rho_dot (if any), BK, row-major.
     dyn_stride: usize,
     dyn_tab: Vec<f64>,
-    /// Per grid point: mixer·CK (6 × nk), mixer·DK (6 × 6), (V²·)u_trim (6).
+    /// Per grid point: mixer·CK (6 × nk), mixer·DK (6 × NY), column-major (one column of the six
+    /// channels per controller state, then per input, so that a command is a sum of contiguous
+    /// scaled columns), then (V²·)u_trim (6).
     out_stride: usize,
     out_tab: Vec<f64>,
     limits: [f64; NU],
@@ -165,13 +171,13 @@ impl Tables {
             for row in &p.bk {
                 dyn_tab.extend((0..NY).map(|k| if k < ny_data { row[k] } else { 0.0 }));
             }
-            for row in mix {
-                for k in 0..nk {
+            for k in 0..nk {
+                for row in mix {
                     out_tab.push((0..NV).map(|v| row[v] * p.ck[v][k]).sum());
                 }
             }
-            for row in mix {
-                for k in 0..NY {
+            for k in 0..NY {
+                for row in mix {
                     out_tab.push(if k < ny_data {
                         (0..NV).map(|v| row[v] * p.dk[v][k]).sum()
                     } else {
@@ -267,8 +273,8 @@ impl Tables {
         let (a, b) = self.dynamics(&c, &self.clamp_rate(rho_dot));
         let o = self.output_part(&c, None);
         let nk = self.nk;
-        let cm = DMatrix::from_row_slice(NU, nk, &o[..NU * nk]);
-        let dm = DMatrix::from_row_slice(NU, NY, &o[NU * nk..NU * nk + NU * NY]);
+        let cm = DMatrix::from_column_slice(NU, nk, &o[..NU * nk]);
+        let dm = DMatrix::from_column_slice(NU, NY, &o[NU * nk..NU * nk + NU * NY]);
         (a, b, cm, dm, self.trim(&c, &o))
     }
 
@@ -540,21 +546,16 @@ impl LpvController {
                 return;
             }
             let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
-            // The NU dot products side by side (NU independent chains of additions).
-            let mut acc = [0.0; NU];
-            for (k, xk) in x.iter().enumerate() {
-                for (i, a) in acc.iter_mut().enumerate() {
-                    *a += row[i * nk + k] * xk;
+            // Σ_k (w x_k) column_k: contiguous columns of the six channels (vectorizes).
+            let (cols, tr) = row.split_at(NU * (nk + NY));
+            for (col, xk) in cols.chunks_exact(NU).zip(x.iter().chain(y)) {
+                let wx = w * xk;
+                for (a, c) in v.iter_mut().zip(col) {
+                    *a += wx * c;
                 }
             }
-            for (k, yk) in y.iter().enumerate() {
-                for (i, a) in acc.iter_mut().enumerate() {
-                    *a += row[NU * nk + i * NY + k] * yk;
-                }
-            }
-            for i in 0..NU {
-                v[i] += w * acc[i];
-                trim[i] += w * row[t.out_stride - NU + i];
+            for (a, c) in trim.iter_mut().zip(tr) {
+                *a += w * c;
             }
         });
         if let Some(j) = t.v_index {
@@ -591,7 +592,9 @@ impl LpvController {
             drho: [[0.0; NU]; MAX_PARAMS],
         };
         for i in (0..NU).filter(|&i| !cmd.saturated[i]) {
-            jac.dy[i].copy_from_slice(&o[NU * nk + i * NY..NU * nk + (i + 1) * NY]);
+            for (k, d) in jac.dy[i].iter_mut().enumerate() {
+                *d = o[NU * (nk + k) + i];
+            }
         }
         for j in 0..t.np {
             if c.clamped[j] || c.inv_dx[j] == 0.0 {
@@ -607,11 +610,13 @@ impl LpvController {
                 }
             }
             for i in (0..NU).filter(|&i| !cmd.saturated[i]) {
-                let dcm = &d[i * nk..(i + 1) * nk];
-                let ddm = &d[NU * nk + i * NY..NU * nk + (i + 1) * NY];
+                // Row i of d(mixer·[CK DK])/dρ_j (column-major) times (x, y).
+                let cols = d[..NU * (nk + NY)].chunks_exact(NU);
                 jac.drho[j][i] = dtrim[i]
-                    + dcm.iter().zip(&self.x).map(|(a, b)| a * b).sum::<f64>()
-                    + ddm.iter().zip(&inp.y).map(|(a, b)| a * b).sum::<f64>();
+                    + cols
+                        .zip(self.x.iter().chain(&inp.y))
+                        .map(|(c, v)| c[i] * v)
+                        .sum::<f64>();
             }
         }
         jac
@@ -669,10 +674,12 @@ impl LpvController {
         let mut x = std::mem::take(&mut self.scratch);
         x.clear();
         x.resize(nk, 0.0);
+        // The step the discretizations are computed and cached for (round-off removed).
+        let hc = canonical_step(h);
         let advanced = if self.exact || t.has_rate {
-            self.advance_exact(&t, &c, &rho_dot, h, &inp.y, &mut x)
+            self.advance_exact(&t, &c, &rho_dot, hc, &inp.y, &mut x)
         } else {
-            self.advance_interpolated(&t, &c, h, &inp.y, &mut x)
+            self.advance_interpolated(&t, &c, hc, &inp.y, &mut x)
         };
         if let Err(e) = advanced {
             self.scratch = x;
@@ -698,7 +705,7 @@ impl LpvController {
         x: &mut [f64],
     ) -> Result<(), String> {
         let fresh = match &self.zoh {
-            Some(z) => !(same_step(z.h, h) && z.rho == c.rho && z.rho_dot == *rho_dot),
+            Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == *rho_dot),
             None => true,
         };
         if fresh {
@@ -782,11 +789,7 @@ impl LpvController {
     /// (one exact discretization) when absent.
     fn node(&mut self, t: &Tables, h: f64, key: &[usize; MAX_PARAMS]) -> Result<usize, String> {
         self.clock += 1;
-        if let Some(n) = self
-            .nodes
-            .iter()
-            .position(|n| same_step(n.h, h) && n.key == *key)
-        {
+        if let Some(n) = self.nodes.iter().position(|n| n.h == h && n.key == *key) {
             self.nodes[n].used = self.clock;
             return Ok(n);
         }
@@ -846,7 +849,7 @@ impl LpvController {
         }
         let o = t.output_part(c, None);
         let sat: Vec<usize> = (0..NU).filter(|&i| cmd.saturated[i]).collect();
-        let cs = DMatrix::from_fn(sat.len(), nk, |r, k| o[sat[r] * nk + k]);
+        let cs = DMatrix::from_fn(sat.len(), nk, |r, k| o[k * NU + sat[r]]);
         let excess =
             nalgebra::DVector::from_fn(sat.len(), |r, _| cmd.unsaturated[sat[r]] - cmd.u[sat[r]]);
         let mut g = &cs * cs.transpose();
@@ -865,5 +868,26 @@ impl LpvController {
             }
         }
         Self::command_at(t, c, x, y)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn canonical_steps_drop_round_off_and_keep_specified_digits() {
+        // A 1 ms step as masters compute it, (t + h) - t, over a long flight.
+        let mut t = 0.0f64;
+        for _ in 0..400_000 {
+            let h = (t + 1e-3) - t;
+            assert_eq!(canonical_step(h), 1e-3, "h = {h:e} at t = {t}");
+            t += 1e-3;
+        }
+        for h in [2.5e-4, 1.0000001e-3, 0.123456789, 3.0, 1.0 / 1024.0] {
+            let rounded = canonical_step(h);
+            assert!((rounded - h).abs() <= 5e-10 * h, "{h:e} -> {rounded:e}");
+        }
+        assert_eq!(canonical_step(1.0000001e-3), 1.0000001e-3);
     }
 }
