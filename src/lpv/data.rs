@@ -9,6 +9,114 @@
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+/// What is wrong with a controller data file (the caller adds which file). The messages are those
+/// the controller FMU logs, prefixed with the file's name.
+#[derive(Debug, thiserror::Error)]
+pub enum DataError {
+    /// The text has no `content_sha256` field in the compact key form.
+    #[error("no \"content_sha256\" field (compact key form \"content_sha256\":\"...\")")]
+    NoHash,
+    /// The `content_sha256` key occurs more than once.
+    #[error("\"content_sha256\" appears more than once")]
+    DuplicateHash,
+    /// The `content_sha256` value is not 64 hex digits in quotes.
+    #[error("\"content_sha256\" is not a string of 64 hex digits")]
+    MalformedHash,
+    /// The bytes do not hash to the recorded `content_sha256`.
+    #[error(
+        "content_sha256 mismatch: the file says {claimed}, its bytes hash to {actual} (truncated or edited?)"
+    )]
+    HashMismatch {
+        /// The hash the file records.
+        claimed: String,
+        /// The hash of its bytes.
+        actual: String,
+    },
+    /// The JSON does not parse as a controller data file.
+    #[error("not a controller data file: {0}")]
+    Json(#[source] serde_json::Error),
+    /// The data could not be serialized.
+    #[error("{0}")]
+    Serialize(#[source] serde_json::Error),
+    /// A schema version this build does not read.
+    #[error("schema_version {0} (this build reads {SCHEMA_VERSION})")]
+    Schema(u32),
+    /// The scheduling lists and the rate bounds differ in length.
+    #[error("scheduling names, units, breakpoints and rate_bounds differ in length")]
+    SchedulingLengths,
+    /// The breakpoints of the named parameter are empty, non-finite or not increasing.
+    #[error("breakpoints of {0} must be finite and strictly increasing")]
+    Breakpoints(String),
+    /// The number of grid points differs from what the breakpoints define.
+    #[error("{found} grid points, the breakpoints define {expected}")]
+    PointCount {
+        /// Points in the file.
+        found: usize,
+        /// The product of the breakpoint counts.
+        expected: usize,
+    },
+    /// A list of signal names differs from the normative one.
+    #[error("{what} must be {want:?}, found {found:?}")]
+    Names {
+        /// Which list (`inputs`, `virtual_controls`, `physical_channels`).
+        what: &'static str,
+        /// The normative names.
+        want: Vec<&'static str>,
+        /// The names in the file.
+        found: Vec<String>,
+    },
+    /// A matrix has the wrong shape or a non-finite entry.
+    #[error("point {point}: {what} must be a finite {rows}x{cols} matrix")]
+    Matrix {
+        /// The grid point (0 for the mixer).
+        point: usize,
+        /// Which matrix (`mixer`, `AK0`, `BK`, `CK`, `DK`, `AK_rho_dot`).
+        what: &'static str,
+        /// Rows it must have.
+        rows: usize,
+        /// Columns it must have.
+        cols: usize,
+    },
+    /// The limits are not 6 positive finite values.
+    #[error("limits must be 6 positive finite values (rad)")]
+    Limits,
+    /// A grid point is out of row-major order.
+    #[error("point {point} has rho {found:?}, row-major order needs {want:?}")]
+    PointOrder {
+        /// The grid point.
+        point: usize,
+        /// Its `rho`.
+        found: Vec<f64>,
+        /// The `rho` row-major order puts there.
+        want: Vec<f64>,
+    },
+    /// A grid point's trim is not 6 finite values.
+    #[error("point {point}: u_trim must hold 6 finite values")]
+    Trim {
+        /// The grid point.
+        point: usize,
+    },
+    /// A grid point's rate matrices are neither absent nor one per parameter.
+    #[error("point {point}: AK_rho_dot must be empty or one matrix per parameter")]
+    RateMatrices {
+        /// The grid point.
+        point: usize,
+    },
+    /// The recorded performance level is not positive.
+    #[error("gamma {0} must be positive")]
+    Gamma(f64),
+    /// The baseline of [`ControllerData::with_dynamics_of`] has more than one point.
+    #[error("the baseline must be a single-point design, it has {0} points")]
+    NotSinglePoint(usize),
+}
+
+/// For callers that still carry errors as text (the controller runtime).
+impl From<DataError> for String {
+    fn from(e: DataError) -> String {
+        e.to_string()
+    }
+}
+
 /// The schema version this code reads and writes.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -140,13 +248,11 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 }
 
 /// Byte range of the hash's 64 hex digits in `text`.
-fn hash_range(text: &str) -> Result<std::ops::Range<usize>, String> {
+fn hash_range(text: &str) -> Result<std::ops::Range<usize>, DataError> {
     let mut found = text.match_indices(HASH_KEY);
-    let (i, _) = found
-        .next()
-        .ok_or("no \"content_sha256\" field (compact key form \"content_sha256\":\"...\")")?;
+    let (i, _) = found.next().ok_or(DataError::NoHash)?;
     if found.next().is_some() {
-        return Err("\"content_sha256\" appears more than once".into());
+        return Err(DataError::DuplicateHash);
     }
     let rest = &text[i + HASH_KEY.len()..];
     let skip = rest.len() - rest.trim_start().len();
@@ -158,7 +264,7 @@ fn hash_range(text: &str) -> Result<std::ops::Range<usize>, String> {
         || bytes[start + 64] != b'"'
         || !bytes[start..start + 64].iter().all(u8::is_ascii_hexdigit)
     {
-        return Err("\"content_sha256\" is not a string of 64 hex digits".into());
+        return Err(DataError::MalformedHash);
     }
     Ok(start..start + 64)
 }
@@ -170,42 +276,39 @@ impl ControllerData {
     }
 
     /// Checks the dimensions and orders the runtime relies on, naming what is wrong.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), DataError> {
         if self.schema_version != SCHEMA_VERSION {
-            return Err(format!(
-                "schema_version {} (this build reads {SCHEMA_VERSION})",
-                self.schema_version
-            ));
+            return Err(DataError::Schema(self.schema_version));
         }
         let s = &self.scheduling;
         let np = s.names.len();
         if s.units.len() != np || s.breakpoints.len() != np || self.rate_bounds.len() != np {
-            return Err(
-                "scheduling names, units, breakpoints and rate_bounds differ in length".into(),
-            );
+            return Err(DataError::SchedulingLengths);
         }
         for (name, bp) in s.names.iter().zip(&s.breakpoints) {
             if bp.is_empty()
                 || bp.windows(2).any(|w| w[0] >= w[1])
                 || bp.iter().any(|x| !x.is_finite())
             {
-                return Err(format!(
-                    "breakpoints of {name} must be finite and strictly increasing"
-                ));
+                return Err(DataError::Breakpoints(name.clone()));
             }
         }
         let n_points: usize = s.breakpoints.iter().map(Vec::len).product();
         if self.points.len() != n_points {
-            return Err(format!(
-                "{} grid points, the breakpoints define {n_points}",
-                self.points.len()
-            ));
+            return Err(DataError::PointCount {
+                found: self.points.len(),
+                expected: n_points,
+            });
         }
-        let strs = |v: &[String], want: &[&str], what: &str| {
+        let strs = |v: &[String], want: &[&'static str], what: &'static str| {
             if v.iter().map(String::as_str).eq(want.iter().copied()) {
                 Ok(())
             } else {
-                Err(format!("{what} must be {want:?}, found {v:?}"))
+                Err(DataError::Names {
+                    what,
+                    want: want.to_vec(),
+                    found: v.to_vec(),
+                })
             }
         };
         let ny = self.inputs.len();
@@ -224,19 +327,24 @@ impl ControllerData {
             &PHYSICAL_CHANNELS,
             "physical_channels",
         )?;
-        let shape = |m: &Matrix, r: usize, c: usize, what: &str, k: usize| {
-            if m.len() == r
+        let shape = |m: &Matrix, rows: usize, cols: usize, what: &'static str, point: usize| {
+            if m.len() == rows
                 && m.iter()
-                    .all(|row| row.len() == c && row.iter().all(|x| x.is_finite()))
+                    .all(|row| row.len() == cols && row.iter().all(|x| x.is_finite()))
             {
                 Ok(())
             } else {
-                Err(format!("point {k}: {what} must be a finite {r}x{c} matrix"))
+                Err(DataError::Matrix {
+                    point,
+                    what,
+                    rows,
+                    cols,
+                })
             }
         };
         shape(&self.mixer, 6, 5, "mixer", 0)?;
         if self.limits.len() != 6 || self.limits.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err("limits must be 6 positive finite values (rad)".into());
+            return Err(DataError::Limits);
         }
         let nk = self.n_states();
         let mut idx = vec![0usize; np];
@@ -248,10 +356,11 @@ impl ControllerData {
                 .map(|(&i, bp)| bp[i])
                 .collect();
             if p.rho != want {
-                return Err(format!(
-                    "point {k} has rho {:?}, row-major order needs {want:?}",
-                    p.rho
-                ));
+                return Err(DataError::PointOrder {
+                    point: k,
+                    found: p.rho.clone(),
+                    want,
+                });
             }
             for j in (0..np).rev() {
                 idx[j] += 1;
@@ -261,32 +370,30 @@ impl ControllerData {
                 idx[j] = 0;
             }
             if p.u_trim.len() != 6 || p.u_trim.iter().any(|x| !x.is_finite()) {
-                return Err(format!("point {k}: u_trim must hold 6 finite values"));
+                return Err(DataError::Trim { point: k });
             }
             shape(&p.ak0, nk, nk, "AK0", k)?;
             shape(&p.bk, nk, ny, "BK", k)?;
             shape(&p.ck, 5, nk, "CK", k)?;
             shape(&p.dk, 5, ny, "DK", k)?;
             if !(p.ak_rho_dot.is_empty() || p.ak_rho_dot.len() == np) {
-                return Err(format!(
-                    "point {k}: AK_rho_dot must be empty or one matrix per parameter"
-                ));
+                return Err(DataError::RateMatrices { point: k });
             }
             for m in &p.ak_rho_dot {
                 shape(m, nk, nk, "AK_rho_dot", k)?;
             }
         }
         if !(self.gamma.is_finite() && self.gamma > 0.0) {
-            return Err(format!("gamma {} must be positive", self.gamma));
+            return Err(DataError::Gamma(self.gamma));
         }
         Ok(())
     }
 
     /// The file's bytes: compact JSON with `content_sha256` filled in.
-    pub fn to_json(&self) -> Result<String, String> {
+    pub fn to_json(&self) -> Result<String, DataError> {
         let mut copy = self.clone();
         copy.content_sha256 = ZEROS.to_string();
-        let mut text = serde_json::to_string(&copy).map_err(|e| e.to_string())?;
+        let mut text = serde_json::to_string(&copy).map_err(DataError::Serialize)?;
         // The newline is part of the file, so it is hashed too (from_json hashes every byte).
         text.push('\n');
         let range = hash_range(&text)?;
@@ -297,19 +404,16 @@ impl ControllerData {
 
     /// Reads a data file: the content hash is checked on the exact bytes first, then the schema
     /// version and dimensions. Errors say what is wrong (the caller adds which file).
-    pub fn from_json(text: &str) -> Result<ControllerData, String> {
+    pub fn from_json(text: &str) -> Result<ControllerData, DataError> {
         let range = hash_range(text)?;
         let claimed = text[range.clone()].to_string();
         let mut zeroed = text.to_string();
         zeroed.replace_range(range, ZEROS);
         let actual = sha256_hex(zeroed.as_bytes());
         if claimed != actual {
-            return Err(format!(
-                "content_sha256 mismatch: the file says {claimed}, its bytes hash to {actual} (truncated or edited?)"
-            ));
+            return Err(DataError::HashMismatch { claimed, actual });
         }
-        let data: ControllerData =
-            serde_json::from_str(text).map_err(|e| format!("not a controller data file: {e}"))?;
+        let data: ControllerData = serde_json::from_str(text).map_err(DataError::Json)?;
         data.validate()?;
         Ok(data)
     }
@@ -319,12 +423,9 @@ impl ControllerData {
     /// The unscheduled baseline of this design: every grid point gets the controller dynamics
     /// (AK, BK, CK, DK) of the single-point design `single` (a one-point data file), while the trim
     /// stays scheduled. Flying it against `self` isolates what scheduling the dynamics buys.
-    pub fn with_dynamics_of(&self, single: &ControllerData) -> Result<ControllerData, String> {
+    pub fn with_dynamics_of(&self, single: &ControllerData) -> Result<ControllerData, DataError> {
         let [p] = single.points.as_slice() else {
-            return Err(format!(
-                "the baseline must be a single-point design, it has {} points",
-                single.points.len()
-            ));
+            return Err(DataError::NotSinglePoint(single.points.len()));
         };
         let mut out = self.clone();
         // The baseline's own measurements (a rate-only baseline on an LPV file that also reads

@@ -50,6 +50,24 @@ impl Cell {
     }
 }
 
+/// Why [`Grid::new`] refuses its breakpoints.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum GridError {
+    /// Not 1 to [`MAX_PARAMS`] parameters.
+    #[error("{0} scheduling parameters; a grid has 1 to {MAX_PARAMS}")]
+    ParameterCount(usize),
+    /// The breakpoints of parameter `0` are empty, non-finite or not strictly increasing.
+    #[error("breakpoints of parameter {0} must be finite and strictly increasing")]
+    Breakpoints(usize),
+}
+
+/// For callers that still carry errors as text (the controller runtime).
+impl From<GridError> for String {
+    fn from(e: GridError) -> String {
+        e.to_string()
+    }
+}
+
 /// The breakpoints of a rectilinear grid, 1 to [`MAX_PARAMS`] parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
@@ -60,21 +78,17 @@ pub struct Grid {
 impl Grid {
     /// A grid over one breakpoint list per parameter; each must be non-empty, finite and strictly
     /// increasing.
-    pub fn new(breakpoints: Vec<Vec<f64>>) -> Result<Grid, String> {
+    pub fn new(breakpoints: Vec<Vec<f64>>) -> Result<Grid, GridError> {
         let np = breakpoints.len();
         if !(1..=MAX_PARAMS).contains(&np) {
-            return Err(format!(
-                "{np} scheduling parameters; a grid has 1 to {MAX_PARAMS}"
-            ));
+            return Err(GridError::ParameterCount(np));
         }
         for (j, bp) in breakpoints.iter().enumerate() {
             if bp.is_empty()
                 || bp.windows(2).any(|w| w[0] >= w[1])
                 || bp.iter().any(|x| !x.is_finite())
             {
-                return Err(format!(
-                    "breakpoints of parameter {j} must be finite and strictly increasing"
-                ));
+                return Err(GridError::Breakpoints(j));
             }
         }
         let mut strides = [0; MAX_PARAMS];

@@ -8,5 +8,6 @@ pub mod grid;
 pub mod runtime;
 pub mod zoh;
 
-pub use data::{ControllerData, GridPoint, Scheduling};
+pub use data::{ControllerData, DataError, GridPoint, Scheduling};
+pub use grid::GridError;
 pub use runtime::{Command, Inputs, Jacobian, LpvController, Tables};
