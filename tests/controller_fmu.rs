@@ -197,11 +197,10 @@ fn data_file_refusals_name_the_file_and_the_problem() {
     // No resource location at all.
     let (r, _) = instantiate(None);
     assert!(r.is_err());
-    assert!(
-        HssvLpvController::new(None)
-            .unwrap_err()
-            .contains("resources")
-    );
+    assert!(matches!(
+        HssvLpvController::new(None),
+        Err(hssv::fmi2::ModelError::Resources(m)) if m.contains("resources")
+    ));
 }
 
 #[test]

@@ -256,10 +256,10 @@ fn the_committed_controller_is_strictly_proper_from_the_measured_rates() {
     let mut bad = data.clone();
     bad.points[0].dk[0][4] = 1e-3;
     let e = controller::check_structure(&bad).unwrap_err();
-    assert!(
-        e.contains("measurement q") && e.contains("strictly proper"),
-        "{e}"
-    );
+    assert_eq!(e.measurement, "q", "{e}");
+    assert!(e.max > controller::RATE_FEEDTHROUGH_THRESHOLD, "{e}");
+    // The message the FMU logs when it refuses such a file.
+    assert!(e.to_string().contains("strictly proper"), "{e}");
 }
 
 #[test]

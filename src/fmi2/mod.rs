@@ -18,8 +18,8 @@ pub mod xml;
 
 pub(crate) use model::field;
 pub use model::{
-    Access, Accessor, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelInfo, NoLog,
-    ScalarValue, StepError, Variability, Variable,
+    Access, Accessor, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelError,
+    ModelInfo, NoLog, ScalarValue, StepError, Variability, Variable,
 };
 
 #[cfg(test)]

@@ -514,6 +514,69 @@ pub struct ModelInfo {
     pub needs_resources: bool,
 }
 
+/// Why a model refuses to be instantiated or initialized, or cannot serve a request outside
+/// doStep ([`FmuModel::new`], [`FmuModel::initialize`], [`FmuModel::initialization_outputs`],
+/// [`FmuModel::directional_derivative`]).
+///
+/// Every kind is a fault the instance cannot continue from, so the shell answers each with
+/// fmi2Error (fmi2Instantiate with NULL), logging the message after the function's name; the one
+/// exception is [`FmuModel::initialization_outputs`], whose error is logged as a warning (the
+/// values set so far need not be complete). fmi2Discard, the model leaving its validity domain
+/// during a step, exists only for doStep, as [`StepError::Discard`]; a `ModelError` met during a
+/// step becomes [`StepError::Error`] (`From`). The Display text is the message alone.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// The `resources/` the model needs are missing, unreadable or invalid.
+    #[error("{0}")]
+    Resources(String),
+    /// A parameter, start value, input or the start time is refused.
+    #[error("{message}")]
+    Invalid {
+        /// The quantity at fault (a variable name, or `start time`).
+        quantity: String,
+        /// What is wrong, naming the quantity and its value.
+        message: String,
+    },
+    /// A request the model cannot serve (a value reference that is not an output or input, seed
+    /// and result vectors of the wrong length).
+    #[error("{0}")]
+    Request(String),
+    /// The model does not implement the function.
+    #[error("{0}")]
+    Unsupported(&'static str),
+}
+
+impl ModelError {
+    /// A refused `quantity`, with a message naming it and its value.
+    pub fn invalid(quantity: &str, message: impl Into<String>) -> ModelError {
+        ModelError::Invalid {
+            quantity: quantity.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+impl From<crate::vehicle::sixdof::PlantError> for ModelError {
+    fn from(e: crate::vehicle::sixdof::PlantError) -> ModelError {
+        ModelError::Invalid {
+            quantity: e.quantity,
+            message: e.message,
+        }
+    }
+}
+
+impl From<crate::vehicle::benchmark::BenchmarkError> for ModelError {
+    fn from(e: crate::vehicle::benchmark::BenchmarkError) -> ModelError {
+        ModelError::invalid(e.quantity(), e.to_string())
+    }
+}
+
+impl From<ModelError> for StepError {
+    fn from(e: ModelError) -> StepError {
+        StepError::Error(e.to_string())
+    }
+}
+
 /// Where a step failed and how badly.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StepError {
@@ -607,11 +670,11 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
 
     /// A fresh instance with every variable at its start value. `resources` is the unpacked
     /// `resources/` directory when the importer gave one.
-    fn new(resources: Option<&Path>) -> Result<Self, String>;
+    fn new(resources: Option<&Path>) -> Result<Self, ModelError>;
 
     /// Called at fmi2ExitInitializationMode: validate the parameters (refusing bad ones with a message
     /// that names them), build the initial state and compute the outputs at `start_time`.
-    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String>;
+    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), ModelError>;
 
     /// Advances the model from `t` over `h` (> 0) with the inputs held. On success the outputs are
     /// those at `t + h`. On `StepError::Discard` the model must be left consistent at the reported
@@ -628,7 +691,7 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
     /// Default: `initialize` itself, without its log (every model here builds its initial state
     /// from the values set alone, so running it early and again at fmi2ExitInitializationMode
     /// gives the same state).
-    fn initialization_outputs(&mut self, start_time: f64) -> Result<(), String> {
+    fn initialization_outputs(&mut self, start_time: f64) -> Result<(), ModelError> {
         self.initialize(start_time, &mut NoLog)
     }
 
@@ -647,7 +710,9 @@ pub trait FmuModel: Clone + Serialize + DeserializeOwned + Send + 'static {
         _knowns: &[u32],
         _dv_known: &[f64],
         _dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
-        Err("this FMU does not provide directional derivatives".into())
+    ) -> Result<(), ModelError> {
+        Err(ModelError::Unsupported(
+            "this FMU does not provide directional derivatives",
+        ))
     }
 }

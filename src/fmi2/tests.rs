@@ -63,7 +63,7 @@ impl FmuModel for Lag {
                 .depends_on(&["u"]),
         ]
     }
-    fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
+    fn new(_: Option<&std::path::Path>) -> Result<Self, ModelError> {
         Ok(Lag {
             tau: 0.1,
             limit: 10.0,
@@ -71,7 +71,7 @@ impl FmuModel for Lag {
             x: 0.0,
         })
     }
-    fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), String> {
+    fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, _log: &mut dyn Log) -> Result<(), StepError> {
@@ -92,7 +92,7 @@ impl FmuModel for Lag {
         _k: &[u32],
         dk: &[f64],
         du: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         for (i, &vr) in u.iter().enumerate() {
             du[i] = if vr == 5 { dk.iter().sum() } else { 0.0 };
         }

@@ -18,7 +18,7 @@
 //! ModelStructure); the measured rates act only through the state ([`FEEDTHROUGH`]).
 
 use super::domain;
-use crate::fmi2::{FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
+use crate::fmi2::{FmuModel, Log, LogCategory, ModelError, ModelInfo, StepError, Variable, field};
 use crate::lpv::data::{CONTROLLER_INPUTS, ControllerData, PHYSICAL_CHANNELS};
 use crate::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, NU, NY};
 use crate::results::Table;
@@ -110,21 +110,31 @@ pub fn feedthrough_by_input(data: &ControllerData) -> [f64; NY] {
 
 /// Checks the declared structure ([`FEEDTHROUGH`]) against the data: no feedthrough from the
 /// measured rates beyond [`RATE_FEEDTHROUGH_THRESHOLD`].
-pub fn check_structure(data: &ControllerData) -> Result<(), String> {
+pub fn check_structure(data: &ControllerData) -> Result<(), RateFeedthrough> {
     let max = feedthrough_by_input(data);
     for k in MEASURED_RATES {
         if max[k].is_nan() || max[k] > RATE_FEEDTHROUGH_THRESHOLD {
-            return Err(format!(
-                "max |mixer * DK| from the measurement {} is {:e} rad per rad/s over the grid, above {:e}: \
-                 the FMU declares its outputs independent of the measured rates (strictly proper), \
-                 so a data file with feedthrough from them is refused",
-                crate::lpv::data::MEASURED_INPUTS[k],
-                max[k],
-                RATE_FEEDTHROUGH_THRESHOLD
-            ));
+            return Err(RateFeedthrough {
+                measurement: crate::lpv::data::MEASURED_INPUTS[k],
+                max: max[k],
+            });
         }
     }
     Ok(())
+}
+
+/// A data file [`check_structure`] refuses: its controller feeds a measured rate through.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "max |mixer * DK| from the measurement {measurement} is {max:e} rad per rad/s over the grid, above \
+     {RATE_FEEDTHROUGH_THRESHOLD:e}: the FMU declares its outputs independent of the measured rates \
+     (strictly proper), so a data file with feedthrough from them is refused"
+)]
+pub struct RateFeedthrough {
+    /// The measured rate (`p`, `q` or `r`).
+    pub measurement: &'static str,
+    /// Its largest `|mixer * DK|` over the grid (rad per rad/s).
+    pub max: f64,
 }
 
 /// The controller FMU model: the controller with its state, the inputs and the outputs.
@@ -155,25 +165,24 @@ pub struct HssvLpvController {
 /// Reads, checks and loads `resources/controller.json`. Every error names the file and what is
 /// wrong (unreadable, not UTF-8, hash mismatch, schema version, dimensions, unknown scheduling
 /// parameter).
-pub fn load(resources: &Path) -> Result<(LpvController, [usize; MAX_PARAMS], String), String> {
+pub fn load(resources: &Path) -> Result<(LpvController, [usize; MAX_PARAMS], String), ModelError> {
     let path = resources.join(DATA_FILE);
     let source = path.display().to_string();
-    let bytes = std::fs::read(&path)
-        .map_err(|e| format!("controller data file {source}: cannot read it: {e}"))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        format!("controller data file {source}: not UTF-8 text ({e}); truncated or corrupt?")
-    })?;
-    let data = ControllerData::from_json(&text)
-        .map_err(|e| format!("controller data file {source}: {e}"))?;
-    check_structure(&data).map_err(|e| format!("controller data file {source}: {e}"))?;
+    let refused = |what: &dyn std::fmt::Display| {
+        ModelError::Resources(format!("controller data file {source}: {what}"))
+    };
+    let bytes = std::fs::read(&path).map_err(|e| refused(&format_args!("cannot read it: {e}")))?;
+    let text = String::from_utf8(bytes)
+        .map_err(|e| refused(&format_args!("not UTF-8 text ({e}); truncated or corrupt?")))?;
+    let data = ControllerData::from_json(&text).map_err(|e| refused(&e))?;
+    check_structure(&data).map_err(|e| refused(&e))?;
     let mut map = [0; MAX_PARAMS];
     for (j, name) in data.scheduling.names.iter().enumerate() {
         map[j.min(MAX_PARAMS - 1)] =
             SCHEDULING_INPUTS.iter().position(|n| n == name).ok_or_else(|| {
-                format!(
-                    "controller data file {source}: scheduling parameter {name:?} is not one of the FMU's \
-                     inputs {SCHEDULING_INPUTS:?}"
-                )
+                refused(&format_args!(
+                    "scheduling parameter {name:?} is not one of the FMU's inputs {SCHEDULING_INPUTS:?}"
+                ))
             })?;
     }
     let names = &data.scheduling.names;
@@ -182,18 +191,17 @@ pub fn load(resources: &Path) -> Result<(LpvController, [usize; MAX_PARAMS], Str
         .enumerate()
         .find_map(|(j, n)| names[..j].contains(n).then_some(n))
     {
-        return Err(format!(
-            "controller data file {source}: scheduling parameter {n:?} appears twice"
-        ));
+        return Err(refused(&format_args!(
+            "scheduling parameter {n:?} appears twice"
+        )));
     }
-    let ctrl =
-        LpvController::new(data).map_err(|e| format!("controller data file {source}: {e}"))?;
+    let ctrl = LpvController::new(data).map_err(|e| refused(&e))?;
     Ok((ctrl, map, source))
 }
 
 impl HssvLpvController {
     /// A controller over the data file in `resources`, every variable at its start value, state 0.
-    pub fn from_resources(resources: &Path) -> Result<Self, String> {
+    pub fn from_resources(resources: &Path) -> Result<Self, ModelError> {
         let (ctrl, map, source) = load(resources)?;
         let mut m = HssvLpvController {
             ctrl,
@@ -419,18 +427,21 @@ impl FmuModel for HssvLpvController {
         ]
     }
 
-    fn new(resources: Option<&Path>) -> Result<Self, String> {
+    fn new(resources: Option<&Path>) -> Result<Self, ModelError> {
         match resources {
             Some(dir) => Self::from_resources(dir),
-            None => Err(format!(
+            None => Err(ModelError::Resources(format!(
                 "HssvLpvController needs its resources/ directory (with {DATA_FILE}), but none was given"
-            )),
+            ))),
         }
     }
 
-    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String> {
+    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), ModelError> {
         if !start_time.is_finite() {
-            return Err(format!("start time {start_time} is not finite"));
+            return Err(ModelError::invalid(
+                "start time",
+                format!("start time {start_time} is not finite"),
+            ));
         }
         self.ctrl.reset();
         self.time = start_time;
@@ -476,9 +487,11 @@ impl FmuModel for HssvLpvController {
         knowns: &[u32],
         dv_known: &[f64],
         dv_unknown: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         if unknowns.len() != dv_unknown.len() || knowns.len() != dv_known.len() {
-            return Err("the seed and result vectors must match the value-reference lists".into());
+            return Err(ModelError::Request(
+                "the seed and result vectors must match the value-reference lists".into(),
+            ));
         }
         let jac = self.ctrl.jacobian(&self.inputs());
         let n_params = self.ctrl.tables().n_params();
@@ -488,7 +501,9 @@ impl FmuModel for HssvLpvController {
                 .checked_sub(vr::DELTA_C_PITCH)
                 .map(|i| i as usize)
                 .filter(|&i| i < NU)
-                .ok_or_else(|| format!("value reference {u} is not an output"))?;
+                .ok_or_else(|| {
+                    ModelError::Request(format!("value reference {u} is not an output"))
+                })?;
             let mut acc = 0.0;
             for (&k, &dv) in knowns.iter().zip(dv_known) {
                 let d = match k {
@@ -500,7 +515,11 @@ impl FmuModel for HssvLpvController {
                     vr::ALPHA | vr::BETA => {
                         jac.dy[i][CONTROLLER_INPUTS.len() + (k - vr::ALPHA) as usize]
                     }
-                    _ => return Err(format!("value reference {k} is not an input")),
+                    _ => {
+                        return Err(ModelError::Request(format!(
+                            "value reference {k} is not an input"
+                        )));
+                    }
                 };
                 acc += d * dv;
             }

@@ -11,7 +11,9 @@
 //! All states refer to the cavitator (nose): `z` its depth (Earth frame, down +), `θ` the pitch angle
 //! (nose up +), `w` its vertical velocity in body axes (body z, down +), `q` the pitch rate.
 
-use crate::fmi2::{Access, FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
+use crate::fmi2::{
+    Access, FmuModel, Log, LogCategory, ModelError, ModelInfo, StepError, Variable, field,
+};
 use crate::integrate::{History, rk4_step, substeps};
 use crate::vehicle::benchmark::{Benchmark, BenchmarkParams, MAX_ANGLE, Planing};
 use serde::{Deserialize, Serialize};
@@ -113,11 +115,14 @@ pub struct HssvLongitudinal {
     history: History,
 }
 
-fn finite(name: &str, v: f64) -> Result<(), String> {
+fn finite(name: &str, v: f64) -> Result<(), ModelError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(format!("parameter {name} = {v} must be finite"))
+        Err(ModelError::invalid(
+            name,
+            format!("parameter {name} = {v} must be finite"),
+        ))
     }
 }
 
@@ -128,7 +133,7 @@ impl HssvLongitudinal {
         params: BenchmarkParams,
         initial_state: [f64; 4],
         internal_step: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ModelError> {
         let model = Benchmark::new(params.clone())?;
         let input = model.trim()?;
         let mut m = HssvLongitudinal {
@@ -320,8 +325,9 @@ pub fn simulate(
 /// reference result of the FMU.
 pub fn simulate_default() -> Result<Vec<[f64; 9]>, String> {
     let info = HssvLongitudinal::info();
-    let mut m = HssvLongitudinal::new(None)?;
-    m.initialize(info.start_time, &mut crate::fmi2::NoLog)?;
+    let mut m = HssvLongitudinal::new(None).map_err(|e| e.to_string())?;
+    m.initialize(info.start_time, &mut crate::fmi2::NoLog)
+        .map_err(|e| e.to_string())?;
     simulate(
         &mut m,
         info.stop_time,
@@ -530,7 +536,7 @@ impl FmuModel for HssvLongitudinal {
         ]
     }
 
-    fn new(_resources: Option<&Path>) -> Result<Self, String> {
+    fn new(_resources: Option<&Path>) -> Result<Self, ModelError> {
         let mut m = Self::from_params(
             BenchmarkParams::default(),
             [0.0, 0.0, DEFAULT_W0, 0.0],
@@ -561,15 +567,18 @@ impl FmuModel for HssvLongitudinal {
         Ok(m)
     }
 
-    fn initialize(&mut self, start_time: f64, _log: &mut dyn Log) -> Result<(), String> {
+    fn initialize(&mut self, start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         finite("start time", start_time)?;
         let model = Benchmark::new(self.params.clone())?;
         let tau = model.params().tau();
         let dt = self.internal_step;
         if !(dt > 0.0 && dt <= 0.5 * tau) {
-            return Err(format!(
-                "parameter internal_step = {dt} s must be > 0 and <= tau/2 = L/(2V) = {} s",
-                0.5 * tau
+            return Err(ModelError::invalid(
+                "internal_step",
+                format!(
+                    "parameter internal_step = {dt} s must be > 0 and <= tau/2 = L/(2V) = {} s",
+                    0.5 * tau
+                ),
             ));
         }
         for (name, v) in ["z0", "theta0", "w0", "q0"].iter().zip(self.initial_state) {
@@ -578,9 +587,12 @@ impl FmuModel for HssvLongitudinal {
         let x0 = self.initial_state;
         let alpha0 = x0[2] / model.params().v;
         if alpha0.abs() > MAX_ANGLE || x0[1].abs() > MAX_ANGLE {
-            return Err(format!(
-                "initial state outside the small-angle validity limit {MAX_ANGLE} rad: w0/V = {alpha0}, theta0 = {}",
-                x0[1]
+            return Err(ModelError::invalid(
+                "initial state",
+                format!(
+                    "initial state outside the small-angle validity limit {MAX_ANGLE} rad: w0/V = {alpha0}, theta0 = {}",
+                    x0[1]
+                ),
             ));
         }
         // Constant initial history x(t) = x(t0) for t < t0 (docs/model.md 1.6, normative). Its
@@ -810,7 +822,11 @@ mod tests {
             let mut m = fresh();
             spoil(&mut m);
             let e = m.initialize(0.0, &mut NoLog).expect_err(name);
-            assert!(e.contains(name), "message for {name}: {e}");
+            assert!(
+                matches!(&e, ModelError::Invalid { quantity, .. } if quantity == name),
+                "{e:?}"
+            );
+            assert!(e.to_string().contains(name), "message for {name}: {e}");
         }
         // tau/2 itself is allowed.
         let mut m = fresh();

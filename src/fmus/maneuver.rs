@@ -24,7 +24,7 @@
 //! consecutive, in [`SIGNALS`] order.
 
 use crate::cosim::input::InputTable;
-use crate::fmi2::{FmuModel, Log, ModelInfo, StepError, Variable, field};
+use crate::fmi2::{FmuModel, Log, ModelError, ModelInfo, StepError, Variable, field};
 use crate::scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -74,23 +74,25 @@ pub struct HssvManeuver {
 
 impl HssvManeuver {
     /// A maneuver over the scenario file in `resources` (see [`SCENARIO_FILE`]).
-    pub fn from_resources(resources: &Path) -> Result<Self, String> {
+    pub fn from_resources(resources: &Path) -> Result<Self, ModelError> {
         let path = resources.join(SCENARIO_FILE);
-        let scenario = Scenario::load(&path)?;
+        let scenario = Scenario::load(&path).map_err(|e| ModelError::Resources(e.to_string()))?;
         Self::from_scenario(&scenario, path.display().to_string())
     }
 
     /// A maneuver over `scenario`; `source` names it in messages. Refuses a signal that is none
     /// of [`SIGNALS`].
-    pub fn from_scenario(scenario: &Scenario, source: String) -> Result<Self, String> {
-        let table = scenario.input_table()?;
+    pub fn from_scenario(scenario: &Scenario, source: String) -> Result<Self, ModelError> {
+        let table = scenario
+            .input_table()
+            .map_err(|e| ModelError::Resources(e.to_string()))?;
         let mut columns = [None; 5];
         if let Some(t) = &table {
             for (c, name) in t.names().iter().enumerate() {
                 let k = SIGNALS.iter().position(|s| s == name).ok_or_else(|| {
-                    format!(
+                    ModelError::Resources(format!(
                         "scenario {source}: input {name:?} is not one of the maneuver's outputs {SIGNALS:?}"
-                    )
+                    ))
                 })?;
                 columns[k] = Some(c);
             }
@@ -216,22 +218,28 @@ impl FmuModel for HssvManeuver {
         ]
     }
 
-    fn new(resources: Option<&Path>) -> Result<Self, String> {
+    fn new(resources: Option<&Path>) -> Result<Self, ModelError> {
         match resources {
             Some(dir) => Self::from_resources(dir),
-            None => Err(format!(
+            None => Err(ModelError::Resources(format!(
                 "HssvManeuver needs its resources/ directory (with {SCENARIO_FILE}), but none was given"
-            )),
+            ))),
         }
     }
 
-    fn initialize(&mut self, start_time: f64, _log: &mut dyn Log) -> Result<(), String> {
+    fn initialize(&mut self, start_time: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         if !start_time.is_finite() {
-            return Err(format!("start time {start_time} is not finite"));
+            return Err(ModelError::invalid(
+                "start time",
+                format!("start time {start_time} is not finite"),
+            ));
         }
         for (name, v) in [("thrust0", self.thrust0), ("sigma0", self.sigma0)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("parameter {name} = {v} must be finite and >= 0"));
+                return Err(ModelError::invalid(
+                    name,
+                    format!("parameter {name} = {v} must be finite and >= 0"),
+                ));
             }
         }
         self.time = start_time;
@@ -344,6 +352,8 @@ mod tests {
         let s: Scenario =
             toml::from_str("[run]\nstop_time = 1.0\n[inputs.steps]\nV0 = [[0.1, 1.0]]\n").unwrap();
         let e = HssvManeuver::from_scenario(&s, "x.toml".into()).unwrap_err();
+        assert!(matches!(e, ModelError::Resources(_)), "{e:?}");
+        let e = e.to_string();
         assert!(e.contains("V0") && e.contains("x.toml"), "{e}");
     }
 }

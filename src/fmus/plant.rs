@@ -7,10 +7,12 @@
 //! `vr`.
 
 use super::domain;
-use crate::fmi2::{Causality, FmuModel, Log, LogCategory, ModelInfo, StepError, Variable, field};
+use crate::fmi2::{
+    Causality, FmuModel, Log, LogCategory, ModelError, ModelInfo, StepError, Variable, field,
+};
 use crate::vehicle::sixdof::plant::{APPLIED_NAMES, Adaptive, INPUT_NAMES};
 use crate::vehicle::sixdof::{
-    CavitatorModel, CavityVariant, Plant, PlantInputs, PlantOutputs, PlantParams, trim,
+    CavitatorModel, CavityVariant, Plant, PlantError, PlantInputs, PlantOutputs, PlantParams, trim,
 };
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -168,10 +170,10 @@ const VDOT_DEP: &[&str] = &["thrust", "sigma"];
 static INPUTS: [&str; 8] = INPUT_NAMES;
 
 impl HssvPlant {
-    fn refresh_outputs(&mut self) -> Result<(), String> {
+    fn refresh_outputs(&mut self) -> Result<(), PlantError> {
         self.outputs_key = None;
         if let Some(p) = &self.plant {
-            self.outputs = p.outputs_for(&self.inputs).map_err(|e| e.message)?;
+            self.outputs = p.outputs_for(&self.inputs)?;
             self.outputs_key = Some((self.inputs.thrust, self.inputs.sigma));
         }
         Ok(())
@@ -639,7 +641,7 @@ impl FmuModel for HssvPlant {
         v
     }
 
-    fn new(_resources: Option<&Path>) -> Result<Self, String> {
+    fn new(_resources: Option<&Path>) -> Result<Self, ModelError> {
         let inputs = default_trim_inputs();
         let mut x0 = [0.0; 12];
         x0[0] = DEFAULT_V0;
@@ -665,37 +667,50 @@ impl FmuModel for HssvPlant {
         Ok(m)
     }
 
-    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), String> {
-        self.params.validate().map_err(|e| e.message)?;
+    fn initialize(&mut self, start_time: f64, log: &mut dyn Log) -> Result<(), ModelError> {
+        self.params.validate()?;
         if !(self.internal_step.is_finite() && self.internal_step > 0.0) {
-            return Err(format!(
-                "parameter internal_step must be > 0, got {}",
-                self.internal_step
+            return Err(ModelError::invalid(
+                "internal_step",
+                format!(
+                    "parameter internal_step must be > 0, got {}",
+                    self.internal_step
+                ),
             ));
         }
         let (tl, th) = TOLERANCE_RANGE;
         if !(self.tolerance >= tl && self.tolerance <= th) {
-            return Err(format!(
-                "parameter tolerance must be in [{tl:e}, {th:e}], got {}",
-                self.tolerance
+            return Err(ModelError::invalid(
+                "tolerance",
+                format!(
+                    "parameter tolerance must be in [{tl:e}, {th:e}], got {}",
+                    self.tolerance
+                ),
             ));
         }
         let (hl, hh) = HISTORY_STEP_RANGE;
         if !(self.history_step >= hl && self.history_step <= hh) {
-            return Err(format!(
-                "parameter history_step must be in [{hl:e}, {hh:e}] s, got {}",
-                self.history_step
+            return Err(ModelError::invalid(
+                "history_step",
+                format!(
+                    "parameter history_step must be in [{hl:e}, {hh:e}] s, got {}",
+                    self.history_step
+                ),
             ));
         }
         if !matches!(self.integrator, INTEGRATOR_ADAPTIVE | INTEGRATOR_FIXED_RK4) {
-            return Err(format!(
-                "parameter integrator must be {INTEGRATOR_ADAPTIVE} (adaptive) or {INTEGRATOR_FIXED_RK4} (fixed RK4), got {}",
-                self.integrator
+            return Err(ModelError::invalid(
+                "integrator",
+                format!(
+                    "parameter integrator must be {INTEGRATOR_ADAPTIVE} (adaptive) or {INTEGRATOR_FIXED_RK4} (fixed RK4), got {}",
+                    self.integrator
+                ),
             ));
         }
         let x0 = if self.start_trimmed {
-            let t = trim(&self.params, self.v0, self.inputs.sigma)
-                .map_err(|e| format!("start_trimmed: {}", e.message))?;
+            let t = trim(&self.params, self.v0, self.inputs.sigma).map_err(|e| {
+                ModelError::invalid(&e.quantity, format!("start_trimmed: {}", e.message))
+            })?;
             let dmax = t
                 .inputs
                 .deflections()
@@ -714,11 +729,10 @@ impl FmuModel for HssvPlant {
         } else {
             self.x0
         };
-        let plant = Plant::new(self.params.clone(), start_time, &x0, &self.inputs)
-            .map_err(|e| e.message)?;
+        let plant = Plant::new(self.params.clone(), start_time, &x0, &self.inputs)?;
         self.time = start_time;
         self.plant = Some(plant);
-        self.refresh_outputs()
+        Ok(self.refresh_outputs()?)
     }
 
     fn do_step(&mut self, t: f64, h: f64, log: &mut dyn Log) -> Result<(), StepError> {
@@ -931,7 +945,12 @@ mod tests {
         // Bad parameters are refused at initialization, naming them.
         let mut m = M::new(None).unwrap();
         m.params.fin_chord = 0.0;
-        assert!(m.initialize(0.0, &mut NoLog).unwrap_err().contains("chord"));
+        let e = m.initialize(0.0, &mut NoLog).unwrap_err();
+        assert!(
+            matches!(&e, ModelError::Invalid { quantity, .. } if quantity == "chord"),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("chord"), "{e}");
     }
 
     /// Issue 13 item 3: thrust = 1e308 (the shell now refuses it, this bypasses the shell) makes

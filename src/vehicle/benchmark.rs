@@ -149,9 +149,130 @@ impl Planing {
     }
 }
 
-fn check_positive(name: &str, value: f64) -> Result<(), String> {
+/// Why the benchmark refuses its parameters or has no trim. Like the 6-DOF plant's
+/// [`PlantError`](crate::vehicle::sixdof::PlantError), every error names the quantity at fault
+/// ([`BenchmarkError::quantity`]) and its message names the value and the violated limit.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BenchmarkError {
+    /// A parameter is outside its range.
+    #[error("parameter {name} = {value} must be {limit}")]
+    Parameter {
+        /// The parameter, as the FMU names it (`V`, `sigma`, `L`, ...).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The violated limit, `finite and > 0` or `finite and >= 0`.
+        limit: &'static str,
+    },
+    /// `cavity_variant` is neither 1 nor 2.
+    #[error(
+        "parameter cavity_variant = {0} must be 1 (K1 = 1 - x/L_c) or 2 (K1 = 1 - (x - 2 R_n)/L_c)"
+    )]
+    CavityVariant(i32),
+    /// The cavity is invalid for this `σ` (docs/model.md 1.4, validity).
+    #[error("sigma = {sigma}: {limit}")]
+    Cavity {
+        /// The cavitation number.
+        sigma: f64,
+        /// Which validity limit is violated.
+        limit: CavityLimit,
+    },
+    /// The mass matrix has no inverse.
+    #[error("the mass matrix is singular for L = {l}, R = {r}")]
+    SingularMass {
+        /// Body length (m).
+        l: f64,
+        /// Body radius (m).
+        r: f64,
+    },
+    /// The input matrix `B` is singular, so `B u = −G` has no solution.
+    #[error("the input matrix B is singular; no trim exists")]
+    NoTrim,
+}
+
+impl BenchmarkError {
+    /// The quantity at fault, as [`PlantError::quantity`](crate::vehicle::sixdof::PlantError)
+    /// names it: the parameter, `sigma` for the cavity's limits, `L` for the mass matrix, `B` for
+    /// the trim.
+    pub fn quantity(&self) -> &str {
+        match self {
+            BenchmarkError::Parameter { name, .. } => name,
+            BenchmarkError::CavityVariant(_) => "cavity_variant",
+            BenchmarkError::Cavity { .. } => "sigma",
+            BenchmarkError::SingularMass { .. } => "L",
+            BenchmarkError::NoTrim => "B",
+        }
+    }
+}
+
+/// The validity limit of the cavity a `σ` violates ([`BenchmarkParams::cavity_profile`],
+/// [`BenchmarkParams::transom_cavity`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CavityLimit {
+    /// `L_c ≤ 0` (or NaN).
+    Length {
+        /// `L_c` (m).
+        l_c: f64,
+    },
+    /// `a ≤ 0` (or NaN).
+    ProfileFactor {
+        /// `a` (-).
+        a: f64,
+    },
+    /// `1 − a|K1|^(40/17) ≤ 0` at station `x`: the cavity has closed ahead of it.
+    Closed {
+        /// The station (m aft of the cavitator).
+        x: f64,
+        /// `1 − a|K1|^(40/17)`.
+        radicand: f64,
+        /// `K1` there.
+        k1: f64,
+        /// `a`.
+        a: f64,
+    },
+    /// `R' ≤ 0`: the cavity at the transom is not wider than the body.
+    Transom {
+        /// Cavity radius at the transom (m).
+        r_c: f64,
+        /// Body radius (m).
+        r: f64,
+        /// `R' = (R_c − R)/R`.
+        clearance: f64,
+    },
+}
+
+impl std::fmt::Display for CavityLimit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            CavityLimit::Length { l_c } => write!(
+                f,
+                "cavity length scale L_c = R_n (1.92/sigma - 3) = {l_c} m must be > 0"
+            ),
+            CavityLimit::ProfileFactor { a } => write!(
+                f,
+                "profile factor a = 1 - 4.5 sigma/(1 + sigma) = {a} must be > 0"
+            ),
+            CavityLimit::Closed { x, radicand, k1, a } => write!(
+                f,
+                "cavity profile invalid at x = {x} m, 1 - a|K1|^(40/17) = {radicand} must be > 0 \
+                 (K1 = {k1}, a = {a}; the cavity has closed ahead of this station)"
+            ),
+            CavityLimit::Transom { r_c, r, clearance } => write!(
+                f,
+                "the cavity at the transom (R_c = {r_c} m) is not wider than the body (R = {r} m), \
+                 R' = (R_c - R)/R = {clearance} must be > 0"
+            ),
+        }
+    }
+}
+
+fn check_positive(name: &'static str, value: f64) -> Result<(), BenchmarkError> {
     if !value.is_finite() || value <= 0.0 {
-        return Err(format!("parameter {name} = {value} must be finite and > 0"));
+        return Err(BenchmarkError::Parameter {
+            name,
+            value,
+            limit: "finite and > 0",
+        });
     }
     Ok(())
 }
@@ -162,7 +283,7 @@ impl BenchmarkParams {
     /// Refuses non-finite values, non-positive lengths, speed, `n`, `density_ratio`, `C_x0`, `ρ`,
     /// negative `g` or planing coefficient, an unknown `cavity_variant`, and a `σ` for which the cavity
     /// profile or the planing law is invalid at the transom (docs/model.md 1.4, validity).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), BenchmarkError> {
         for (name, value) in [
             ("V", self.v),
             ("sigma", self.sigma),
@@ -181,16 +302,15 @@ impl BenchmarkParams {
             ("planing_coefficient", self.planing_coefficient),
         ] {
             if !value.is_finite() || value < 0.0 {
-                return Err(format!(
-                    "parameter {name} = {value} must be finite and >= 0"
-                ));
+                return Err(BenchmarkError::Parameter {
+                    name,
+                    value,
+                    limit: "finite and >= 0",
+                });
             }
         }
         if self.cavity_variant != 1 && self.cavity_variant != 2 {
-            return Err(format!(
-                "parameter cavity_variant = {} must be 1 (K1 = 1 - x/L_c) or 2 (K1 = 1 - (x - 2 R_n)/L_c)",
-                self.cavity_variant
-            ));
+            return Err(BenchmarkError::CavityVariant(self.cavity_variant));
         }
         self.transom_cavity().map(|_| ())
     }
@@ -295,33 +415,36 @@ impl BenchmarkParams {
     /// Errs when `L_c ≤ 0`, `a ≤ 0` or `1 − a|K1|^(40/17) ≤ 0` (the profile's validity limit), naming
     /// the limit and `σ`. Does not require `R' > 0` (ahead of the body's widest point the cavity is
     /// narrower than the body); [`Self::transom_cavity`] does.
-    pub fn cavity_profile(&self, x: f64) -> Result<CavitySection, String> {
+    pub fn cavity_profile(&self, x: f64) -> Result<CavitySection, BenchmarkError> {
         let sigma = self.sigma;
         // The profile is the shared definition; the checks of L_c and a (NaN included) are the
         // benchmark's own, in this order, before the profile's check at the station.
         let scales = Scales::new(self.r_n, self.c_x0, sigma);
         let Scales { r_k, l_c, a, .. } = scales;
         if l_c.is_nan() || l_c <= 0.0 {
-            return Err(format!(
-                "sigma = {sigma}: cavity length scale L_c = R_n (1.92/sigma - 3) = {l_c} m must be > 0"
-            ));
+            return Err(BenchmarkError::Cavity {
+                sigma,
+                limit: CavityLimit::Length { l_c },
+            });
         }
         if a.is_nan() || a <= 0.0 {
-            return Err(format!(
-                "sigma = {sigma}: profile factor a = 1 - 4.5 sigma/(1 + sigma) = {a} must be > 0"
-            ));
+            return Err(BenchmarkError::Cavity {
+                sigma,
+                limit: CavityLimit::ProfileFactor { a },
+            });
         }
         let variant = if self.cavity_variant == 2 {
             CavityVariant::Variant2
         } else {
             CavityVariant::Variant1
         };
-        let station = scales.at(x, variant).map_err(|Closed { k1, radicand }| {
-            format!(
-                "sigma = {sigma}: cavity profile invalid at x = {x} m, 1 - a|K1|^(40/17) = {radicand} must be > 0 \
-                 (K1 = {k1}, a = {a}; the cavity has closed ahead of this station)"
-            )
-        })?;
+        let station =
+            scales
+                .at(x, variant)
+                .map_err(|Closed { k1, radicand }| BenchmarkError::Cavity {
+                    sigma,
+                    limit: CavityLimit::Closed { x, radicand, k1, a },
+                })?;
         let Station {
             k1,
             k2,
@@ -344,14 +467,17 @@ impl BenchmarkParams {
     /// The cavity at the transom (x = L), also requiring the planing law's limit `R' > 0`
     /// (docs/model.md 1.4: otherwise the transom is wetted in straight flight and the planing
     /// bracket divides by zero).
-    pub fn transom_cavity(&self) -> Result<CavitySection, String> {
+    pub fn transom_cavity(&self) -> Result<CavitySection, BenchmarkError> {
         let c = self.cavity_profile(self.l)?;
         if c.clearance.is_nan() || c.clearance <= 0.0 {
-            return Err(format!(
-                "sigma = {}: the cavity at the transom (R_c = {} m) is not wider than the body (R = {} m), \
-                 R' = (R_c - R)/R = {} must be > 0",
-                self.sigma, c.r_c, self.r, c.clearance
-            ));
+            return Err(BenchmarkError::Cavity {
+                sigma: self.sigma,
+                limit: CavityLimit::Transom {
+                    r_c: c.r_c,
+                    r: self.r,
+                    clearance: c.clearance,
+                },
+            });
         }
         Ok(c)
     }
@@ -378,15 +504,16 @@ fn rows(m: &Matrix2<f64>) -> [[f64; 2]; 2] {
 
 impl Benchmark {
     /// Validates `params` ([`BenchmarkParams::validate`]) and precomputes the coefficients.
-    pub fn new(params: BenchmarkParams) -> Result<Self, String> {
+    pub fn new(params: BenchmarkParams) -> Result<Self, BenchmarkError> {
         params.validate()?;
         let cavity = params.transom_cavity()?;
-        let minv = params.mass_matrix().try_inverse().ok_or_else(|| {
-            format!(
-                "the mass matrix is singular for L = {}, R = {}",
-                params.l, params.r
-            )
-        })?;
+        let minv = params
+            .mass_matrix()
+            .try_inverse()
+            .ok_or(BenchmarkError::SingularMass {
+                l: params.l,
+                r: params.r,
+            })?;
         let minv_g = minv * params.g_vector();
         let minv_p = minv * params.planing_vector();
         Ok(Benchmark {
@@ -492,13 +619,13 @@ impl Benchmark {
 
     /// Straight, level trim with `w = q = 0` and no planing: the `[δ_f, δ_c]` (rad) solving
     /// `B u = −G` (docs/model.md 1.7, V4).
-    pub fn trim(&self) -> Result<[f64; 2], String> {
+    pub fn trim(&self) -> Result<[f64; 2], BenchmarkError> {
         let p = &self.params;
         let u = p
             .b_matrix()
             .lu()
             .solve(&(-p.g_vector()))
-            .ok_or_else(|| "the input matrix B is singular; no trim exists".to_string())?;
+            .ok_or(BenchmarkError::NoTrim)?;
         Ok([u[0], u[1]])
     }
 
@@ -730,9 +857,15 @@ mod tests {
         };
         assert!(at(0.0365).validate().is_ok());
         let e = at(0.0375).validate().expect_err("R' <= 0");
-        assert!(e.contains("R'") && e.contains("sigma"), "{e}");
+        assert!(
+            matches!(e, BenchmarkError::Cavity { sigma: 0.0375, limit: CavityLimit::Transom { clearance, .. } } if clearance <= 0.0),
+            "{e:?}"
+        );
         let e = at(0.0405).validate().expect_err("profile closed");
-        assert!(e.contains("1 - a|K1|^(40/17)"), "{e}");
+        assert!(
+            matches!(e, BenchmarkError::Cavity { sigma: 0.0405, limit: CavityLimit::Closed { radicand, .. } } if radicand <= 0.0),
+            "{e:?}"
+        );
         // The limits themselves, by bisection, against the printed 0.0369 and 0.0398.
         let limit = |ok: &dyn Fn(f64) -> bool| {
             let (mut lo, mut hi) = (0.03, 0.05);
@@ -818,7 +951,8 @@ mod tests {
         ];
         for (name, p) in cases {
             let e = p.validate().expect_err(name);
-            assert!(e.contains(name), "message for {name}: {e}");
+            assert_eq!(e.quantity(), name, "{e:?}");
+            assert!(e.to_string().contains(name), "message for {name}: {e}");
             assert!(Benchmark::new(p).is_err());
         }
     }
