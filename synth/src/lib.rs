@@ -11,18 +11,22 @@
 //!   a-posteriori induced-L2 check of 3.3 and 7.4 iii-e).
 //! - [`wu96`]: the regression example of Appendix A.
 //! - [`design`]: the HSSV rate-loop design (generalized plant, regions, blending, output files).
+//! - [`error`]: [`SynthError`], the error of the design API.
 //!
 //! This crate links clarabel and OpenBLAS; no FMU crate and not the `hssv` package depend on it
 //! (docs/interfaces.md 1).
 
 pub mod analysis;
 pub mod design;
+pub mod error;
 pub mod lmi;
 pub mod lpvsf;
 pub mod lpvsyn;
 pub mod riccati;
 pub mod tvsim;
 pub mod wu96;
+
+pub use error::SynthError;
 
 #[cfg(test)]
 mod tests;

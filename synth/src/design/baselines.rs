@@ -7,6 +7,7 @@ use super::interpolation::interpolate_on;
 use super::plant::PlantPoint;
 use super::synthesis::RegionControllers;
 use crate::analysis::{Controller, closed_loop, hinf_norm};
+use crate::error::SynthError;
 use hssv::lpv::data::{ControllerData, to_dmatrix};
 use nalgebra::DMatrix;
 use serde::Serialize;
@@ -89,14 +90,17 @@ fn baseline_comparison(
     analysis: &[AnalysisPoint],
     dense_plants: &[PlantPoint],
     cfg: &Config,
-) -> Result<BaselineComparison, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+) -> Result<BaselineComparison, SynthError> {
+    let text = std::fs::read_to_string(path).map_err(|source| SynthError::Io {
+        path: path.into(),
+        source,
+    })?;
     let data = ControllerData::from_json(&text)?;
     let [p] = data.points.as_slice() else {
-        return Err(format!(
+        return Err(SynthError::Baseline(format!(
             "{} points, not a single-point design",
             data.points.len()
-        ));
+        )));
     };
     // A baseline that measures fewer inputs than the design (a rate-only file against a design
     // with incidence) acts on them as zero columns, as the FMU runtime does.
@@ -104,10 +108,10 @@ fn baseline_comparison(
         .first()
         .map_or(data.inputs.len(), |pp| pp.gp.ny);
     if data.inputs.len() > ny {
-        return Err(format!(
+        return Err(SynthError::Baseline(format!(
             "the baseline measures {} inputs, the design's plant offers {ny}",
             data.inputs.len()
-        ));
+        )));
     }
     let pad = |m: &[Vec<f64>]| {
         let d = to_dmatrix(m);

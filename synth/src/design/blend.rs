@@ -2,6 +2,7 @@
 //! the Lyapunov bases built on them.
 
 use super::config::Config;
+use crate::error::SynthError;
 use crate::lpvsyn::{Basis, BasisFn};
 use std::sync::Arc;
 
@@ -49,7 +50,7 @@ pub fn blend(regions: &[[f64; 2]], v: f64) -> Vec<(f64, f64)> {
 }
 
 /// The product basis `{lambda_r(V) f_k(rho)}` (docs/synthesis.md 3.3).
-pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
+pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, SynthError> {
     let ly = &cfg.lyapunov;
     let mut names = Vec::new();
     let mut funcs: Vec<BasisFn> = Vec::new();
@@ -73,7 +74,12 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
                     let b = (rho[1] - sr) / ss;
                     (b * b, vec![0.0, 2.0 * b / ss])
                 }),
-                other => return Err(format!("unknown basis term {other:?}")),
+                other => {
+                    return Err(SynthError::config(
+                        "lyapunov.y_basis",
+                        format!("unknown basis term {other:?}"),
+                    ));
+                }
             };
             names.push(format!("lambda_{r}*{term}"));
             funcs.push(Arc::new(move |rho: &[f64]| {
@@ -88,12 +94,13 @@ pub fn blended_basis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String
 
 /// The basis of X for the given regions: `{1}` for `lyapunov.x = "constant"` (the normative
 /// default), the blended Y basis ([`blended_basis`]) for `"affine"`.
-pub fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, String> {
+pub fn xbasis(cfg: &Config, regions: &[[f64; 2]]) -> Result<Basis, SynthError> {
     match cfg.lyapunov.x.as_str() {
         "constant" => Ok(Basis::constant(2)),
         "affine" => blended_basis(cfg, regions),
-        other => Err(format!(
-            "lyapunov.x must be \"constant\" or \"affine\", not {other:?}"
+        other => Err(SynthError::config(
+            "lyapunov.x",
+            format!("lyapunov.x must be \"constant\" or \"affine\", not {other:?}"),
         )),
     }
 }

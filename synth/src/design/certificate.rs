@@ -5,6 +5,7 @@
 use super::config::Config;
 use super::plant::{PlantPoint, flyable_envelope};
 use crate::analysis::GenPlant;
+use crate::error::SynthError;
 use hssv::vehicle::sixdof::{Envelope, PlantParams};
 
 /// The flyable envelope over the design box and the relaxation of the certificate outside it.
@@ -17,13 +18,16 @@ pub(super) struct Certificate {
 
 impl Certificate {
     /// The envelope over the config's grid; errors when the relaxation is not a finite number >= 1.
-    pub(super) fn new(cfg: &Config, params: &PlantParams) -> Result<Certificate, String> {
+    pub(super) fn new(cfg: &Config, params: &PlantParams) -> Result<Certificate, SynthError> {
         let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
         let envelope = flyable_envelope(params, vb, sb)?;
         let relax = cfg.scheduling.relax_outside_envelope;
         if !(relax.is_finite() && relax >= 1.0) {
-            return Err(format!(
-                "scheduling.relax_outside_envelope = {relax}: must be a finite number >= 1"
+            return Err(SynthError::config(
+                "scheduling.relax_outside_envelope",
+                format!(
+                    "scheduling.relax_outside_envelope = {relax}: must be a finite number >= 1"
+                ),
             ));
         }
         Ok(Certificate { envelope, relax })

@@ -2,6 +2,7 @@
 
 use super::blend::overlaps;
 use crate::analysis::GenPlant;
+use crate::error::SynthError;
 use crate::lpvsyn::GridPlant;
 #[cfg(doc)]
 use hssv::vehicle::sixdof;
@@ -393,21 +394,27 @@ pub struct Config {
 
 impl Config {
     /// Parses a TOML config.
-    pub fn from_toml(text: &str) -> Result<Config, String> {
-        let c: Config = toml::from_str(text).map_err(|e| e.to_string())?;
+    pub fn from_toml(text: &str) -> Result<Config, SynthError> {
+        let c: Config = toml::from_str(text)?;
         c.validate()?;
         Ok(c)
     }
 
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), SynthError> {
         let inc = |v: &[f64]| v.windows(2).all(|w| w[0] < w[1]) && !v.is_empty();
         if !inc(&self.scheduling.v) || !inc(&self.scheduling.sigma) {
-            return Err("scheduling breakpoints must be strictly increasing".into());
+            return Err(SynthError::config(
+                "scheduling",
+                "scheduling breakpoints must be strictly increasing",
+            ));
         }
         if !["coupling", "feasibility"].contains(&self.lyapunov.backoff_objective.as_str()) {
-            return Err(format!(
-                "lyapunov.backoff_objective must be \"coupling\" or \"feasibility\", not {:?}",
-                self.lyapunov.backoff_objective
+            return Err(SynthError::config(
+                "lyapunov.backoff_objective",
+                format!(
+                    "lyapunov.backoff_objective must be \"coupling\" or \"feasibility\", not {:?}",
+                    self.lyapunov.backoff_objective
+                ),
             ));
         }
         if let Some(i) = &self.weights.incidence {
@@ -419,39 +426,48 @@ impl Config {
                 && i.v_ref.is_none_or(|v| v > 0.0 && v.is_finite())
                 && i.max.iter().all(|m| *m > 0.0 && m.is_finite());
             if !ok {
-                return Err(
+                return Err(SynthError::config(
+                    "weights.incidence",
                     "weights.incidence: max and V_ref must be positive, sigma_factor's sigma strictly \
-                     increasing and its factors positive"
-                        .into(),
-                );
+                     increasing and its factors positive",
+                ));
             }
         }
         if self.scheduling.rate_bounds.len() != 2 {
-            return Err("rate_bounds must be [V_dot, sigma_dot]".into());
+            return Err(SynthError::config(
+                "scheduling.rate_bounds",
+                "rate_bounds must be [V_dot, sigma_dot]",
+            ));
         }
         let r = &self.regions.v;
         if r.is_empty() {
-            return Err("at least one region".into());
+            return Err(SynthError::config("regions.v", "at least one region"));
         }
         for w in r.windows(2) {
             if !(w[1][0] < w[0][1] && w[0][0] < w[1][0] && w[0][1] < w[1][1]) {
-                return Err(format!(
-                    "regions {:?} and {:?} must overlap in order",
-                    w[0], w[1]
+                return Err(SynthError::config(
+                    "regions.v",
+                    format!("regions {:?} and {:?} must overlap in order", w[0], w[1]),
                 ));
             }
         }
         for w in r.windows(3) {
             if w[2][0] < w[0][1] {
-                return Err("overlaps of consecutive regions must not intersect".into());
+                return Err(SynthError::config(
+                    "regions.v",
+                    "overlaps of consecutive regions must not intersect",
+                ));
             }
         }
         for (k, o) in overlaps(r).iter().enumerate() {
             let mid = 0.5 * (o.0 + o.1);
             if !self.scheduling.v.iter().any(|v| (v - mid).abs() < 1e-9) {
-                return Err(format!(
-                    "overlap {k} [{}, {}] has no V breakpoint at its midpoint {mid} (docs/synthesis.md 3.3)",
-                    o.0, o.1
+                return Err(SynthError::config(
+                    "regions.v",
+                    format!(
+                        "overlap {k} [{}, {}] has no V breakpoint at its midpoint {mid} (docs/synthesis.md 3.3)",
+                        o.0, o.1
+                    ),
                 ));
             }
         }

@@ -5,8 +5,8 @@ use super::genplant::controller_inputs;
 use super::plant::{PlantPoint, mixer, plant_digest};
 use crate::lpvsyn::LpvPoint;
 use hssv::lpv::data::{
-    ControllerData, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling, VIRTUAL_CONTROLS,
-    from_dmatrix,
+    ControllerData, DataError, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
+    VIRTUAL_CONTROLS, from_dmatrix,
 };
 use hssv::vehicle::sixdof::{Envelope, PlantParams};
 
@@ -20,7 +20,7 @@ pub(super) fn controller_data(
     lpv: &[LpvPoint],
     envelope: &Envelope,
     gamma: f64,
-) -> Result<ControllerData, String> {
+) -> Result<ControllerData, DataError> {
     let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
     let mix = mixer();
     let digest = plant_digest(params, vb, sb);

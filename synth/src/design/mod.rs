@@ -56,6 +56,7 @@ pub use plant::{
 pub use report::{Report, RunReport, markdown};
 
 use crate::analysis::Controller;
+use crate::error::SynthError;
 use crate::lpvsyn::{GridPlant, LpvPoint};
 use certificate::Certificate;
 use hssv::lpv::data::ControllerData;
@@ -66,7 +67,7 @@ pub fn design(
     cfg: &Config,
     params: &PlantParams,
     log: &mut dyn FnMut(&str),
-) -> Result<(ControllerData, Report), String> {
+) -> Result<(ControllerData, Report), SynthError> {
     let t0 = std::time::Instant::now();
     let (vb, sb) = (&cfg.scheduling.v, &cfg.scheduling.sigma);
     let pts = grid_points(vb, sb);
@@ -178,7 +179,7 @@ fn linearize_grid(
     params: &PlantParams,
     pts: &[(f64, f64)],
     log: &mut dyn FnMut(&str),
-) -> Result<Vec<PlantPoint>, String> {
+) -> Result<Vec<PlantPoint>, SynthError> {
     let plants: Vec<PlantPoint> = pts
         .iter()
         .map(|&(v, s)| plant_point(params, &cfg.weights, v, s))
@@ -209,7 +210,17 @@ mod tests {
         for bad in [0.5, f64::NAN, f64::INFINITY] {
             cfg.scheduling.relax_outside_envelope = bad;
             let e = design(&cfg, &PlantParams::default(), &mut |_| {}).unwrap_err();
-            assert!(e.contains("relax_outside_envelope"), "{e}");
+            assert!(
+                matches!(
+                    &e,
+                    SynthError::Config {
+                        key: "scheduling.relax_outside_envelope",
+                        ..
+                    }
+                ),
+                "{e:?}"
+            );
+            assert!(e.to_string().contains("relax_outside_envelope"), "{e}");
         }
     }
 }

@@ -6,6 +6,7 @@
 use super::config::WeightsConfig;
 use super::genplant::generalized_plant;
 use crate::analysis::GenPlant;
+use crate::error::SynthError;
 use hssv::lpv::data::{INCIDENCE_INPUTS, PHYSICAL_CHANNELS, sha256_hex};
 use hssv::vehicle::sixdof::{self, Linearization, Plant, PlantParams};
 use nalgebra::DMatrix;
@@ -117,19 +118,20 @@ pub fn plant_point(
     w: &WeightsConfig,
     v: f64,
     sigma: f64,
-) -> Result<PlantPoint, String> {
-    let lin = sixdof::linearize(params, v, sigma).map_err(|e| e.to_string())?;
-    let plant = Plant::trimmed(params.clone(), 0.0, v, sigma).map_err(|e| e.to_string())?;
-    let out = plant.outputs().map_err(|e| e.to_string())?;
-    let tr = sixdof::trim(params, v, sigma).map_err(|e| e.to_string())?;
+) -> Result<PlantPoint, SynthError> {
+    let plant_err = |e: &dyn std::fmt::Display| SynthError::Plant(e.to_string());
+    let lin = sixdof::linearize(params, v, sigma).map_err(|e| plant_err(&e))?;
+    let plant = Plant::trimmed(params.clone(), 0.0, v, sigma).map_err(|e| plant_err(&e))?;
+    let out = plant.outputs().map_err(|e| plant_err(&e))?;
+    let tr = sixdof::trim(params, v, sigma).map_err(|e| plant_err(&e))?;
     if out.cavity_radius_transom <= params.radius {
-        return Err(format!(
+        return Err(SynthError::Plant(format!(
             "at V = {v}, sigma = {sigma} the cavity does not reach the transom: R_c = {} m <= R = {} m",
             out.cavity_radius_transom, params.radius
-        ));
+        )));
     }
-    let (ap, bv) = rate_loop(&lin)?;
-    let c_inc = incidence_rows(&lin)?;
+    let (ap, bv) = rate_loop(&lin).map_err(SynthError::Plant)?;
+    let c_inc = incidence_rows(&lin).map_err(SynthError::Plant)?;
     // The incidence unit of this point (scheduled in V and sigma when the config says so).
     let mut w_here = w.clone();
     if let Some(inc) = w_here.incidence.as_mut() {
@@ -139,8 +141,8 @@ pub fn plant_point(
     let tau = w.tau_act.unwrap_or(params.tau_act);
     let coupling = if w.memory_coupling {
         let qs = sixdof::linearize_with_cavity(params, v, sigma, sixdof::LinearCavity::QuasiSteady)
-            .map_err(|e| e.to_string())?;
-        let (aq, _) = rate_loop(&qs)?;
+            .map_err(|e| plant_err(&e))?;
+        let (aq, _) = rate_loop(&qs).map_err(SynthError::Plant)?;
         MemoryCoupling::new(&ap, &aq, params.length / v)
     } else {
         None
@@ -180,7 +182,7 @@ pub fn flyable_envelope(
     params: &PlantParams,
     vb: &[f64],
     sb: &[f64],
-) -> Result<sixdof::Envelope, String> {
+) -> Result<sixdof::Envelope, SynthError> {
     let (v0, v1) = (vb[0], vb[vb.len() - 1]);
     let mut speeds: Vec<f64> = vb.to_vec();
     let mut v = (v0 / 5.0).ceil() * 5.0;
@@ -197,7 +199,7 @@ pub fn flyable_envelope(
         sb[sb.len() - 1],
         sixdof::TRIM_AUTHORITY_FRACTION,
     )
-    .map_err(|e| e.to_string())
+    .map_err(|e| SynthError::Plant(e.to_string()))
 }
 
 #[cfg(test)]

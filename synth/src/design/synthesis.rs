@@ -12,6 +12,7 @@ use super::genplant::state_readout;
 use super::plant::PlantPoint;
 use super::report::{RunReport, run_report};
 use crate::analysis::{Controller, GenPlant};
+use crate::error::SynthError;
 use crate::lpvsf::{self, SfSynthesis, replica_controller};
 use crate::lpvsyn::{Basis, GridPlant, Options, Synthesis, synthesize};
 
@@ -183,12 +184,15 @@ pub(super) fn joint(
     cfg: &Config,
     grid: &GridPlant,
     log: &mut dyn FnMut(&str),
-) -> Result<Design, String> {
+) -> Result<Design, SynthError> {
     let regions = &cfg.regions.v;
     let yb = blended_basis(cfg, regions)?;
     let pointwise = cfg.lyapunov.x == "pointwise";
     if pointwise && cfg.lyapunov.feedback != "state" {
-        return Err("lyapunov.x = \"pointwise\" needs lyapunov.feedback = \"state\"".into());
+        return Err(SynthError::config(
+            "lyapunov.x",
+            "lyapunov.x = \"pointwise\" needs lyapunov.feedback = \"state\"",
+        ));
     }
     let xb = if pointwise {
         Basis::constant(2)
@@ -211,9 +215,10 @@ pub(super) fn joint(
             let mut o = lpvsf::Options::new(xb, &cfg.scheduling.rate_bounds);
             o.backoff = Some(cfg.lyapunov.backoff);
             o.verbose = std::env::var_os("HSSV_SYNTH_VERBOSE").is_some();
-            let cf = cfg.weights.command_filter.clone().ok_or(
+            let cf = cfg.weights.command_filter.clone().ok_or(SynthError::config(
+                "weights.command_filter",
                 "lyapunov.feedback = \"state\" needs weights.command_filter (the FMU's controller is strictly proper)",
-            )?;
+            ))?;
             let filtered = cf.apply_grid(grid);
             let syns = if pointwise {
                 pointwise_designs(&filtered, &o, log)?
@@ -223,8 +228,9 @@ pub(super) fn joint(
             Design::State(syns, cf)
         }
         other => {
-            return Err(format!(
-                "lyapunov.feedback must be \"output\" or \"state\", not {other:?}"
+            return Err(SynthError::config(
+                "lyapunov.feedback",
+                format!("lyapunov.feedback must be \"output\" or \"state\", not {other:?}"),
             ));
         }
     })
