@@ -29,7 +29,10 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod error;
 mod ssp;
+
+use error::PackError;
 
 /// One shipped FMU: its cdylib package and the packaging steps for its model type.
 struct Product {
@@ -38,7 +41,7 @@ struct Product {
     /// File name cargo gives the cdylib.
     library: &'static str,
     /// Packages the FMU (generic over the model type); `None` when it was skipped.
-    build: fn(&Context, &Path) -> Result<Option<PathBuf>, String>,
+    build: fn(&Context, &Path) -> Result<Option<PathBuf>, PackError>,
 }
 
 /// Paths shared by every product.
@@ -85,17 +88,15 @@ fn main() {
     }
 }
 
-fn run() -> Result<(), String> {
+fn run() -> Result<(), PackError> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let update = args.iter().any(|a| a == "--update-references");
     if let Some(a) = args.iter().find(|a| *a != "--update-references") {
-        return Err(format!(
-            "unknown argument {a}\nusage: cargo run --release -p fmu-build [-- --update-references]"
-        ));
+        return Err(PackError::Usage(a.clone()));
     }
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .parent()
-        .ok_or("no workspace root")?
+        .ok_or(PackError::NoRoot)?
         .to_path_buf();
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
@@ -110,16 +111,19 @@ fn run() -> Result<(), String> {
         "fmu-build: building {} shared libraries (release)",
         PRODUCTS.len()
     );
-    let status = cmd.status().map_err(|e| format!("running {cargo}: {e}"))?;
+    let status = cmd.status().map_err(|source| PackError::Cargo {
+        command: cargo.clone(),
+        source,
+    })?;
     if !status.success() {
-        return Err("cargo build of the FMU libraries failed".into());
+        return Err(PackError::BuildFailed);
     }
     let ctx = Context {
         out_dir: target.join("fmu"),
         root,
         update,
     };
-    std::fs::create_dir_all(&ctx.out_dir).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&ctx.out_dir).map_err(|e| PackError::io(&ctx.out_dir, e))?;
     let mut written = Vec::new();
     for p in PRODUCTS {
         let so = target.join("release").join(p.library);
@@ -132,27 +136,27 @@ fn run() -> Result<(), String> {
     Ok(())
 }
 
-fn read(path: &Path) -> Result<Vec<u8>, String> {
-    std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
+fn read(path: &Path) -> Result<Vec<u8>, PackError> {
+    std::fs::read(path).map_err(|e| PackError::io(path, e))
 }
 
 /// Checks the variable table and returns the model description, regenerating the checked-in copy
 /// with `--update-references` and warning when it drifted.
-fn description<M: Documented>(ctx: &Context) -> Result<String, String> {
+fn description<M: Documented>(ctx: &Context) -> Result<String, PackError> {
     let id = M::info().model_identifier;
     let problems = xml::check_table(&M::variables());
     if !problems.is_empty() {
-        return Err(format!(
+        return Err(PackError::Package(format!(
             "{id}: variable table problems: {}",
             problems.join("; ")
-        ));
+        )));
     }
     let description = xml::model_description::<M>();
     let xml_path = ctx.root.join("modelDescription").join(format!("{id}.xml"));
     if ctx.update {
-        std::fs::create_dir_all(xml_path.parent().unwrap_or(&ctx.root))
-            .map_err(|e| e.to_string())?;
-        std::fs::write(&xml_path, &description).map_err(|e| e.to_string())?;
+        let dir = xml_path.parent().unwrap_or(&ctx.root);
+        std::fs::create_dir_all(dir).map_err(|e| PackError::io(dir, e))?;
+        std::fs::write(&xml_path, &description).map_err(|e| PackError::io(&xml_path, e))?;
         eprintln!("fmu-build: updated {}", xml_path.display());
     }
     let checked_in = std::fs::read_to_string(&xml_path).unwrap_or_default();
@@ -170,7 +174,7 @@ fn description<M: Documented>(ctx: &Context) -> Result<String, String> {
 fn package<M: Documented + PlotPanels>(
     ctx: &Context,
     so: &Path,
-) -> Result<Option<PathBuf>, String> {
+) -> Result<Option<PathBuf>, PackError> {
     let id = M::info().model_identifier;
     let description = description::<M>(ctx)?;
     let ref_path = ctx
@@ -180,7 +184,9 @@ fn package<M: Documented + PlotPanels>(
     if ctx.update {
         let run = native::simulate::<M>(&[], None, None)?;
         if let Some(d) = &run.discarded {
-            return Err(format!("{id}: the DefaultExperiment was discarded: {d}"));
+            return Err(PackError::Package(format!(
+                "{id}: the DefaultExperiment was discarded: {d}"
+            )));
         }
         run.table.write_csv(&ref_path)?;
         eprintln!("fmu-build: updated {}", ref_path.display());
@@ -192,7 +198,7 @@ fn package<M: Documented + PlotPanels>(
 
 /// Packages `HssvLpvController.fmu` with `resources/controller.json` from [`CONTROLLER_DATA`], or
 /// skips it (with a message, not an error) while the synthesis has not written that file yet.
-fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, PackError> {
     use hssv::fmus::controller::{self, HssvLpvController};
     let id = "HssvLpvController";
     // The description does not depend on the data file (a user may drop in another controller),
@@ -211,9 +217,9 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, Strin
     // Stage the resources directory exactly as the FMU will carry it, and check the data file by
     // loading it the way the FMU does (hash, schema version, dimensions).
     let staged = ctx.out_dir.join(format!("{id}.resources"));
-    std::fs::create_dir_all(&staged).map_err(|e| format!("{}: {e}", staged.display()))?;
+    std::fs::create_dir_all(&staged).map_err(|e| PackError::io(&staged, e))?;
     let staged_file = staged.join(controller::DATA_FILE);
-    std::fs::write(&staged_file, &bytes).map_err(|e| format!("{}: {e}", staged_file.display()))?;
+    std::fs::write(&staged_file, &bytes).map_err(|e| PackError::io(&staged_file, e))?;
     controller::load(&staged).map_err(|e| format!("{id}: {CONTROLLER_DATA} refused: {e}"))?;
     let reference = controller::simulate(&staged, &[], None, None)
         .map_err(|e| format!("{id}: the DefaultExperiment over {CONTROLLER_DATA} failed: {e}"))?;
@@ -223,22 +229,22 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, Strin
 
 /// Packages `HssvManeuver.fmu` with `resources/scenario.toml` from [`MANEUVER_SCENARIO`] and its
 /// checked-in reference result (regenerated from a native run with `--update-references`).
-fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String> {
+fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, PackError> {
     use hssv::fmus::maneuver::{self, HssvManeuver};
     let id = "HssvManeuver";
     let description = description::<HssvManeuver>(ctx)?;
     let scenario_path = ctx.root.join(MANEUVER_SCENARIO);
     let scenario = hssv::scenario::Scenario::load(&scenario_path)?;
     if scenario.inputs.csv.is_some() {
-        return Err(format!(
+        return Err(PackError::Package(format!(
             "{MANEUVER_SCENARIO}: the maneuver FMU ships the scenario file alone; inline its CSV inputs"
-        ));
+        )));
     }
     let bytes = read(&scenario_path)?;
     let staged = ctx.out_dir.join(format!("{id}.resources"));
-    std::fs::create_dir_all(&staged).map_err(|e| format!("{}: {e}", staged.display()))?;
+    std::fs::create_dir_all(&staged).map_err(|e| PackError::io(&staged, e))?;
     let staged_file = staged.join(maneuver::SCENARIO_FILE);
-    std::fs::write(&staged_file, &bytes).map_err(|e| format!("{}: {e}", staged_file.display()))?;
+    std::fs::write(&staged_file, &bytes).map_err(|e| PackError::io(&staged_file, e))?;
     let ref_path = ctx
         .root
         .join("tests/reference")
@@ -258,7 +264,7 @@ fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, String>
 /// parameter; `thrust` and `sigma` of the plant become the maneuver's `thrust0` and `sigma0` (the
 /// signals it holds while the scenario has no schedule for them); start values of inputs that a
 /// connection feeds are dropped (the connection sets them).
-fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
+fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, PackError> {
     use hssv::fmus::{controller::HssvLpvController, maneuver::HssvManeuver, plant::HssvPlant};
     use ssp::{Component, Value};
     let scenario = hssv::scenario::Scenario::load(&root.join(MANEUVER_SCENARIO))?;
@@ -269,7 +275,7 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
         let v = ssp::start_of::<HssvPlant>(p).ok_or(format!("plant.{p} has no start value"))?;
         maneuver.set(m, v)?;
     }
-    let value = |c: &Component, name: &str, v: &toml::Value| -> Result<Value, String> {
+    let value = |c: &Component, name: &str, v: &toml::Value| -> Result<Value, PackError> {
         let ty = c
             .parameters
             .iter()
@@ -283,12 +289,12 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
             }
             (toml::Value::Integer(x), _) => i32::try_from(*x)
                 .map(Value::Integer)
-                .map_err(|e| format!("{}.{name}: {e}", c.name)),
+                .map_err(|e| PackError::Package(format!("{}.{name}: {e}", c.name))),
             (toml::Value::Boolean(b), _) => Ok(Value::Boolean(*b)),
-            (other, _) => Err(format!(
+            (other, _) => Err(PackError::Package(format!(
                 "{}.{name}: unsupported start value {other}",
                 c.name
-            )),
+            ))),
         }
     };
     for (name, v) in &scenario.start.plant {
@@ -298,9 +304,9 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
             "sigma" => maneuver.set("sigma0", x)?,
             _ if plant.parameters.iter().any(|(n, _)| n == name) => plant.set(name, x)?,
             _ => {
-                return Err(format!(
+                return Err(PackError::Package(format!(
                     "{MANEUVER_SCENARIO}: start value plant.{name} is for an input a connection feeds"
-                ));
+                )));
             }
         }
     }
@@ -316,7 +322,7 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, String> {
 
 /// Writes `target/fmu/HssvClosedLoop.ssp` when the plant, controller and maneuver FMUs were all
 /// written.
-fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), String> {
+fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), PackError> {
     let components = closed_loop_components(&ctx.root)?;
     let mut fmus = Vec::new();
     for c in &components {
@@ -405,7 +411,7 @@ fn write_fmu<M: Documented + PlotPanels>(
     description: &str,
     reference: &Table,
     extra: &[(String, Vec<u8>)],
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, PackError> {
     let id = M::info().model_identifier;
     let plot_path = ctx.out_dir.join(format!("{id}_result.png"));
     hssv::plot::plot(
@@ -442,19 +448,25 @@ fn write_fmu<M: Documented + PlotPanels>(
 }
 
 /// Writes a zip archive (FMU or SSP) of `(archive path, bytes)` entries, deflated, forward slashes.
-pub(crate) fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub(crate) fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError> {
+    let file = std::fs::File::create(path).map_err(|e| PackError::io(&path, e))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
     for (name, bytes) in entries {
-        zip.start_file(name.as_str(), options)
-            .map_err(|e| format!("{name}: {e}"))?;
-        zip.write_all(bytes).map_err(|e| format!("{name}: {e}"))?;
+        let entry = |source| PackError::Zip {
+            entry: name.clone(),
+            source,
+        };
+        zip.start_file(name.as_str(), options).map_err(entry)?;
+        zip.write_all(bytes)
+            .map_err(|e| entry(zip::result::ZipError::Io(e)))?;
     }
-    zip.finish()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    zip.finish().map_err(|source| PackError::Zip {
+        entry: path.display().to_string(),
+        source,
+    })?;
     Ok(())
 }
 

@@ -22,6 +22,7 @@
 //! - Components are listed plant, controller, maneuver: a tool that steps them one after the other
 //!   in document order (Gauss-Seidel) then reproduces `hssv fly` exactly.
 
+use crate::error::PackError;
 use hssv::fmi2::{Access, BaseType, Causality, FmuModel};
 use std::path::Path;
 
@@ -75,18 +76,16 @@ impl Component {
 
     /// Adds `variable = value` to the default parameter set; the variable must be a parameter or
     /// an input of the component, of the value's type.
-    pub fn set(&mut self, variable: &str, value: Value) -> Result<(), String> {
+    pub fn set(&mut self, variable: &str, value: Value) -> Result<(), PackError> {
         let ty = self
             .parameters
             .iter()
             .chain(&self.inputs)
             .find(|(n, _)| *n == variable)
             .map(|(_, t)| *t)
-            .ok_or_else(|| {
-                format!(
-                    "{}: {variable} is neither a parameter nor an input",
-                    self.name
-                )
+            .ok_or_else(|| PackError::UnknownVariable {
+                component: self.name.clone(),
+                variable: variable.to_string(),
             })?;
         let ok = matches!(
             (&value, ty),
@@ -95,10 +94,12 @@ impl Component {
                 | (Value::Boolean(_), BaseType::Boolean)
         );
         if !ok {
-            return Err(format!(
-                "{}.{variable} is {ty:?}, the value {value:?} is not",
-                self.name
-            ));
+            return Err(PackError::WrongType {
+                component: self.name.clone(),
+                variable: variable.to_string(),
+                ty,
+                value: format!("{value:?}"),
+            });
         }
         self.values.retain(|(n, _)| n != variable);
         self.values.push((variable.to_string(), value));
@@ -122,7 +123,10 @@ pub struct Connection {
 /// Connects every input (except those named in `open`) to the output of the same name and type of
 /// the one other component that has it; an input offered by several components is an error, an
 /// input nobody offers stays open.
-pub fn connect_by_name(components: &[Component], open: &[&str]) -> Result<Vec<Connection>, String> {
+pub fn connect_by_name(
+    components: &[Component],
+    open: &[&str],
+) -> Result<Vec<Connection>, PackError> {
     let mut links = Vec::new();
     for (to, sink) in components.iter().enumerate() {
         for &(name, ty) in &sink.inputs {
@@ -144,15 +148,14 @@ pub fn connect_by_name(components: &[Component], open: &[&str]) -> Result<Vec<Co
                     ty,
                 }),
                 several => {
-                    return Err(format!(
-                        "input {}.{name} is offered by several components ({})",
-                        sink.name,
-                        several
+                    return Err(PackError::AmbiguousInput {
+                        component: sink.name.clone(),
+                        input: name.to_string(),
+                        sources: several
                             .iter()
-                            .map(|&i| components[i].name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ));
+                            .map(|&i| components[i].name.clone())
+                            .collect(),
+                    });
                 }
             }
         }
@@ -186,7 +189,7 @@ pub fn system_structure(
     open: &[&str],
     step: f64,
     stop_time: f64,
-) -> Result<String, String> {
+) -> Result<String, PackError> {
     let links = connect_by_name(components, open)?;
     let mut s = String::new();
     s.push_str(
@@ -301,14 +304,14 @@ pub fn start_of<M: FmuModel>(name: &str) -> Option<Value> {
 }
 
 /// Writes the SSP archive: `SystemStructure.ssd` and the FMUs under `resources/`.
-pub fn write(path: &Path, ssd: &str, fmus: &[&Path]) -> Result<(), String> {
+pub fn write(path: &Path, ssd: &str, fmus: &[&Path]) -> Result<(), PackError> {
     let mut entries = vec![("SystemStructure.ssd".to_string(), ssd.as_bytes().to_vec())];
     for fmu in fmus {
         let name = fmu
             .file_name()
             .and_then(|n| n.to_str())
-            .ok_or("bad FMU path")?;
-        let bytes = std::fs::read(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+            .ok_or_else(|| PackError::Package(format!("bad FMU path {}", fmu.display())))?;
+        let bytes = std::fs::read(fmu).map_err(|e| PackError::io(fmu, e))?;
         entries.push((format!("resources/{name}"), bytes));
     }
     crate::write_zip(path, &entries)

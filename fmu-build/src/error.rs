@@ -1,0 +1,98 @@
+//! The packager's error: what failed while building, checking or zipping an FMU or SSP.
+
+use hssv::fmi2::BaseType;
+use std::path::{Path, PathBuf};
+
+/// Why `fmu-build` stopped. The Display text is what it prints after `fmu-build: `.
+#[derive(Debug, thiserror::Error)]
+pub enum PackError {
+    /// An unknown command-line argument.
+    #[error(
+        "unknown argument {0}\nusage: cargo run --release -p fmu-build [-- --update-references]"
+    )]
+    Usage(String),
+    /// The workspace root (the parent of the crate's directory) does not exist.
+    #[error("no workspace root")]
+    NoRoot,
+    /// `cargo` could not be started.
+    #[error("running {command}: {source}")]
+    Cargo {
+        /// The cargo executable.
+        command: String,
+        /// Why it did not start.
+        #[source]
+        source: std::io::Error,
+    },
+    /// `cargo build` of the FMU libraries failed (its output says why).
+    #[error("cargo build of the FMU libraries failed")]
+    BuildFailed,
+    /// A file or directory could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// An archive entry could not be written.
+    #[error("{entry}: {source}")]
+    Zip {
+        /// The entry (or the archive, when finishing it).
+        entry: String,
+        /// What the zip writer said.
+        #[source]
+        source: zip::result::ZipError,
+    },
+    /// An SSP component has no parameter or input of that name.
+    #[error("{component}: {variable} is neither a parameter nor an input")]
+    UnknownVariable {
+        /// The component.
+        component: String,
+        /// The variable.
+        variable: String,
+    },
+    /// An SSP start value of the wrong type.
+    #[error("{component}.{variable} is {ty:?}, the value {value} is not")]
+    WrongType {
+        /// The component.
+        component: String,
+        /// The variable.
+        variable: String,
+        /// Its type.
+        ty: BaseType,
+        /// The value, as written in the SSP builder (`Real(1.0)`, ...).
+        value: String,
+    },
+    /// An input the connect-by-name rule cannot resolve.
+    #[error("input {component}.{input} is offered by several components ({})", sources.join(", "))]
+    AmbiguousInput {
+        /// The component of the input.
+        component: String,
+        /// The input.
+        input: String,
+        /// The components offering an output of that name and type.
+        sources: Vec<String>,
+    },
+    /// A package cannot be made: the variable table, a reference result, the shipped data or
+    /// scenario refused, a native run failed (the message names the FMU or file).
+    #[error("{0}")]
+    Package(String),
+}
+
+impl PackError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> PackError {
+        PackError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// The hssv library's text errors (results, plot, scenario, native runs) met while packaging.
+impl From<String> for PackError {
+    fn from(message: String) -> PackError {
+        PackError::Package(message)
+    }
+}
