@@ -65,7 +65,7 @@ pub fn fly_loaded(
     for (target, value) in scenario.start_values() {
         master.set_start(&target, &value).map_err(e)?;
     }
-    let inputs = scenario.input_table()?;
+    let inputs = scenario.input_table().map_err(|e| e.to_string())?;
     if let Some(table) = inputs.clone() {
         master.set_inputs(table).map_err(e)?;
     }

@@ -211,7 +211,7 @@ fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
 
 fn fly(args: FlyArgs) -> Result<(), String> {
     use hssv::closed_loop;
-    let scenario = hssv::scenario::Scenario::load(&args.scenario)?;
+    let scenario = hssv::scenario::Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let stem = args
         .scenario
         .file_stem()

@@ -112,38 +112,110 @@ pub struct Inputs {
     pub ramps: BTreeMap<String, Vec<[f64; 2]>>,
 }
 
+/// Why a scenario is refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The scenario file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not a scenario (TOML syntax, unknown or mistyped fields).
+    #[error("{}: {source}", path.display())]
+    Parse {
+        /// The scenario file.
+        path: PathBuf,
+        /// What the TOML reader said.
+        #[source]
+        source: toml::de::Error,
+    },
+    /// A setting is out of range.
+    #[error("{message}")]
+    Invalid {
+        /// The setting (`run.stop_time`, `run.step`, or `inputs.<name>`).
+        field: String,
+        /// What is wrong, naming the setting and its value.
+        message: String,
+    },
+    /// A setting of the file at `path` is out of range.
+    #[error("{}: {source}", path.display())]
+    InFile {
+        /// The scenario file.
+        path: PathBuf,
+        /// The [`ScenarioError::Invalid`] error.
+        #[source]
+        source: Box<ScenarioError>,
+    },
+    /// The input signals cannot be tabulated (the CSV file of inputs is unreadable or has no
+    /// time column).
+    #[error("{0}")]
+    Inputs(String),
+}
+
+fn invalid(field: impl Into<String>, message: String) -> ScenarioError {
+    ScenarioError::Invalid {
+        field: field.into(),
+        message,
+    }
+}
+
 impl Scenario {
     /// Reads and checks a scenario file.
-    pub fn load(path: &Path) -> Result<Scenario, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut s: Scenario =
-            toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let mut s: Scenario = toml::from_str(&text).map_err(|source| ScenarioError::Parse {
+            path: path.to_path_buf(),
+            source,
+        })?;
         if let Some(csv) = &s.inputs.csv
             && csv.is_relative()
         {
             s.inputs.csv = Some(path.parent().unwrap_or(Path::new(".")).join(csv));
         }
-        s.check().map_err(|e| format!("{}: {e}", path.display()))?;
+        s.check().map_err(|e| ScenarioError::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })?;
         Ok(s)
     }
 
-    fn check(&self) -> Result<(), String> {
+    fn check(&self) -> Result<(), ScenarioError> {
         let r = &self.run;
         if !(r.stop_time.is_finite() && r.stop_time > 0.0) {
-            return Err(format!("run.stop_time {} must be > 0", r.stop_time));
+            return Err(invalid(
+                "run.stop_time",
+                format!("run.stop_time {} must be > 0", r.stop_time),
+            ));
         }
         if !(r.step.is_finite() && r.step > 0.0 && r.step <= r.stop_time) {
-            return Err(format!("run.step {} must be in (0, stop_time]", r.step));
+            return Err(invalid(
+                "run.step",
+                format!("run.step {} must be in (0, stop_time]", r.step),
+            ));
         }
         for (name, pts) in self.inputs.steps.iter().chain(&self.inputs.ramps) {
+            let field = || format!("inputs.{name}");
             if pts.is_empty() {
-                return Err(format!("input {name} has no breakpoints"));
+                return Err(invalid(field(), format!("input {name} has no breakpoints")));
             }
             if pts.windows(2).any(|w| w[1][0] < w[0][0]) {
-                return Err(format!("input {name}: times must not decrease"));
+                return Err(invalid(
+                    field(),
+                    format!("input {name}: times must not decrease"),
+                ));
             }
             if pts.iter().flatten().any(|x| !x.is_finite()) {
-                return Err(format!("input {name}: every time and value must be finite"));
+                return Err(invalid(
+                    field(),
+                    format!("input {name}: every time and value must be finite"),
+                ));
             }
         }
         if let Some(dup) = self
@@ -152,7 +224,10 @@ impl Scenario {
             .keys()
             .find(|k| self.inputs.ramps.contains_key(*k))
         {
-            return Err(format!("input {dup} is both stepped and ramped"));
+            return Err(invalid(
+                format!("inputs.{dup}"),
+                format!("input {dup} is both stepped and ramped"),
+            ));
         }
         Ok(())
     }
@@ -178,7 +253,7 @@ impl Scenario {
 
     /// The inline and CSV inputs merged into one piecewise-linear table (steps become jumps:
     /// two rows at the same time).
-    pub fn input_table(&self) -> Result<Option<InputTable>, String> {
+    pub fn input_table(&self) -> Result<Option<InputTable>, ScenarioError> {
         let mut signals: Vec<(String, Vec<[f64; 2]>)> = Vec::new();
         for (name, pts) in &self.inputs.steps {
             let mut out = vec![[0.0, 0.0]];
@@ -194,10 +269,10 @@ impl Scenario {
             signals.push((name.clone(), pts.clone()));
         }
         if let Some(csv) = &self.inputs.csv {
-            let table = crate::results::Table::read_csv(csv)?;
-            let t = table
-                .column("time")
-                .ok_or(format!("{}: no time column", csv.display()))?;
+            let table = crate::results::Table::read_csv(csv).map_err(ScenarioError::Inputs)?;
+            let t = table.column("time").ok_or_else(|| {
+                ScenarioError::Inputs(format!("{}: no time column", csv.display()))
+            })?;
             for name in table.names.iter().filter(|n| *n != "time") {
                 let v = table.column(name).unwrap_or_default();
                 signals.push((
@@ -247,7 +322,7 @@ impl Scenario {
         let names = signals.into_iter().map(|(n, _)| n).collect();
         InputTable::new(names, axis, columns)
             .map(Some)
-            .map_err(|e| e.to_string())
+            .map_err(|e| ScenarioError::Inputs(e.to_string()))
     }
 }
 
@@ -298,7 +373,12 @@ mod tests {
     #[test]
     fn bad_scenarios_are_refused_with_the_reason() {
         let bad: Scenario = toml::from_str("[run]\nstop_time = 1.0\nstep = 0.0\n").unwrap();
-        assert!(bad.check().unwrap_err().contains("run.step"));
+        let e = bad.check().unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::Invalid { field, .. } if field == "run.step"),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("run.step"), "{e}");
         assert!(toml::from_str::<Scenario>("[run]\nstop_time = 1.0\nstpe = 0.1\n").is_err());
     }
 }

@@ -74,6 +74,9 @@ pub enum PackError {
         /// The components offering an output of that name and type.
         sources: Vec<String>,
     },
+    /// The maneuver's scenario file is refused.
+    #[error(transparent)]
+    Scenario(#[from] hssv::scenario::ScenarioError),
     /// A package cannot be made: the variable table, a reference result, the shipped data or
     /// scenario refused, a native run failed (the message names the FMU or file).
     #[error("{0}")]

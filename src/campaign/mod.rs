@@ -729,7 +729,7 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
         } else {
             r.file.clone()
         };
-        let scenario = Scenario::load(&path)?;
+        let scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
         let name = r.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
