@@ -449,7 +449,7 @@ fn write_fmu<M: Documented + PlotPanels>(
 
 /// Writes a zip archive (FMU or SSP) of `(archive path, bytes)` entries, deflated, forward slashes.
 pub(crate) fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) -> Result<(), PackError> {
-    let file = std::fs::File::create(path).map_err(|e| PackError::io(&path, e))?;
+    let file = std::fs::File::create(path).map_err(|e| PackError::io(path, e))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
