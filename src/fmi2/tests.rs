@@ -66,7 +66,7 @@ impl FmuModel for Lag {
                 .depends_on(&["u"]),
         ]
     }
-    fn new(_: Option<&std::path::Path>) -> Result<Self, String> {
+    fn new(_: Option<&std::path::Path>) -> Result<Self, ModelError> {
         Ok(Lag {
             tau: 0.1,
             limit: 10.0,
@@ -76,10 +76,10 @@ impl FmuModel for Lag {
             initial_refreshes: 0,
         })
     }
-    fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), String> {
+    fn initialize(&mut self, _t0: f64, _log: &mut dyn Log) -> Result<(), ModelError> {
         Ok(())
     }
-    fn initialization_outputs(&mut self, _t0: f64) -> Result<(), String> {
+    fn initialization_outputs(&mut self, _t0: f64) -> Result<(), ModelError> {
         self.initial_refreshes += 1;
         Ok(())
     }
@@ -106,7 +106,7 @@ impl FmuModel for Lag {
         _k: &[u32],
         dk: &[f64],
         du: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         for (i, &vr) in u.iter().enumerate() {
             du[i] = if vr == 5 { dk.iter().sum() } else { 0.0 };
         }
