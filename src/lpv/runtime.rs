@@ -444,11 +444,37 @@ mod tables_serde {
     }
 }
 
-/// `x += a * col` (one column of a step matrix; the rows are independent, so this vectorizes).
-fn axpy(a: f64, col: &[f64], x: &mut [f64]) {
-    for (xi, c) in x.iter_mut().zip(col) {
-        *xi += a * c;
+/// `x += Σ_k (w z_k) col_k`, `z = (x_K, y)`, over the contiguous columns of `cols` (each `x.len()`
+/// long): one step matrix `[Φ Γ]` applied and weighted. The rows are independent, so this
+/// vectorizes; see [`add_scaled_columns`] for the instruction set.
+#[inline(always)]
+fn add_scaled_columns_body(w: f64, cols: &[f64], xk: &[f64], y: &[f64], x: &mut [f64]) {
+    for (col, v) in cols.chunks_exact(x.len()).zip(xk.iter().chain(y)) {
+        let a = w * v;
+        for (xi, c) in x.iter_mut().zip(col) {
+            *xi += a * c;
+        }
     }
+}
+
+/// [`add_scaled_columns_body`] compiled for AVX (4 lanes instead of SSE2's 2). Bit for bit the
+/// same results: every element is one multiplication and one addition in the same order (Rust
+/// never contracts them into a fused multiply-add).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn add_scaled_columns_avx(w: f64, cols: &[f64], xk: &[f64], y: &[f64], x: &mut [f64]) {
+    add_scaled_columns_body(w, cols, xk, y, x);
+}
+
+/// [`add_scaled_columns_body`] on the widest vectors the CPU has: the FMU is built for baseline
+/// x86-64 (any importer's machine), and the step's column sums are most of the controller's cost.
+fn add_scaled_columns(w: f64, cols: &[f64], xk: &[f64], y: &[f64], x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (checked just above), the only requirement of the function.
+        return unsafe { add_scaled_columns_avx(w, cols, xk, y, x) };
+    }
+    add_scaled_columns_body(w, cols, xk, y, x);
 }
 
 fn check_finite(what: &str, v: &[f64]) -> Result<(), String> {
@@ -546,7 +572,7 @@ impl LpvController {
                 return;
             }
             let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
-            // Σ_k (w x_k) column_k: contiguous columns of the six channels (vectorizes).
+            // Σ_k (w z_k) column_k: contiguous columns of the six channels (vectorizes).
             let (cols, tr) = row.split_at(NU * (nk + NY));
             for (col, xk) in cols.chunks_exact(NU).zip(x.iter().chain(y)) {
                 let wx = w * xk;
@@ -724,11 +750,8 @@ impl LpvController {
             return Err("internal: no discretization".into());
         };
         x.fill(0.0);
-        let nk = t.nk;
-        let cols = z.phi.as_slice().chunks_exact(nk).zip(&self.x);
-        for (col, v) in cols.chain(z.gamma.as_slice().chunks_exact(nk).zip(y)) {
-            axpy(*v, col, x);
-        }
+        add_scaled_columns(1.0, z.phi.as_slice(), &self.x, &[], x);
+        add_scaled_columns(1.0, z.gamma.as_slice(), &[], y, x);
         Ok(())
     }
 
@@ -757,7 +780,6 @@ impl LpvController {
             base[j] = c.lo[j] * SUBDIVISIONS + s;
             frac[j] = c.t[j] * sub - s as f64;
         }
-        let nk = t.nk;
         x.fill(0.0);
         'corner: for bits in 0u32..(1 << np) {
             let mut w = 1.0;
@@ -777,10 +799,7 @@ impl LpvController {
                 continue;
             }
             let n = self.node(t, h, &key)?;
-            let pg = &self.nodes[n].phi_gamma;
-            for (col, v) in pg.chunks_exact(nk).zip(self.x.iter().chain(y)) {
-                axpy(w * v, col, x);
-            }
+            add_scaled_columns(w, &self.nodes[n].phi_gamma, &self.x, y, x);
         }
         Ok(())
     }
