@@ -572,16 +572,18 @@ impl LpvController {
                 return;
             }
             let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
-            // Σ_k (w z_k) column_k: contiguous columns of the six channels (vectorizes).
+            // Σ_k z_k column_k over contiguous columns of the six channels, in a local
+            // accumulator the compiler keeps in registers, then weighted.
             let (cols, tr) = row.split_at(NU * (nk + NY));
-            for (col, xk) in cols.chunks_exact(NU).zip(x.iter().chain(y)) {
-                let wx = w * xk;
-                for (a, c) in v.iter_mut().zip(col) {
-                    *a += wx * c;
+            let mut acc = [0.0; NU];
+            for (col, z) in cols.chunks_exact(NU).zip(x.iter().chain(y)) {
+                for (a, c) in acc.iter_mut().zip(col) {
+                    *a += c * z;
                 }
             }
-            for (a, c) in trim.iter_mut().zip(tr) {
-                *a += w * c;
+            for i in 0..NU {
+                v[i] += w * acc[i];
+                trim[i] += w * tr[i];
             }
         });
         if let Some(j) = t.v_index {
