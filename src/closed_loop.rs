@@ -27,7 +27,7 @@ pub struct Flight {
 }
 
 /// The reference signals, in the order of the controller's inputs.
-pub const REFERENCES: [&str; 3] = ["p_ref", "q_ref", "r_ref"];
+pub const REFERENCES: [&str; 3] = crate::lpv::data::REFERENCE_INPUTS;
 
 /// Flies `scenario` with the given plant and controller FMUs (`.fmu` or unpacked folders).
 pub fn fly(

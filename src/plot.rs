@@ -322,7 +322,7 @@ impl PlotPanels for crate::fmus::maneuver::HssvManeuver {
         vec![
             Panel {
                 title: "rate references [deg/s]",
-                columns: &["p_ref", "q_ref", "r_ref"],
+                columns: &crate::lpv::data::REFERENCE_INPUTS,
                 scale: deg,
             },
             Panel {

@@ -33,7 +33,10 @@ use std::path::Path;
 pub const SCENARIO_FILE: &str = "scenario.toml";
 /// The output signals, in value-reference order (10..14): the signals a scenario may schedule
 /// (docs/interfaces.md 6).
-pub const SIGNALS: [&str; 5] = ["p_ref", "q_ref", "r_ref", "thrust", "sigma"];
+pub const SIGNALS: [&str; 5] = {
+    let r = crate::lpv::data::REFERENCE_INPUTS;
+    [r[0], r[1], r[2], "thrust", "sigma"]
+};
 /// DefaultExperiment stop time (s): the reference maneuver's (docs/interfaces.md 6).
 pub const DEFAULT_STOP_TIME: f64 = 2.5;
 /// DefaultExperiment communication step (s).

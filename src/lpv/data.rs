@@ -128,8 +128,15 @@ pub const PHYSICAL_CHANNELS: [&str; 6] = crate::vehicle::sixdof::plant::DEFLECTI
 /// rudder, cavitator yaw, aileron (rad).
 pub const VIRTUAL_CONTROLS: [&str; 5] = ["delta_e", "delta_c_p", "delta_r", "delta_c_y", "delta_a"];
 
+/// The rate references, in the normative order (rad/s): roll, pitch, yaw. The first controller
+/// inputs, the closed loop's reference columns and the maneuver FMU's first signals.
+pub const REFERENCE_INPUTS: [&str; 3] = ["p_ref", "q_ref", "r_ref"];
+
 /// Controller inputs, in the normative order (rad/s): references and measured body rates.
-pub const CONTROLLER_INPUTS: [&str; 6] = ["p_ref", "q_ref", "r_ref", "p", "q", "r"];
+pub const CONTROLLER_INPUTS: [&str; 6] = {
+    let r = REFERENCE_INPUTS;
+    [r[0], r[1], r[2], "p", "q", "r"]
+};
 
 /// The incidence measurements a data file may add after [`CONTROLLER_INPUTS`] (rad): the angle of
 /// attack `alpha = atan2(w, u)` and the sideslip `beta = atan2(v, u)` at the c.g., as the plant
