@@ -467,6 +467,16 @@ impl Seq<'_> {
         Ok(())
     }
 
+    /// Whether instance `k` logged a message containing `text` since `mark`.
+    fn logged(&self, k: usize, mark: u64, text: &str) -> bool {
+        self.insts[k]
+            .cb
+            .sink()
+            .since(mark)
+            .iter()
+            .any(|m| m.message.contains(text))
+    }
+
     /// Checks a status against the prediction and moves the predicted state.
     fn expect(&mut self, k: usize, g: Group, what: &str, s: Status, mark: u64) -> Res {
         let st = self.insts[k].st;
@@ -731,21 +741,11 @@ impl Seq<'_> {
                 None => Ok(()),
             },
             _ => {
-                let said = self.insts[k]
-                    .cb
-                    .sink()
-                    .since(mark)
-                    .iter()
-                    .any(|m| m.message.contains("not finite"));
+                let said = self.logged(k, mark, "not finite");
                 // In initialization mode the outputs follow the values set so far; when those do
                 // not allow an initial state yet (a sigma whose cavity does not clear the transom,
                 // say), the read answers fmi2Warning with the previous values and says so.
-                let stale = self.insts[k]
-                    .cb
-                    .sink()
-                    .since(mark)
-                    .iter()
-                    .any(|m| m.message.contains("could not be brought up to date"));
+                let stale = self.logged(k, mark, "could not be brought up to date");
                 if s == Status::Error && said {
                     self.insts[k].st = St::Error;
                     Ok(())
@@ -886,24 +886,10 @@ impl Seq<'_> {
         // Known references in a state that allows Get: the values, with fmi2OK, unless a value is
         // not finite (a parameter set outside its physical range makes calculated parameters NaN
         // before ExitInitializationMode refuses it): then fmi2Error saying so.
-        let guarded = || {
-            self.insts[k]
-                .cb
-                .sink()
-                .since(mark)
-                .iter()
-                .any(|m| m.message.contains("is not finite"))
-        };
+        let guarded = || self.logged(k, mark, "is not finite");
         // In initialization mode the outputs follow the values set so far, and a read answers
         // fmi2Warning (values kept, the reason logged) while those allow no initial state yet.
-        let stale = || {
-            self.insts[k]
-                .cb
-                .sink()
-                .since(mark)
-                .iter()
-                .any(|m| m.message.contains("could not be brought up to date"))
-        };
+        let stale = || self.logged(k, mark, "could not be brought up to date");
         if kind == "valid"
             && ty < 3
             && allowed(Group::Get, st) == Some(true)
