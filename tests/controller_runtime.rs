@@ -4,8 +4,9 @@
 mod common;
 
 use common::controller as support;
+use hssv::lpv::ZohError;
 use hssv::lpv::data::ControllerData;
-use hssv::lpv::runtime::{Inputs, LpvController, MAX_PARAMS, Matrices, Tables};
+use hssv::lpv::runtime::{Inputs, LpvController, LpvError, MAX_PARAMS, Matrices, Tables};
 use nalgebra::DMatrix;
 use support::{S_BP, V_BP, data, mixer, point};
 
@@ -438,14 +439,28 @@ fn bad_steps_and_inputs_are_refused_without_change() {
     let mut c = LpvController::new(data(2, false)).unwrap();
     let ok = inputs([0.0; 6], 75.0, 0.03);
     for h in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
-        assert!(c.step(&ok, h, &mut |_| {}).is_err());
+        let e = c.step(&ok, h, &mut |_| {}).unwrap_err();
+        assert!(
+            matches!(e, LpvError::Step(x) if x.to_bits() == h.to_bits()),
+            "{e:?}"
+        );
     }
     let mut bad = ok;
     bad.y[4] = f64::NAN;
     let e = c.step(&bad, 1e-3, &mut |_| {}).unwrap_err();
-    assert!(e.contains("inputs y[4]"), "{e}");
+    assert!(
+        matches!(
+            e,
+            LpvError::NotFinite {
+                what: "inputs y",
+                index: 4,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
     let e = c.step(&ok, 1e12, &mut |_| {}).unwrap_err();
-    assert!(e.contains("zero-order-hold"), "{e}");
+    assert!(matches!(e, LpvError::Zoh(ZohError::Norm { .. })), "{e:?}");
     assert_eq!(c.state(), &[0.0, 0.0]);
     let _ = (V_BP, S_BP);
 }

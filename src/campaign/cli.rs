@@ -124,7 +124,7 @@ fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, Stri
     write(
         &dir.join("resources")
             .join(crate::fmus::controller::DATA_FILE),
-        &data.to_json()?,
+        &data.to_json().map_err(|e| e.to_string())?,
     )?;
     Ok(dir.to_path_buf())
 }

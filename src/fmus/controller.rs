@@ -469,6 +469,10 @@ impl FmuModel for HssvLpvController {
         let cmd = self
             .ctrl
             .step(&inp, h, &mut |m| log.log(LogCategory::Warning, m))
+            // Every refusal of the runtime is an Error, none a Discard: the inputs and the step
+            // are checked before the state moves, so a refusal means non-finite inputs, a step the
+            // zero-order hold cannot take or a non-finite state, none of which a shorter retry
+            // from the same point fixes.
             .map_err(|e| StepError::Error(format!("step from t = {t} s over {h} s: {e}")))?;
         self.time = t + h;
         // The command at the new state, formed by the step (what `refresh` computes).

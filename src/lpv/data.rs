@@ -110,13 +110,6 @@ pub enum DataError {
     NotSinglePoint(usize),
 }
 
-/// For callers that still carry errors as text (the controller runtime).
-impl From<DataError> for String {
-    fn from(e: DataError) -> String {
-        e.to_string()
-    }
-}
-
 /// The schema version this code reads and writes.
 pub const SCHEMA_VERSION: u32 = 1;
 

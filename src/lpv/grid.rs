@@ -61,13 +61,6 @@ pub enum GridError {
     Breakpoints(usize),
 }
 
-/// For callers that still carry errors as text (the controller runtime).
-impl From<GridError> for String {
-    fn from(e: GridError) -> String {
-        e.to_string()
-    }
-}
-
 /// The breakpoints of a rectilinear grid, 1 to [`MAX_PARAMS`] parameters.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {

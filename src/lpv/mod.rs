@@ -10,4 +10,5 @@ pub mod zoh;
 
 pub use data::{ControllerData, DataError, GridPoint, Scheduling};
 pub use grid::GridError;
-pub use runtime::{Command, Inputs, Jacobian, LpvController, Tables};
+pub use runtime::{Command, Inputs, Jacobian, LpvController, LpvError, Tables};
+pub use zoh::ZohError;

@@ -58,9 +58,10 @@
 //!   and mixer·DK), one-sided at grid lines (the cell above an interior grid line is used, the last
 //!   cell at the upper edge), zero for a clamped parameter and on saturated channels.
 
-use super::data::ControllerData;
-use super::grid::Grid;
+use super::data::{ControllerData, DataError};
 pub use super::grid::{Cell, MAX_PARAMS};
+use super::grid::{Grid, GridError};
+use super::zoh::ZohError;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -71,6 +72,60 @@ pub const NY: usize = super::data::MEASURED_INPUTS.len();
 pub const NU: usize = 6;
 /// Virtual controls.
 pub const NV: usize = 5;
+
+/// Why the runtime refuses controller data, a state or a step. The messages are those the
+/// controller FMU logs (after the data file's name, or after the step's time and size).
+#[derive(Debug, thiserror::Error)]
+pub enum LpvError {
+    /// The controller data file does not validate ([`ControllerData::validate`]).
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// Not 1 to [`MAX_PARAMS`] scheduling parameters.
+    #[error("{0} scheduling parameters; this runtime handles 1 to {MAX_PARAMS}")]
+    ParameterCount(usize),
+    /// Scheduling parameter `0` has an empty name.
+    #[error("scheduling parameter {0} has an empty name")]
+    EmptyName(usize),
+    /// The first breakpoint of `V` is not positive (u_trim is interpolated as V² u_trim).
+    #[error("breakpoints of V must be positive (u_trim is interpolated as V^2 u_trim), found {0}")]
+    SpeedBreakpoint(f64),
+    /// A rate bound is negative or not finite.
+    #[error("rate_bounds must be finite and >= 0, found {0:?}")]
+    RateBounds(Vec<f64>),
+    /// The breakpoints do not make a grid.
+    #[error(transparent)]
+    Grid(#[from] GridError),
+    /// `AK_rho_dot` is given at some grid points only.
+    #[error("AK_rho_dot is given at some grid points but not at others")]
+    PartialRateTerm,
+    /// A state of the wrong length for [`LpvController::set_state`].
+    #[error("controller state of length {found}, expected {expected}")]
+    StateLength {
+        /// The length given.
+        found: usize,
+        /// The number of controller states.
+        expected: usize,
+    },
+    /// A step size that is not finite and positive.
+    #[error("step h = {0} s must be finite and > 0")]
+    Step(f64),
+    /// A non-finite entry of a state, an input vector or of the state after a step.
+    #[error("{what}[{index}] = {value} is not finite")]
+    NotFinite {
+        /// The vector (`inputs y`, `scheduling rho`, `controller state after the step`, ...).
+        what: &'static str,
+        /// The entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// The zero-order hold refuses the step ([`super::zoh::discretize`]).
+    #[error(transparent)]
+    Zoh(#[from] ZohError),
+    /// A broken internal invariant (a bug).
+    #[error("internal: {0}")]
+    Internal(&'static str),
+}
 
 /// Sub-cells per grid cell and parameter of the interpolated discretization (module docs).
 pub const SUBDIVISIONS: usize = 256;
@@ -118,42 +173,34 @@ pub struct Tables {
 
 impl Tables {
     /// Validates the data (dimensions, orders, finiteness) and builds the tables.
-    pub fn new(data: ControllerData) -> Result<Tables, String> {
+    pub fn new(data: ControllerData) -> Result<Tables, LpvError> {
         data.validate()?;
         let s = &data.scheduling;
         let np = s.names.len();
         if !(1..=MAX_PARAMS).contains(&np) {
-            return Err(format!(
-                "{np} scheduling parameters; this runtime handles 1 to {MAX_PARAMS}"
-            ));
+            return Err(LpvError::ParameterCount(np));
         }
         if let Some(j) = s.names.iter().position(|n| n.is_empty()) {
-            return Err(format!("scheduling parameter {j} has an empty name"));
+            return Err(LpvError::EmptyName(j));
         }
         let v_index = s.names.iter().position(|n| n == "V");
         if let Some(j) = v_index
             && s.breakpoints[j][0] <= 0.0
         {
-            return Err(format!(
-                "breakpoints of V must be positive (u_trim is interpolated as V^2 u_trim), found {}",
-                s.breakpoints[j][0]
-            ));
+            return Err(LpvError::SpeedBreakpoint(s.breakpoints[j][0]));
         }
         if data
             .rate_bounds
             .iter()
             .any(|r| !(r.is_finite() && *r >= 0.0))
         {
-            return Err(format!(
-                "rate_bounds must be finite and >= 0, found {:?}",
-                data.rate_bounds
-            ));
+            return Err(LpvError::RateBounds(data.rate_bounds.clone()));
         }
         let nk = data.n_states();
         let grid = Grid::new(s.breakpoints.clone())?;
         let has_rate = data.points.iter().any(|p| !p.ak_rho_dot.is_empty());
         if has_rate && data.points.iter().any(|p| p.ak_rho_dot.is_empty()) {
-            return Err("AK_rho_dot is given at some grid points but not at others".into());
+            return Err(LpvError::PartialRateTerm);
         }
         let n_rate = if has_rate { np } else { 0 };
         let dyn_stride = nk * nk * (1 + n_rate) + nk * NY;
@@ -324,7 +371,7 @@ impl Tables {
         a: &DMatrix<f64>,
         b: &DMatrix<f64>,
         h: f64,
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), ZohError> {
         super::zoh::discretize(a, b, h)
     }
 }
@@ -451,16 +498,20 @@ fn axpy(a: f64, col: &[f64], x: &mut [f64]) {
     }
 }
 
-fn check_finite(what: &str, v: &[f64]) -> Result<(), String> {
+fn check_finite(what: &'static str, v: &[f64]) -> Result<(), LpvError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(format!("{what}[{i}] = {} is not finite", v[i])),
+        Some(i) => Err(LpvError::NotFinite {
+            what,
+            index: i,
+            value: v[i],
+        }),
         None => Ok(()),
     }
 }
 
 impl LpvController {
     /// A controller over validated data, state zero.
-    pub fn new(data: ControllerData) -> Result<LpvController, String> {
+    pub fn new(data: ControllerData) -> Result<LpvController, LpvError> {
         Ok(Self::from_tables(Arc::new(Tables::new(data)?)))
     }
 
@@ -502,13 +553,12 @@ impl LpvController {
     }
 
     /// Sets the controller state (length n_states).
-    pub fn set_state(&mut self, x: &[f64]) -> Result<(), String> {
+    pub fn set_state(&mut self, x: &[f64]) -> Result<(), LpvError> {
         if x.len() != self.x.len() {
-            return Err(format!(
-                "controller state of length {}, expected {}",
-                x.len(),
-                self.x.len()
-            ));
+            return Err(LpvError::StateLength {
+                found: x.len(),
+                expected: self.x.len(),
+            });
         }
         check_finite("controller state", x)?;
         self.x.copy_from_slice(x);
@@ -631,9 +681,9 @@ impl LpvController {
         inp: &Inputs,
         h: f64,
         on_event: &mut dyn FnMut(&str),
-    ) -> Result<Command, String> {
+    ) -> Result<Command, LpvError> {
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!("step h = {h} s must be finite and > 0"));
+            return Err(LpvError::Step(h));
         }
         let np = self.tables.np;
         check_finite("inputs y", &inp.y)?;
@@ -703,7 +753,7 @@ impl LpvController {
         h: f64,
         y: &[f64; NY],
         x: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), LpvError> {
         let fresh = match &self.zoh {
             Some(z) => !(z.h == h && z.rho == c.rho && z.rho_dot == *rho_dot),
             None => true,
@@ -721,7 +771,7 @@ impl LpvController {
             });
         }
         let Some(z) = &self.zoh else {
-            return Err("internal: no discretization".into());
+            return Err(LpvError::Internal("no discretization"));
         };
         x.fill(0.0);
         let nk = t.nk;
@@ -741,7 +791,7 @@ impl LpvController {
         h: f64,
         y: &[f64; NY],
         x: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), LpvError> {
         let np = t.np;
         let sub = SUBDIVISIONS as f64;
         // The sub-cell: integer sub-grid index of its lower corner and the fraction inside it.
@@ -787,7 +837,7 @@ impl LpvController {
 
     /// The index in the node cache of the node at sub-grid point `key` for step `h`, computing it
     /// (one exact discretization) when absent.
-    fn node(&mut self, t: &Tables, h: f64, key: &[usize; MAX_PARAMS]) -> Result<usize, String> {
+    fn node(&mut self, t: &Tables, h: f64, key: &[usize; MAX_PARAMS]) -> Result<usize, LpvError> {
         self.clock += 1;
         if let Some(n) = self.nodes.iter().position(|n| n.h == h && n.key == *key) {
             self.nodes[n].used = self.clock;
@@ -832,7 +882,7 @@ impl LpvController {
                 .iter()
                 .enumerate()
                 .min_by_key(|(_, n)| n.used)
-                .ok_or("internal: empty node cache")?;
+                .ok_or(LpvError::Internal("empty node cache"))?;
             self.nodes[n] = node;
             Ok(n)
         }

@@ -25,6 +25,28 @@ use nalgebra::DMatrix;
 /// absurd number of squarings (and a step that long means a master error).
 pub const MAX_SCALED_NORM: f64 = 1e9;
 
+/// Why [`discretize`] refuses a step.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ZohError {
+    /// ‖[A B]·h‖₁ is infinite or exceeds [`MAX_SCALED_NORM`].
+    #[error(
+        "the controller matrices times the step h = {h} s have norm {norm:e}; the zero-order-hold \
+         discretization accepts at most {MAX_SCALED_NORM:e}"
+    )]
+    Norm {
+        /// The step (s).
+        h: f64,
+        /// ‖[A B]·h‖₁.
+        norm: f64,
+    },
+    /// The Padé denominator of the scaled generator is singular.
+    #[error("the Pade denominator of the zero-order hold over h = {h} s is singular")]
+    Singular {
+        /// The step (s).
+        h: f64,
+    },
+}
+
 /// Coefficients of the [13/13] Padé approximant of exp (Higham 2005, table 2.3 / eq. 2.4).
 const PADE13: [f64; 14] = [
     64764752532480000.0,
@@ -98,7 +120,7 @@ pub fn discretize(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,
     h: f64,
-) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+) -> Result<(DMatrix<f64>, DMatrix<f64>), ZohError> {
     let (nk, ny) = (a.nrows(), b.ncols());
     let n = nk + ny;
     let mut top = DMatrix::zeros(nk, n);
@@ -109,10 +131,7 @@ pub fn discretize(
         .map(|j| top.column(j).iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     if !(norm.is_finite() && norm <= MAX_SCALED_NORM) {
-        return Err(format!(
-            "the controller matrices times the step h = {h} s have norm {norm:e}; the zero-order-hold \
-             discretization accepts at most {MAX_SCALED_NORM:e}"
-        ));
+        return Err(ZohError::Norm { h, norm });
     }
     if nk == 0 {
         return Ok((DMatrix::zeros(0, 0), DMatrix::zeros(0, ny)));
@@ -192,9 +211,7 @@ pub fn discretize(
     }
     let lu = p.columns(0, nk).into_owned().lu();
     if !lu.solve_mut(&mut rhs) {
-        return Err(format!(
-            "the Pade denominator of the zero-order hold over h = {h} s is singular"
-        ));
+        return Err(ZohError::Singular { h });
     }
     let mut r = Upper { top: rhs, c: 1.0 };
     for _ in 0..squarings {

@@ -3,7 +3,7 @@
 //! `sigma_max(G(jw))` (docs/synthesis.md 7.3 lesson), a Kronecker Lyapunov solver, closed-loop
 //! interconnection, and zero-order-hold simulation (the controller FMU's [`hssv::lpv::zoh`]).
 
-use hssv::lpv::zoh::discretize;
+use hssv::lpv::zoh::{ZohError, discretize};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// A continuous-time state-space system `(A, B, C, D)`.
@@ -452,7 +452,7 @@ pub fn simulate(
     h: f64,
     mut sys_at: impl FnMut(usize) -> Ss,
     mut input: impl FnMut(usize) -> DVector<f64>,
-) -> Result<(Vec<DVector<f64>>, DVector<f64>), String> {
+) -> Result<(Vec<DVector<f64>>, DVector<f64>), ZohError> {
     let mut out = Vec::with_capacity(steps);
     let mut x: Option<DVector<f64>> = None;
     for k in 0..steps {

@@ -53,7 +53,10 @@ fn run() -> Result<(), String> {
         eprintln!("wrote {}", p.display());
         Ok(())
     };
-    w("controller.json", data.to_json()?)?;
+    w(
+        "controller.json",
+        data.to_json().map_err(|e| e.to_string())?,
+    )?;
     w(
         "synthesis_report.json",
         serde_json::to_string(&report).map_err(|e| e.to_string())?,

@@ -805,11 +805,11 @@ pub fn try_simulate_lpv(
                     h,
                 ) {
                     Ok(z) => z,
-                    Err(message) => {
+                    Err(e) => {
                         status = Status::Failed {
                             step: k,
                             t: t0,
-                            message,
+                            message: e.to_string(),
                         };
                         x = Some(xs);
                         break;
