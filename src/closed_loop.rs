@@ -9,10 +9,25 @@
 //! step late.
 
 use crate::cosim::master::{Experiment, Master, Order};
-use crate::cosim::{Fmu, InstanceOptions, LogLevel};
+use crate::cosim::{CosimError, Fmu, InstanceOptions, LogLevel};
+use crate::plot::PlotError;
 use crate::results::Table;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError};
 use std::path::Path;
+
+/// Why a flight could not be flown or measured.
+#[derive(Debug, thiserror::Error)]
+pub enum FlightError {
+    /// Loading, instantiating, connecting or running the FMUs failed.
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+    /// The scenario's inputs cannot be tabulated.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The flight's table lacks a column the metrics need.
+    #[error("the results have no column {0}")]
+    MissingColumn(String),
+}
 
 /// What a flight produced.
 #[derive(Debug, Clone)]
@@ -35,10 +50,9 @@ pub fn fly(
     plant: &Path,
     controller: &Path,
     log_level: LogLevel,
-) -> Result<Flight, String> {
-    let e = |x: crate::cosim::CosimError| x.to_string();
-    let plant_fmu = Fmu::load(plant).map_err(e)?;
-    let ctrl_fmu = Fmu::load(controller).map_err(e)?;
+) -> Result<Flight, FlightError> {
+    let plant_fmu = Fmu::load(plant)?;
+    let ctrl_fmu = Fmu::load(controller)?;
     fly_loaded(scenario, &plant_fmu, &ctrl_fmu, log_level)
 }
 
@@ -50,34 +64,31 @@ pub fn fly_loaded(
     plant_fmu: &Fmu,
     ctrl_fmu: &Fmu,
     log_level: LogLevel,
-) -> Result<Flight, String> {
+) -> Result<Flight, FlightError> {
     let opts = InstanceOptions {
         log_level,
         ..Default::default()
     };
-    let e = |x: crate::cosim::CosimError| x.to_string();
     let instances = vec![
-        plant_fmu.instantiate("plant", &opts).map_err(e)?,
-        ctrl_fmu.instantiate("controller", &opts).map_err(e)?,
+        plant_fmu.instantiate("plant", &opts)?,
+        ctrl_fmu.instantiate("controller", &opts)?,
     ];
-    let mut master = Master::new(instances).map_err(e)?;
-    master.connect_by_name().map_err(e)?;
+    let mut master = Master::new(instances)?;
+    master.connect_by_name()?;
     for (target, value) in scenario.start_values() {
-        master.set_start(&target, &value).map_err(e)?;
+        master.set_start(&target, &value)?;
     }
-    let inputs = scenario.input_table().map_err(|e| e.to_string())?;
+    let inputs = scenario.input_table()?;
     if let Some(table) = inputs.clone() {
-        master.set_inputs(table).map_err(e)?;
+        master.set_inputs(table)?;
     }
-    let run = master
-        .run(&Experiment {
-            start_time: 0.0,
-            stop_time: scenario.run.stop_time,
-            step: scenario.run.step,
-            order: Order::from(scenario.run.order),
-            tolerance: None,
-        })
-        .map_err(e)?;
+    let run = master.run(&Experiment {
+        start_time: 0.0,
+        stop_time: scenario.run.stop_time,
+        step: scenario.run.step,
+        order: Order::from(scenario.run.order),
+        tolerance: None,
+    })?;
     let mut table = run.recording.to_table();
     // The references as the controller saw them during each step (held from the step's start).
     let times: Vec<f64> = table.rows.iter().map(|r| r[0]).collect();
@@ -162,17 +173,17 @@ const CHANNELS: [&str; 6] = crate::lpv::data::PHYSICAL_CHANNELS;
 
 /// Computes the tracking metrics of a flight's table, with the plant's default position limit
 /// [`DEFAULT_DELTA_MAX`] for the time at the limit.
-pub fn metrics(table: &Table) -> Result<FlightMetrics, String> {
+pub fn metrics(table: &Table) -> Result<FlightMetrics, FlightError> {
     metrics_with_limit(table, DEFAULT_DELTA_MAX)
 }
 
 /// Computes the tracking metrics of a flight's table; `delta_max` (rad) is the plant's position
 /// limit, against which the applied deflections are judged.
-pub fn metrics_with_limit(table: &Table, delta_max: f64) -> Result<FlightMetrics, String> {
+pub fn metrics_with_limit(table: &Table, delta_max: f64) -> Result<FlightMetrics, FlightError> {
     let col = |n: &str| {
         table
             .column(n)
-            .ok_or_else(|| format!("the results have no column {n}"))
+            .ok_or_else(|| FlightError::MissingColumn(n.to_string()))
     };
     let t = col("time")?;
     let rates: Vec<Vec<f64>> = RATES.iter().map(|n| col(n)).collect::<Result<_, _>>()?;
@@ -296,7 +307,7 @@ pub fn metrics_with_limit(table: &Table, delta_max: f64) -> Result<FlightMetrics
 }
 
 /// Plots a flight: rates against references, the actuator commands, speed and planing.
-pub fn plot(table: &Table, title: &str, path: &Path) -> Result<(), String> {
+pub fn plot(table: &Table, title: &str, path: &Path) -> Result<(), PlotError> {
     use crate::plot::Panel;
     let deg = 180.0 / std::f64::consts::PI;
     crate::plot::plot(

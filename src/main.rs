@@ -9,6 +9,77 @@ use hssv::results::Table;
 use hssv::vehicle::sixdof::{self, PlantParams};
 use std::path::{Path, PathBuf};
 
+/// Why a command failed: the library's errors as they are, and the context this binary adds
+/// (which file, which step). The Display text is what `hssv` prints after `error: `.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// A file or folder could not be read, created or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A JSON file (plant parameters, grid) does not parse.
+    #[error("{}: {source}", path.display())]
+    JsonFile {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A grid file that is neither form.
+    #[error("{}: expected {{\"V\": [..], \"sigma\": [..]}} or [[V, sigma], ...]", .0.display())]
+    GridFile(PathBuf),
+    /// A value could not be written as JSON.
+    #[error("{0}")]
+    Json(#[from] serde_json::Error),
+    /// The arguments `open-loop` passes to `cosim` are refused.
+    #[error("{0}")]
+    Arguments(#[from] clap::Error),
+    /// This executable's path is unknown (to find `hssv-synth` next to it).
+    #[error("cannot locate this executable: {0}")]
+    CurrentExe(#[source] std::io::Error),
+    /// `hssv-synth` is not next to this executable.
+    #[error(
+        "{} is not built: run `cargo build --release -p hssv-synth` (or `cargo run --release -p hssv-synth -- ...`)",
+        .0.display()
+    )]
+    SynthNotBuilt(PathBuf),
+    /// `hssv-synth` failed (it printed why).
+    #[error("{name} failed ({status})")]
+    SynthFailed {
+        name: String,
+        status: std::process::ExitStatus,
+    },
+    /// A co-simulation ended before its stop time (the Debug form of the discarded step).
+    #[error("the run stopped early: {0}")]
+    RunStopped(String),
+    /// A flight ended before its stop time (the discarded step).
+    #[error("the flight stopped early: {0}")]
+    FlightStopped(String),
+    #[error(transparent)]
+    Cosim(#[from] hssv::cosim::CosimError),
+    #[error(transparent)]
+    Results(#[from] hssv::results::ResultsError),
+    #[error(transparent)]
+    Plot(#[from] hssv::plot::PlotError),
+    #[error(transparent)]
+    Scenario(#[from] hssv::scenario::ScenarioError),
+    #[error(transparent)]
+    Flight(#[from] hssv::closed_loop::FlightError),
+    #[error(transparent)]
+    Campaign(#[from] hssv::campaign::CampaignError),
+    #[error(transparent)]
+    Plant(#[from] sixdof::PlantError),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
+    move |source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 /// High-speed supercavitating vehicle: FMUs, co-simulation, trim and linearization.
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
@@ -47,25 +118,22 @@ enum Command {
 }
 
 /// Runs `hssv-synth` (beside this executable) with `args`; its exit status becomes ours.
-fn synth(args: &[String]) -> Result<(), String> {
+fn synth(args: &[String]) -> Result<(), CliError> {
     let name = format!("hssv-synth{}", std::env::consts::EXE_SUFFIX);
     let exe = std::env::current_exe()
-        .map_err(|e| format!("cannot locate this executable: {e}"))?
+        .map_err(CliError::CurrentExe)?
         .with_file_name(&name);
     if !exe.exists() {
-        return Err(format!(
-            "{} is not built: run `cargo build --release -p hssv-synth` (or `cargo run --release -p hssv-synth -- ...`)",
-            exe.display()
-        ));
+        return Err(CliError::SynthNotBuilt(exe));
     }
     let status = std::process::Command::new(&exe)
         .args(args)
         .status()
-        .map_err(|e| format!("{}: {e}", exe.display()))?;
+        .map_err(io(&exe))?;
     if status.success() {
         Ok(())
     } else {
-        Err(format!("{name} failed ({status})"))
+        Err(CliError::SynthFailed { name, status })
     }
 }
 
@@ -134,16 +202,16 @@ struct LinearizeArgs {
 
 fn main() {
     let result = match Cli::parse().command {
-        Command::Cosim(args) => run_cosim(args).map_err(|e| e.to_string()).and_then(|s| {
+        Command::Cosim(args) => run_cosim(args).map_err(CliError::from).and_then(|s| {
             if s.completed() {
                 Ok(())
             } else {
-                Err(format!("the run stopped early: {:?}", s.discarded))
+                Err(CliError::RunStopped(format!("{:?}", s.discarded)))
             }
         }),
         Command::OpenLoop(args) => open_loop(args),
         Command::Fly(args) => fly(args),
-        Command::Campaign(args) => hssv::campaign::cli::run(args),
+        Command::Campaign(args) => hssv::campaign::cli::run(args).map_err(CliError::from),
         Command::Trim(args) => trim(args),
         Command::Linearize(args) => linearize(args),
         Command::Synth { args } => synth(&args),
@@ -154,9 +222,9 @@ fn main() {
     }
 }
 
-fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
+fn open_loop(args: OpenLoopArgs) -> Result<(), CliError> {
     use clap::FromArgMatches;
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out).map_err(io(&args.out))?;
     let results = args.out.join("results.csv");
     let mut argv = vec![
         "cosim".to_string(),
@@ -171,9 +239,9 @@ fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
         argv.extend(["--start".into(), s.clone()]);
     }
     let cmd = <CosimArgs as clap::Args>::augment_args(clap::Command::new("cosim"));
-    let matches = cmd.try_get_matches_from(&argv).map_err(|e| e.to_string())?;
-    let cosim = CosimArgs::from_arg_matches(&matches).map_err(|e| e.to_string())?;
-    let summary = run_cosim(cosim).map_err(|e| e.to_string())?;
+    let matches = cmd.try_get_matches_from(&argv)?;
+    let cosim = CosimArgs::from_arg_matches(&matches)?;
+    let summary = run_cosim(cosim)?;
     let table = Table::read_csv(&results)?;
     let plot = args.out.join("plot.png");
     hssv::plot::plot(
@@ -204,21 +272,21 @@ fn open_loop(args: OpenLoopArgs) -> Result<(), String> {
     }
     println!("  wrote {} and {}", results.display(), plot.display());
     if !summary.completed() {
-        return Err(format!("the run stopped early: {:?}", summary.discarded));
+        return Err(CliError::RunStopped(format!("{:?}", summary.discarded)));
     }
     Ok(())
 }
 
-fn fly(args: FlyArgs) -> Result<(), String> {
+fn fly(args: FlyArgs) -> Result<(), CliError> {
     use hssv::closed_loop;
-    let scenario = hssv::scenario::Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    let scenario = hssv::scenario::Scenario::load(&args.scenario)?;
     let stem = args
         .scenario
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
     let out = args.out.unwrap_or_else(|| PathBuf::from("out").join(&stem));
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(&out).map_err(io(&out))?;
     let flight = closed_loop::fly(&scenario, &args.plant, &args.controller, args.log_level)?;
     let results = out.join("results.csv");
     flight.table.write_csv(&results)?;
@@ -230,11 +298,8 @@ fn fly(args: FlyArgs) -> Result<(), String> {
     };
     closed_loop::plot(&flight.table, &title, &plot)?;
     let m = closed_loop::metrics(&flight.table)?;
-    std::fs::write(
-        out.join("metrics.json"),
-        serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?,
-    )
-    .map_err(|e| e.to_string())?;
+    let metrics = out.join("metrics.json");
+    std::fs::write(&metrics, serde_json::to_string_pretty(&m)?).map_err(io(&metrics))?;
     println!(
         "{stem}: {} steps, {:.1} us per step (plant + controller + master)",
         flight.table.rows.len() - 1,
@@ -282,34 +347,36 @@ fn fly(args: FlyArgs) -> Result<(), String> {
         plot.display()
     );
     match flight.discarded {
-        Some(d) => Err(format!("the flight stopped early: {d}")),
+        Some(d) => Err(CliError::FlightStopped(d)),
         None => Ok(()),
     }
 }
 
-fn load_params(path: Option<&Path>) -> Result<PlantParams, String> {
+fn load_params(path: Option<&Path>) -> Result<PlantParams, CliError> {
     match path {
         None => Ok(PlantParams::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
+            let text = std::fs::read_to_string(p).map_err(io(p))?;
+            serde_json::from_str(&text).map_err(|source| CliError::JsonFile {
+                path: p.to_path_buf(),
+                source,
+            })
         }
     }
 }
 
-fn trim(args: PointArgs) -> Result<(), String> {
+fn trim(args: PointArgs) -> Result<(), CliError> {
     let params = load_params(args.params.as_deref())?;
-    let lin = sixdof::linearize(&params, args.speed, args.sigma).map_err(|e| e.to_string())?;
+    let lin = sixdof::linearize(&params, args.speed, args.sigma)?;
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "V": lin.speed, "sigma": lin.sigma, "trim": lin.trim
-            }))
-            .map_err(|e| e.to_string())?
+            }))?
         );
     } else {
-        let tr = sixdof::trim(&params, args.speed, args.sigma).map_err(|e| e.to_string())?;
+        let tr = sixdof::trim(&params, args.speed, args.sigma)?;
         println!(
             "zero-incidence level trim at V = {} m/s, sigma = {}",
             args.speed, args.sigma
@@ -327,10 +394,13 @@ fn trim(args: PointArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn grid_points(path: &Path) -> Result<Vec<(f64, f64)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn grid_points(path: &Path) -> Result<Vec<(f64, f64)>, CliError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
     let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|source| CliError::JsonFile {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let nums = |v: &serde_json::Value| -> Option<Vec<f64>> {
         v.as_array()?.iter().map(|x| x.as_f64()).collect()
     };
@@ -350,28 +420,21 @@ fn grid_points(path: &Path) -> Result<Vec<(f64, f64)>, String> {
                 .map(|p| nums(p).filter(|p| p.len() == 2).map(|p| (p[0], p[1])))
                 .collect::<Option<Vec<_>>>()
         })
-        .ok_or_else(|| {
-            format!(
-                "{}: expected {{\"V\": [..], \"sigma\": [..]}} or [[V, sigma], ...]",
-                path.display()
-            )
-        })
+        .ok_or_else(|| CliError::GridFile(path.to_path_buf()))
 }
 
-fn linearize(args: LinearizeArgs) -> Result<(), String> {
+fn linearize(args: LinearizeArgs) -> Result<(), CliError> {
     let params = load_params(args.point.params.as_deref())?;
     let json = match &args.grid {
         Some(g) => {
             let points = grid_points(g)?;
-            let lins = sixdof::linearize_grid(&params, &points).map_err(|e| e.to_string())?;
-            serde_json::to_string(&lins).map_err(|e| e.to_string())?
+            let lins = sixdof::linearize_grid(&params, &points)?;
+            serde_json::to_string(&lins)?
         }
-        None => sixdof::linearize(&params, args.point.speed, args.point.sigma)
-            .map_err(|e| e.to_string())?
-            .to_json(),
+        None => sixdof::linearize(&params, args.point.speed, args.point.sigma)?.to_json(),
     };
     match &args.output {
-        Some(p) => std::fs::write(p, json + "\n").map_err(|e| format!("{}: {e}", p.display())),
+        Some(p) => std::fs::write(p, json + "\n").map_err(io(p)),
         None => {
             println!("{json}");
             Ok(())

@@ -2,8 +2,57 @@
 
 use crate::results::Table;
 use plotters::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
+
+/// Why a plot was not drawn. Every message but [`PlotError::MissingColumn`]'s starts with
+/// `plot <path>: `.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The table has no column of the x axis.
+    #[error("plot {}: no {column} column", path.display())]
+    NoColumn {
+        /// The PNG file.
+        path: PathBuf,
+        /// The x axis column.
+        column: String,
+    },
+    /// A campaign plot's table lacks a column it draws.
+    #[error("the table has no column {column}")]
+    MissingColumn {
+        /// The column.
+        column: String,
+    },
+    /// A campaign heat map's table has no (V, sigma) point.
+    #[error("plot {}: no points", path.display())]
+    NoPoints {
+        /// The PNG file.
+        path: PathBuf,
+    },
+    /// The table has fewer than two rows.
+    #[error("plot {}: fewer than two samples", path.display())]
+    TooFewSamples {
+        /// The PNG file.
+        path: PathBuf,
+    },
+    /// The directory of the file could not be created.
+    #[error("plot {}: {source}", path.display())]
+    Io {
+        /// The PNG file.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The plotting backend failed (drawing or writing the PNG).
+    #[error("plot {}: {message}", path.display())]
+    Draw {
+        /// The PNG file.
+        path: PathBuf,
+        /// What the backend said.
+        message: String,
+    },
+}
 
 /// One panel: a title and the columns drawn in it (with an optional display scale, e.g. rad to deg).
 pub struct Panel<'a> {
@@ -118,7 +167,7 @@ pub fn tick_format(lo: f64, hi: f64) -> impl Fn(f64) -> String {
 }
 
 /// Draws `panels` of `table` against its `time` column into a PNG at `path`.
-pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result<(), String> {
+pub fn plot(table: &Table, title: &str, panels: &[Panel], path: &Path) -> Result<(), PlotError> {
     plot_against(table, "time", "time [s]", title, panels, path)
 }
 
@@ -131,16 +180,25 @@ pub fn plot_against(
     title: &str,
     panels: &[Panel],
     path: &Path,
-) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
-    let time = table
-        .column(x)
-        .ok_or_else(|| err(&format!("no {x} column")))?;
+) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let time = table.column(x).ok_or_else(|| PlotError::NoColumn {
+        path: path.to_path_buf(),
+        column: x.to_string(),
+    })?;
     if time.len() < 2 {
-        return Err(err(&"fewer than two samples"));
+        return Err(PlotError::TooFewSamples {
+            path: path.to_path_buf(),
+        });
     }
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     }
     let text = font_available();
     let height = 40 + 260 * panels.len() as u32;

@@ -2,7 +2,66 @@
 //! (a header of quoted names, then one row per communication point).
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why a result table cannot be read, written or compared.
+#[derive(Debug, thiserror::Error)]
+pub enum ResultsError {
+    /// A file or directory could not be read, created or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The CSV reader refused the text (its message says where).
+    #[error("{0}")]
+    Csv(#[from] csv::Error),
+    /// A value is not a number.
+    #[error("row {row}: {value:?} is not a number")]
+    NotANumber {
+        /// The row, counted as in the file (the header is row 1).
+        row: usize,
+        /// The text found.
+        value: String,
+    },
+    /// A row has not one value per column.
+    #[error("row {row} has {values} values for {columns} columns")]
+    RowLength {
+        /// The row, counted as in the file (the header is row 1).
+        row: usize,
+        /// Values in it.
+        values: usize,
+        /// Columns of the header.
+        columns: usize,
+    },
+    /// The CSV text of the file at `path` does not parse.
+    #[error("{}: {source}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// The parse error.
+        #[source]
+        source: Box<ResultsError>,
+    },
+    /// [`Table::agreement`]: the tables have different numbers of rows.
+    #[error("{rows} rows against {other}")]
+    RowCount {
+        /// Rows of this table.
+        rows: usize,
+        /// Rows of the other.
+        other: usize,
+    },
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
+    move |source| ResultsError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// A result table: column names and rows of values (the first column is `time`).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -35,20 +94,18 @@ impl Table {
 
     /// Writes the table as CSV: a header of quoted names, then one row per sample, numbers in their
     /// shortest form that reads back exactly.
-    pub fn write_csv(&self, path: &Path) -> Result<(), String> {
+    pub fn write_csv(&self, path: &Path) -> Result<(), ResultsError> {
         if let Some(dir) = path.parent()
             && !dir.as_os_str().is_empty()
         {
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(io(dir))?;
         }
-        let mut out = std::io::BufWriter::new(
-            std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?,
-        );
+        let mut out = std::io::BufWriter::new(std::fs::File::create(path).map_err(io(path))?);
         let mut text = String::new();
         self.write_to(&mut text);
         out.write_all(text.as_bytes())
             .and_then(|_| out.flush())
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(io(path))
     }
 
     /// The CSV text.
@@ -74,41 +131,44 @@ impl Table {
     }
 
     /// Reads a CSV written by this module, by fmpy, or by hand (quoted or bare header names).
-    pub fn read_csv(path: &Path) -> Result<Table, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        Self::parse_csv(&text).map_err(|e| format!("{}: {e}", path.display()))
+    pub fn read_csv(path: &Path) -> Result<Table, ResultsError> {
+        let text = std::fs::read_to_string(path).map_err(io(path))?;
+        Self::parse_csv(&text).map_err(|e| ResultsError::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        })
     }
 
     /// Parses CSV text.
-    pub fn parse_csv(text: &str) -> Result<Table, String> {
+    pub fn parse_csv(text: &str) -> Result<Table, ResultsError> {
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(true)
             .trim(csv::Trim::All)
             .from_reader(text.as_bytes());
         let names: Vec<String> = reader
-            .headers()
-            .map_err(|e| e.to_string())?
+            .headers()?
             .iter()
             .map(|s| s.trim_matches('"').to_string())
             .collect();
         let mut table = Table::new(names);
         for (line, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| e.to_string())?;
-            let row: Result<Vec<f64>, String> = rec
+            let rec = rec?;
+            let row: Result<Vec<f64>, ResultsError> = rec
                 .iter()
                 .map(|s| {
-                    s.parse::<f64>()
-                        .map_err(|_| format!("row {}: {s:?} is not a number", line + 2))
+                    s.parse::<f64>().map_err(|_| ResultsError::NotANumber {
+                        row: line + 2,
+                        value: s.to_string(),
+                    })
                 })
                 .collect();
             let row = row?;
             if row.len() != table.names.len() {
-                return Err(format!(
-                    "row {} has {} values for {} columns",
-                    line + 2,
-                    row.len(),
-                    table.names.len()
-                ));
+                return Err(ResultsError::RowLength {
+                    row: line + 2,
+                    values: row.len(),
+                    columns: table.names.len(),
+                });
             }
             table.rows.push(row);
         }
@@ -119,13 +179,12 @@ impl Table {
     /// tables on the columns they share: `|a - b| <= rel * max(range, max|x|) + 1e-12` per signal.
     /// Returns the worst column and its ratio of difference to allowance (<= 1 means equal), or an
     /// error when the tables have different lengths or times.
-    pub fn agreement(&self, other: &Table, rel: f64) -> Result<(String, f64, f64), String> {
+    pub fn agreement(&self, other: &Table, rel: f64) -> Result<(String, f64, f64), ResultsError> {
         if self.rows.len() != other.rows.len() {
-            return Err(format!(
-                "{} rows against {}",
-                self.rows.len(),
-                other.rows.len()
-            ));
+            return Err(ResultsError::RowCount {
+                rows: self.rows.len(),
+                other: other.rows.len(),
+            });
         }
         let mut worst = (String::new(), 0.0, 0.0);
         for (i, name) in self.names.iter().enumerate() {

@@ -150,10 +150,13 @@ pub enum ScenarioError {
         #[source]
         source: Box<ScenarioError>,
     },
-    /// The input signals cannot be tabulated (the CSV file of inputs is unreadable or has no
-    /// time column).
+    /// The input signals cannot be tabulated (the CSV file of inputs has no time column, the
+    /// signals do not make an input table).
     #[error("{0}")]
     Inputs(String),
+    /// The CSV file of inputs cannot be read.
+    #[error(transparent)]
+    InputsCsv(#[from] crate::results::ResultsError),
 }
 
 fn invalid(field: impl Into<String>, message: String) -> ScenarioError {
@@ -269,7 +272,7 @@ impl Scenario {
             signals.push((name.clone(), pts.clone()));
         }
         if let Some(csv) = &self.inputs.csv {
-            let table = crate::results::Table::read_csv(csv).map_err(ScenarioError::Inputs)?;
+            let table = crate::results::Table::read_csv(csv)?;
             let t = table.column("time").ok_or_else(|| {
                 ScenarioError::Inputs(format!("{}: no time column", csv.display()))
             })?;

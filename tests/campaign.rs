@@ -9,11 +9,11 @@
 mod common;
 
 use common::{fmu, root};
-use hssv::campaign::{self, Campaign, RunOptions, TableData, sampling};
+use hssv::campaign::{self, Campaign, CampaignError, RunOptions, TableData, sampling};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-fn parse(text: &str) -> Result<Campaign, String> {
+fn parse(text: &str) -> Result<Campaign, CampaignError> {
     campaign::parse(text, &root().join("examples/campaigns"), "test")
 }
 
@@ -128,23 +128,41 @@ fn shipped_campaigns_parse() {
 fn bad_campaigns_are_refused_with_the_reason() {
     let base = "points = [[75.0, 0.03]]\n[[steps]]\naxis = \"q\"\nsize = [0.1]\n";
     let err = |extra: &str| parse(&format!("{base}{extra}")).unwrap_err();
-    assert!(err("[plant]\nV0 = 80.0\n").contains("plant.V0"));
-    assert!(err("[plant]\nwing_area = 1.0\n").contains("wing_area"));
-    assert!(err("[flight]\nstep = 0.0\n").contains("step"));
-    assert!(err("bogus = 1\n").contains("bogus"));
+    // The setting at fault, and a message that names it.
+    let invalid = |e: CampaignError, key: &str, says: &str| {
+        assert!(
+            matches!(&e, CampaignError::Invalid { field, .. } if field == key),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains(says), "{e}");
+    };
+    invalid(err("[plant]\nV0 = 80.0\n"), "plant.V0", "plant.V0");
+    let e = err("[plant]\nwing_area = 1.0\n");
     assert!(
-        parse("points = [[75.0, 0.03]]\n[[steps]]\naxis = \"x\"\nsize = [0.1]\n")
-            .unwrap_err()
-            .contains("axis")
+        matches!(&e, CampaignError::UnknownParameter(n) if n == "wing_area"),
+        "{e:?}"
     );
-    assert!(
-        parse("points = [[75.0, 0.03]]\n")
-            .unwrap_err()
-            .contains("maneuvers")
+    assert!(e.to_string().contains("wing_area"), "{e}");
+    invalid(err("[flight]\nstep = 0.0\n"), "flight", "step");
+    let e = err("bogus = 1\n");
+    assert!(matches!(&e, CampaignError::Toml(_)), "{e:?}");
+    assert!(e.to_string().contains("bogus"), "{e}");
+    invalid(
+        parse("points = [[75.0, 0.03]]\n[[steps]]\naxis = \"x\"\nsize = [0.1]\n").unwrap_err(),
+        "steps.axis",
+        "axis",
     );
-    assert!(
-        err("[monte_carlo]\nsamples = 3\nparameters.mass_scale = { distribution = \"uniform\", low = 1.2, high = 0.8 }\n")
-            .contains("mass_scale")
+    invalid(
+        parse("points = [[75.0, 0.03]]\n").unwrap_err(),
+        "maneuvers",
+        "maneuvers",
+    );
+    invalid(
+        err(
+            "[monte_carlo]\nsamples = 3\nparameters.mass_scale = { distribution = \"uniform\", low = 1.2, high = 0.8 }\n",
+        ),
+        "monte_carlo.parameters.mass_scale",
+        "mass_scale",
     );
 }
 
@@ -192,7 +210,10 @@ fn sobol_first_points_and_projections() {
         assert_eq!(k, (0..n).collect::<Vec<_>>(), "dimension {d}");
         assert!(s.iter().all(|p| (p[d] * n as f64).fract() == 0.0));
     }
-    assert!(sampling::sobol(4, sampling::SOBOL_MAX_DIM + 1).is_err());
+    assert!(matches!(
+        sampling::sobol(4, sampling::SOBOL_MAX_DIM + 1),
+        Err(campaign::SamplingError::Dimensions { .. })
+    ));
 }
 
 #[test]
@@ -274,17 +295,12 @@ fn same_bytes_for_any_jobs_and_merged_shards_and_failures_are_rows() {
     let mut reversed = shards.clone();
     reversed.reverse();
     assert_eq!(campaign::merge(&c, &reversed).unwrap(), t1);
-    assert!(
-        campaign::merge(&c, &shards[..2])
-            .unwrap_err()
-            .contains("missing")
-    );
+    // Shard 1 of 3 holds flights 0 and 3, shard 2 flight 1, shard 3 flight 2.
+    let e = campaign::merge(&c, &shards[..2]).unwrap_err();
+    assert!(matches!(e, CampaignError::MissingFlight(2)), "{e:?}");
     let twice = [shards.clone(), shards[..1].to_vec()].concat();
-    assert!(
-        campaign::merge(&c, &twice)
-            .unwrap_err()
-            .contains("two shards")
-    );
+    let e = campaign::merge(&c, &twice).unwrap_err();
+    assert!(matches!(e, CampaignError::DuplicateFlight(0)), "{e:?}");
 
     let t = TableData::parse(&t1).unwrap();
     let col = |n: &str| t.col(n).unwrap();
@@ -537,7 +553,10 @@ fn a_trim_beyond_the_limits_is_a_failed_start() {
     let c = parse("points = [[40.0, 0.02], [75.0, 0.03]]\n[[steps]]\naxis = \"q\"\nsize = [0.1]\n")
         .unwrap();
     let e = c.prepare(0).unwrap_err();
-    assert!(e.contains("x delta_max"), "{e}");
+    assert!(
+        matches!(e, CampaignError::TrimAuthority { authority, .. } if authority > 1.0),
+        "{e:?}"
+    );
     let p = c.prepare(1).unwrap();
     assert!(
         p.trim_authority > 0.2 && p.trim_authority < 0.35,

@@ -77,8 +77,46 @@ pub enum PackError {
     /// The maneuver's scenario file is refused.
     #[error(transparent)]
     Scenario(#[from] hssv::scenario::ScenarioError),
-    /// A package cannot be made: the variable table, a reference result, the shipped data or
-    /// scenario refused, a native run failed (the message names the FMU or file).
+    /// A reference result could not be written, or a plot of it drawn.
+    #[error(transparent)]
+    Results(#[from] hssv::results::ResultsError),
+    /// The result plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] hssv::plot::PlotError),
+    /// The checked-in reference result cannot be read.
+    #[error("{source} (generate it with --update-references)")]
+    Reference {
+        /// Why.
+        #[source]
+        source: hssv::results::ResultsError,
+    },
+    /// The native run of a DefaultExperiment failed.
+    #[error(transparent)]
+    Native(#[from] hssv::fmi2::native::NativeError),
+    /// The controller FMU does not load the shipped data file.
+    #[error("{id}: {data} refused: {source}")]
+    ControllerData {
+        /// The model identifier.
+        id: &'static str,
+        /// The data file, relative to the workspace root.
+        data: &'static str,
+        /// Why.
+        #[source]
+        source: hssv::fmi2::ModelError,
+    },
+    /// The controller's DefaultExperiment over the shipped data fails.
+    #[error("{id}: the DefaultExperiment over {data} failed: {source}")]
+    ControllerRun {
+        /// The model identifier.
+        id: &'static str,
+        /// The data file, relative to the workspace root.
+        data: &'static str,
+        /// Why.
+        #[source]
+        source: hssv::fmi2::native::NativeError,
+    },
+    /// A package cannot be made: the variable table, the shipped scenario or an SSP start value
+    /// refused (the message names the FMU or file).
     #[error("{0}")]
     Package(String),
 }
@@ -90,12 +128,5 @@ impl PackError {
             path: path.to_path_buf(),
             source,
         }
-    }
-}
-
-/// The hssv library's text errors (results, plot, scenario, native runs) met while packaging.
-impl From<String> for PackError {
-    fn from(message: String) -> PackError {
-        PackError::Package(message)
     }
 }

@@ -191,8 +191,7 @@ fn package<M: Documented + PlotPanels>(
         run.table.write_csv(&ref_path)?;
         eprintln!("fmu-build: updated {}", ref_path.display());
     }
-    let reference = Table::read_csv(&ref_path)
-        .map_err(|e| format!("{e} (generate it with --update-references)"))?;
+    let reference = Table::read_csv(&ref_path).map_err(|source| PackError::Reference { source })?;
     write_fmu::<M>(ctx, so, &description, &reference, &[]).map(Some)
 }
 
@@ -220,9 +219,18 @@ fn package_controller(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, PackE
     std::fs::create_dir_all(&staged).map_err(|e| PackError::io(&staged, e))?;
     let staged_file = staged.join(controller::DATA_FILE);
     std::fs::write(&staged_file, &bytes).map_err(|e| PackError::io(&staged_file, e))?;
-    controller::load(&staged).map_err(|e| format!("{id}: {CONTROLLER_DATA} refused: {e}"))?;
-    let reference = controller::simulate(&staged, &[], None, None)
-        .map_err(|e| format!("{id}: the DefaultExperiment over {CONTROLLER_DATA} failed: {e}"))?;
+    controller::load(&staged).map_err(|source| PackError::ControllerData {
+        id,
+        data: CONTROLLER_DATA,
+        source,
+    })?;
+    let reference = controller::simulate(&staged, &[], None, None).map_err(|source| {
+        PackError::ControllerRun {
+            id,
+            data: CONTROLLER_DATA,
+            source,
+        }
+    })?;
     let resources = [(format!("resources/{}", controller::DATA_FILE), bytes)];
     write_fmu::<HssvLpvController>(ctx, so, &description, &reference, &resources).map(Some)
 }
@@ -253,8 +261,7 @@ fn package_maneuver(ctx: &Context, so: &Path) -> Result<Option<PathBuf>, PackErr
         maneuver::simulate(&staged, None, None)?.write_csv(&ref_path)?;
         eprintln!("fmu-build: updated {}", ref_path.display());
     }
-    let reference = Table::read_csv(&ref_path)
-        .map_err(|e| format!("{e} (generate it with --update-references)"))?;
+    let reference = Table::read_csv(&ref_path).map_err(|source| PackError::Reference { source })?;
     let resources = [(format!("resources/{}", maneuver::SCENARIO_FILE), bytes)];
     write_fmu::<HssvManeuver>(ctx, so, &description, &reference, &resources).map(Some)
 }
@@ -272,7 +279,8 @@ fn closed_loop_components(root: &Path) -> Result<Vec<ssp::Component>, PackError>
     let mut controller = Component::of::<HssvLpvController>("controller");
     let mut maneuver = Component::of::<HssvManeuver>("maneuver");
     for (m, p) in [("thrust0", "thrust"), ("sigma0", "sigma")] {
-        let v = ssp::start_of::<HssvPlant>(p).ok_or(format!("plant.{p} has no start value"))?;
+        let v = ssp::start_of::<HssvPlant>(p)
+            .ok_or_else(|| PackError::Package(format!("plant.{p} has no start value")))?;
         maneuver.set(m, v)?;
     }
     let value = |c: &Component, name: &str, v: &toml::Value| -> Result<Value, PackError> {
@@ -374,7 +382,7 @@ fn closed_loop_ssp(ctx: &Context, written: &[PathBuf]) -> Result<(), PackError> 
             .find(|c| c.name == "maneuver")
             .and_then(|c| c.values.iter().find(|(n, _)| n == m))
             .map(|(_, v)| v.clone())
-            .ok_or(format!("maneuver.{m} has no value"))
+            .ok_or_else(|| PackError::Package(format!("maneuver.{m} has no value")))
     };
     let (thrust, sigma) = (value("thrust0")?, value("sigma0")?);
     for c in &mut held {

@@ -1,7 +1,7 @@
 //! `hssv campaign`: run a campaign (or a shard of it), merge shards, replay one flight; write the
 //! table, its schema, the summary and the plots under `out/<campaign name>/`.
 
-use super::{Campaign, METRICS, RunOptions, TableData};
+use super::{Campaign, CampaignError, METRICS, RunOptions, TableData};
 use crate::cosim::Fmu;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -57,8 +57,8 @@ pub struct CampaignArgs {
 }
 
 /// Parses `I/N` (1 <= I <= N).
-pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard {s}: expected I/N with 1 <= I <= N");
+pub fn parse_shard(s: &str) -> Result<(usize, usize), CampaignError> {
+    let bad = || CampaignError::ShardArgument(s.to_string());
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) = (
         i.trim().parse().map_err(|_| bad())?,
@@ -92,20 +92,30 @@ fn stop_flag() -> &'static AtomicBool {
     &STOP
 }
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
-    if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CampaignError + '_ {
+    move |source| CampaignError::Io {
+        path: path.to_path_buf(),
+        source,
     }
-    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn write(path: &Path, text: &str) -> Result<(), CampaignError> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(io(d))?;
+    }
+    std::fs::write(path, text).map_err(io(path))
 }
 
 /// The controller FMU unpacked into `dir` with `args.controller_data` (spread onto
 /// `args.spread_onto` if given) in its resources; returns the folder to load.
-fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, String> {
+fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, CampaignError> {
     use crate::lpv::ControllerData;
-    let read = |p: &Path| -> Result<ControllerData, String> {
-        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        ControllerData::from_json(&text).map_err(|e| format!("{}: {e}", p.display()))
+    let read = |p: &Path| -> Result<ControllerData, CampaignError> {
+        let text = std::fs::read_to_string(p).map_err(io(p))?;
+        ControllerData::from_json(&text).map_err(|source| CampaignError::ControllerData {
+            path: p.to_path_buf(),
+            source,
+        })
     };
     let Some(file) = &args.controller_data else {
         return Ok(args.controller.clone());
@@ -114,26 +124,31 @@ fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, Stri
     if let Some(lpv) = &args.spread_onto {
         data = read(lpv)?
             .with_dynamics_of(&data)
-            .map_err(|e| format!("--spread-onto {}: {e}", lpv.display()))?;
+            .map_err(|source| CampaignError::SpreadOnto {
+                path: lpv.clone(),
+                source,
+            })?;
     }
-    let fmu = std::fs::File::open(&args.controller)
-        .map_err(|e| format!("{}: {e}", args.controller.display()))?;
+    let fmu = std::fs::File::open(&args.controller).map_err(io(&args.controller))?;
     zip::ZipArchive::new(fmu)
         .and_then(|mut z| z.extract(dir))
-        .map_err(|e| format!("{}: {e}", args.controller.display()))?;
+        .map_err(|source| CampaignError::Zip {
+            path: args.controller.clone(),
+            source,
+        })?;
     write(
         &dir.join("resources")
             .join(crate::fmus::controller::DATA_FILE),
-        &data.to_json().map_err(|e| e.to_string())?,
+        &data.to_json()?,
     )?;
     Ok(dir.to_path_buf())
 }
 
 /// Runs `hssv campaign`.
-pub fn run(mut args: CampaignArgs) -> Result<(), String> {
+pub fn run(mut args: CampaignArgs) -> Result<(), CampaignError> {
     let c = super::load(&args.file)?;
     // Kept alive until the campaign ends: the unpacked controller with another data file.
-    let unpacked = tempfile::tempdir().map_err(|e| format!("temporary folder: {e}"))?;
+    let unpacked = tempfile::tempdir().map_err(CampaignError::TempDir)?;
     args.controller = controller_with_data(&args, unpacked.path())?;
     let out = args
         .out
@@ -147,7 +162,7 @@ pub fn run(mut args: CampaignArgs) -> Result<(), String> {
         for p in &args.merge {
             let files = if p.is_dir() {
                 let mut f: Vec<PathBuf> = std::fs::read_dir(p)
-                    .map_err(|e| format!("{}: {e}", p.display()))?
+                    .map_err(io(p))?
                     .filter_map(|e| e.ok().map(|e| e.path()))
                     .filter(|f| {
                         f.file_name()
@@ -161,13 +176,11 @@ pub fn run(mut args: CampaignArgs) -> Result<(), String> {
                 vec![p.clone()]
             };
             for f in files {
-                texts.push(
-                    std::fs::read_to_string(&f).map_err(|e| format!("{}: {e}", f.display()))?,
-                );
+                texts.push(std::fs::read_to_string(&f).map_err(io(&f))?);
             }
         }
         if texts.is_empty() {
-            return Err("--merge: no shard tables found".into());
+            return Err(CampaignError::NoShardTables);
         }
         let table = super::merge(&c, &texts)?;
         println!(
@@ -226,19 +239,16 @@ pub fn run(mut args: CampaignArgs) -> Result<(), String> {
         )?;
         println!("  wrote {}", path.display());
         if outcome.stopped {
-            return Err(
-                "stopped before the shard was complete (its table holds the flights that finished)"
-                    .into(),
-            );
+            return Err(CampaignError::ShardStopped);
         }
         return Ok(());
     }
     finish(&c, &args, &out, &table, !outcome.stopped)?;
     if outcome.stopped {
-        return Err(format!(
-            "stopped: {n} of {} flights written (summary.json says complete: false)",
-            c.len()
-        ));
+        return Err(CampaignError::Stopped {
+            written: n,
+            flights: c.len(),
+        });
     }
     Ok(())
 }
@@ -250,7 +260,7 @@ fn finish(
     out: &Path,
     table: &str,
     complete: bool,
-) -> Result<(), String> {
+) -> Result<(), CampaignError> {
     let path = out.join("table.csv");
     write(&path, table)?;
     write(&out.join("schema.json"), &super::schema_json(c))?;
@@ -306,9 +316,8 @@ fn finish(
             }
         }
         if c.file.outputs.worst {
-            let e = |x: crate::cosim::CosimError| x.to_string();
-            let plant = Fmu::load(&args.plant).map_err(e)?;
-            let ctrl = Fmu::load(&args.controller).map_err(e)?;
+            let plant = Fmu::load(&args.plant)?;
+            let ctrl = Fmu::load(&args.controller)?;
             for (name, _, _) in METRICS {
                 let Some(k) = summary["metrics"][name]["flight"]["flight"].as_u64() else {
                     continue;
@@ -335,10 +344,9 @@ fn finish(
     Ok(())
 }
 
-fn replay(c: &Campaign, args: &CampaignArgs, out: &Path, row: usize) -> Result<(), String> {
-    let e = |x: crate::cosim::CosimError| x.to_string();
-    let plant = Fmu::load(&args.plant).map_err(e)?;
-    let ctrl = Fmu::load(&args.controller).map_err(e)?;
+fn replay(c: &Campaign, args: &CampaignArgs, out: &Path, row: usize) -> Result<(), CampaignError> {
+    let plant = Fmu::load(&args.plant)?;
+    let ctrl = Fmu::load(&args.controller)?;
     let dir = out.join("replay").join(format!("flight-{row}"));
     let (r, flight, p) = c.replay(row, &plant, &ctrl, crate::cosim::LogLevel::Warning)?;
     flight.table.write_csv(&dir.join("results.csv"))?;
@@ -350,7 +358,7 @@ fn replay(c: &Campaign, args: &CampaignArgs, out: &Path, row: usize) -> Result<(
     let m = crate::closed_loop::metrics_with_limit(&flight.table, p.delta_max)?;
     write(
         &dir.join("metrics.json"),
-        &(serde_json::to_string_pretty(&m).map_err(|e| e.to_string())? + "\n"),
+        &(serde_json::to_string_pretty(&m)? + "\n"),
     )?;
     let text = super::table_text(c, std::slice::from_ref(&r))?;
     write(&dir.join("row.csv"), &text)?;

@@ -47,11 +47,14 @@
 //! shards.
 
 pub mod cli;
+mod error;
 pub mod plots;
 pub mod sampling;
 
-use crate::closed_loop::{self, FlightMetrics, StepMetrics};
-use crate::cosim::{Fmu, LogLevel};
+pub use error::{AxisError, CampaignError, SamplingError};
+
+use crate::closed_loop::{self, FlightError, FlightMetrics, StepMetrics};
+use crate::cosim::{CosimError, Fmu, LogLevel};
 use crate::scenario::{Inputs, Run, Scenario, StepOrder};
 use crate::vehicle::sixdof::{Envelope, PlantParams, TRIM_AUTHORITY_FRACTION, trim};
 use serde::Deserialize;
@@ -183,11 +186,11 @@ pub enum Axis {
 impl Axis {
     /// The values of the axis. Range values are `from + k step` rounded to 12 significant
     /// digits, so that 0.02 + 3 * 0.0025 reads 0.0275 in the table.
-    pub fn values(&self) -> Result<Vec<f64>, String> {
+    pub fn values(&self) -> Result<Vec<f64>, AxisError> {
         match self {
             Axis::List(v) => {
                 if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
-                    return Err("an axis list must be non-empty and finite".into());
+                    return Err(AxisError::List);
                 }
                 Ok(v.clone())
             }
@@ -195,13 +198,15 @@ impl Axis {
                 if !(from.is_finite() && to.is_finite() && step.is_finite() && *step > 0.0)
                     || to < from
                 {
-                    return Err(format!(
-                        "range from {from} to {to} step {step}: need from <= to and step > 0"
-                    ));
+                    return Err(AxisError::Range {
+                        from: *from,
+                        to: *to,
+                        step: *step,
+                    });
                 }
                 let n = ((to - from) / step + 1e-9).floor() as usize;
                 if n > 100_000 {
-                    return Err("more than 100000 values on one axis".into());
+                    return Err(AxisError::TooMany);
                 }
                 Ok((0..=n).map(|k| round12(from + k as f64 * step)).collect())
             }
@@ -314,7 +319,7 @@ impl Distribution {
         }
     }
 
-    fn check(&self, name: &str) -> Result<(), String> {
+    fn check(&self, name: &str) -> Result<(), CampaignError> {
         let ok = match *self {
             Distribution::Uniform { low, high } => {
                 low.is_finite() && high.is_finite() && low <= high
@@ -336,8 +341,9 @@ impl Distribution {
         if ok {
             Ok(())
         } else {
-            Err(format!(
-                "monte_carlo.parameters.{name}: {self:?} is not a valid distribution"
+            Err(CampaignError::invalid(
+                format!("monte_carlo.parameters.{name}"),
+                format!("monte_carlo.parameters.{name}: {self:?} is not a valid distribution"),
             ))
         }
     }
@@ -568,7 +574,7 @@ pub struct Prepared {
 
 /// Plant parameters (FMU names) a campaign may set, with the [`PlantParams`] field each
 /// changes, so that the trim is computed for the plant that flies.
-fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(), String> {
+fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(), CampaignError> {
     let x = match value {
         toml::Value::Float(x) => *x,
         toml::Value::Integer(i) => *i as f64,
@@ -577,9 +583,10 @@ fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(),
             return Ok(());
         }
         other => {
-            return Err(format!(
-                "plant parameter {name} = {other}: expected a number"
-            ));
+            return Err(CampaignError::NotANumber {
+                name: name.to_string(),
+                value: other.to_string(),
+            });
         }
     };
     let field = match name {
@@ -602,11 +609,7 @@ fn set_param(p: &mut PlantParams, name: &str, value: &toml::Value) -> Result<(),
         // Not in the trim: passed to the FMU only.
         "internal_step" => return Ok(()),
         _ => {
-            return Err(format!(
-                "plant parameter {name}: a campaign sets only rho, g, L, R, R_n, span, chord, density_ratio, \
-                 calibration_sigma, mass_scale, inertia_scale, C_x0, fin_effectiveness, planing_coefficient, \
-                 tau_act, delta_max, memory_effect, internal_step (the ones the trim knows)"
-            ));
+            return Err(CampaignError::UnknownParameter(name.to_string()));
         }
     };
     *field = x;
@@ -632,46 +635,64 @@ const RESERVED_PLANT: [&str; 10] = {
 };
 
 /// Reads and expands a campaign file.
-pub fn load(path: &Path) -> Result<Campaign, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let text = String::from_utf8(bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+    let bytes = std::fs::read(path).map_err(|source| CampaignError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|source| CampaignError::NotUtf8 {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let stem = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "campaign".into());
-    parse(&text, path.parent().unwrap_or(Path::new(".")), &stem)
-        .map_err(|e| format!("{}: {e}", path.display()))
+    parse(&text, path.parent().unwrap_or(Path::new(".")), &stem).map_err(|e| {
+        CampaignError::InFile {
+            path: path.to_path_buf(),
+            source: Box::new(e),
+        }
+    })
 }
 
 /// Parses and expands a campaign from its text; `dir` resolves scenario files, `default_name`
 /// names it when the file does not.
-pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, String> {
+pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, CampaignError> {
     use sha2::Digest;
-    let file: CampaignFile = toml::from_str(text).map_err(|e| e.to_string())?;
+    let file: CampaignFile = toml::from_str(text)?;
     let digest = format!("{:x}", sha2::Sha256::digest(text.as_bytes()));
     let name = file
         .name
         .clone()
         .unwrap_or_else(|| default_name.to_string());
     if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
-        return Err(format!("name '{name}' must be a plain folder name"));
+        return Err(CampaignError::invalid(
+            "name",
+            format!("name '{name}' must be a plain folder name"),
+        ));
     }
     let f = &file.flight;
     if !(f.step > 0.0 && f.lead >= 0.0 && f.tail >= 0.0 && f.step.is_finite()) {
-        return Err("flight: need step > 0, lead >= 0, tail >= 0".into());
+        return Err(CampaignError::invalid(
+            "flight",
+            "flight: need step > 0, lead >= 0, tail >= 0",
+        ));
     }
     for k in file.plant.keys() {
         if RESERVED_PLANT.contains(&k.as_str()) {
-            return Err(format!(
-                "plant.{k}: set by the campaign from the point's trim, not in [plant]"
+            return Err(CampaignError::invalid(
+                format!("plant.{k}"),
+                format!("plant.{k}: set by the campaign from the point's trim, not in [plant]"),
             ));
         }
         set_param(&mut PlantParams::default(), k, &file.plant[k])?;
     }
     let mut points = Vec::new();
     if let Some(g) = &file.grid {
-        let vs = g.speed.values().map_err(|e| format!("grid.V: {e}"))?;
-        let ss = g.sigma.values().map_err(|e| format!("grid.sigma: {e}"))?;
+        let axis = |field| move |source| CampaignError::Axis { field, source };
+        let vs = g.speed.values().map_err(axis("grid.V"))?;
+        let ss = g.sigma.values().map_err(axis("grid.sigma"))?;
         let envelope = if g.flyable_only {
             let (lo, hi) = ss
                 .iter()
@@ -686,7 +707,7 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
                     hi,
                     TRIM_AUTHORITY_FRACTION,
                 )
-                .map_err(|e| format!("grid.flyable_only: {e}"))?,
+                .map_err(CampaignError::Envelope)?,
             )
         } else {
             None
@@ -701,20 +722,31 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
     }
     points.extend(file.points.iter().map(|p| (p[0], p[1])));
     if points.is_empty() {
-        return Err("no points: give [grid] or points".into());
+        return Err(CampaignError::invalid(
+            "points",
+            "no points: give [grid] or points",
+        ));
     }
     let mut maneuvers = Vec::new();
     for s in &file.steps {
-        let axis = AXES
-            .iter()
-            .position(|a| *a == s.axis)
-            .ok_or_else(|| format!("steps: axis '{}' is not p, q or r", s.axis))?;
+        let axis = AXES.iter().position(|a| *a == s.axis).ok_or_else(|| {
+            CampaignError::invalid(
+                "steps.axis",
+                format!("steps: axis '{}' is not p, q or r", s.axis),
+            )
+        })?;
         if !(s.hold > 0.0 && s.hold.is_finite()) {
-            return Err(format!("steps on {}: hold must be > 0", s.axis));
+            return Err(CampaignError::invalid(
+                "steps.hold",
+                format!("steps on {}: hold must be > 0", s.axis),
+            ));
         }
         for &size in &s.size {
             if size == 0.0 || !size.is_finite() {
-                return Err(format!("steps on {}: size {size} must be non-zero", s.axis));
+                return Err(CampaignError::invalid(
+                    "steps.size",
+                    format!("steps on {}: size {size} must be non-zero", s.axis),
+                ));
             }
             maneuvers.push(Maneuver::Step {
                 axis,
@@ -729,7 +761,7 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
         } else {
             r.file.clone()
         };
-        let scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
+        let scenario = Scenario::load(&path)?;
         let name = r.name.clone().unwrap_or_else(|| {
             path.file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -741,19 +773,26 @@ pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, Str
         });
     }
     if maneuvers.is_empty() {
-        return Err("no maneuvers: give [[steps]] or [[scenarios]]".into());
+        return Err(CampaignError::invalid(
+            "maneuvers",
+            "no maneuvers: give [[steps]] or [[scenarios]]",
+        ));
     }
     let (parameters, plants) = match &file.monte_carlo {
         None => (Vec::new(), vec![None]),
         Some(mc) => {
             if mc.samples == 0 || mc.parameters.is_empty() {
-                return Err("monte_carlo: need samples >= 1 and at least one parameter".into());
+                return Err(CampaignError::invalid(
+                    "monte_carlo",
+                    "monte_carlo: need samples >= 1 and at least one parameter",
+                ));
             }
             let names: Vec<String> = mc.parameters.keys().cloned().collect();
             for (n, d) in &mc.parameters {
                 if RESERVED_PLANT.contains(&n.as_str()) || n == "memory_effect" {
-                    return Err(format!(
-                        "monte_carlo.parameters.{n}: not a sampled parameter"
+                    return Err(CampaignError::invalid(
+                        format!("monte_carlo.parameters.{n}"),
+                        format!("monte_carlo.parameters.{n}: not a sampled parameter"),
                     ));
                 }
                 set_param(&mut PlantParams::default(), n, &toml::Value::Float(1.0))?;
@@ -845,7 +884,7 @@ impl Campaign {
     fn plant_params(
         &self,
         id: FlightId,
-    ) -> Result<(PlantParams, Vec<(String, toml::Value)>), String> {
+    ) -> Result<(PlantParams, Vec<(String, toml::Value)>), CampaignError> {
         let mut params = PlantParams::default();
         let mut starts = Vec::new();
         for (k, v) in &self.file.plant {
@@ -864,29 +903,21 @@ impl Campaign {
 
     /// Builds flight `index`'s scenario: the maneuver from the trim at its point with its plant.
     /// An error is the reason the flight cannot start (its row says `failed_start`).
-    pub fn prepare(&self, index: usize) -> Result<Prepared, String> {
+    pub fn prepare(&self, index: usize) -> Result<Prepared, CampaignError> {
         let id = self.flight(index);
         let (speed, sigma) = self.points[id.point];
         let (params, plant_starts) = self.plant_params(id)?;
-        params
-            .validate()
-            .map_err(|e| format!("{}: {}", e.quantity, e.message))?;
-        let tr = trim(&params, speed, sigma).map_err(|e| {
-            if e.message.starts_with(&e.quantity) {
-                format!("no trim: {}", e.message)
-            } else {
-                format!("no trim: {}: {}", e.quantity, e.message)
-            }
-        })?;
+        params.validate().map_err(CampaignError::PlantParams)?;
+        let tr = trim(&params, speed, sigma).map_err(CampaignError::NoTrim)?;
         let defl = tr.inputs.deflections();
         let trim_authority = defl.iter().fold(0.0f64, |m, d| m.max(d.abs())) / params.delta_max;
         // A trim beyond the position limit cannot be held: the plant would clamp it and the
         // flight would not start in equilibrium.
         if trim_authority > 1.0 {
-            return Err(format!(
-                "the trim needs {trim_authority:.3} x delta_max (delta_max = {} rad): no equilibrium to start from",
-                params.delta_max
-            ));
+            return Err(CampaignError::TrimAuthority {
+                authority: trim_authority,
+                delta_max: params.delta_max,
+            });
         }
         let mut scenario = match &self.maneuvers[id.maneuver] {
             Maneuver::Step { axis, size, hold } => {
@@ -981,7 +1012,7 @@ impl Campaign {
     /// cannot start, is discarded or fails is a row with its status and reason.
     pub fn fly(&self, index: usize, plant: &Fmu, controller: &Fmu) -> Row {
         let prepared = self.prepare(index);
-        let outcome = prepared.as_ref().map_err(|e| e.clone()).map(|p| {
+        let outcome = prepared.as_ref().map(|p| {
             let flight = closed_loop::fly_loaded(&p.scenario, plant, controller, LogLevel::Off);
             (p, flight)
         });
@@ -996,12 +1027,12 @@ impl Campaign {
         plant: &Fmu,
         controller: &Fmu,
         log_level: LogLevel,
-    ) -> Result<(Row, closed_loop::Flight, Prepared), String> {
+    ) -> Result<(Row, closed_loop::Flight, Prepared), CampaignError> {
         if index >= self.len() {
-            return Err(format!(
-                "flight {index} does not exist (the campaign has {})",
-                self.len()
-            ));
+            return Err(CampaignError::NoFlight {
+                index,
+                flights: self.len(),
+            });
         }
         let p = self.prepare(index)?;
         let flight = closed_loop::fly_loaded(&p.scenario, plant, controller, log_level)?;
@@ -1012,7 +1043,7 @@ impl Campaign {
     fn row(
         &self,
         index: usize,
-        outcome: Result<(&Prepared, Result<closed_loop::Flight, String>), String>,
+        outcome: Result<(&Prepared, Result<closed_loop::Flight, FlightError>), &CampaignError>,
     ) -> Row {
         let id = self.flight(index);
         let (speed, sigma) = self.points[id.point];
@@ -1039,12 +1070,12 @@ impl Campaign {
             }
             Maneuver::Scenario { .. } => cells.extend([String::new(), String::new()]),
         }
-        let clean = |s: &str| s.replace(['\n', '\r'], " ");
+        let clean = |e: &dyn std::fmt::Display| e.to_string().replace(['\n', '\r'], " ");
         // trim_authority .. peak_deflection; then stable, within_bounds, violations.
         let blank_metrics = 11;
         let (prepared, flight) = match outcome {
             Err(reason) => {
-                cells.extend(["failed_start".to_string(), clean(&reason)]);
+                cells.extend(["failed_start".to_string(), clean(reason)]);
                 cells.extend(std::iter::repeat_n(String::new(), blank_metrics));
                 cells.extend(["false".into(), "false".into(), "validity".into()]);
                 return Row { index, cells };
@@ -1208,7 +1239,11 @@ pub struct RunOutcome {
 
 /// Flies the campaign's flights (of a shard) on `jobs` threads; `stop` ends it early and keeps
 /// the rows finished. The rows come back sorted by flight.
-pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutcome, String> {
+pub fn run(
+    c: &Campaign,
+    opts: &RunOptions,
+    stop: &AtomicBool,
+) -> Result<RunOutcome, CampaignError> {
     let todo = c.shard(opts.shard);
     let jobs = opts.jobs.max(1).min(todo.len().max(1));
     let next = AtomicUsize::new(0);
@@ -1217,8 +1252,7 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
         b.set_style(
             indicatif::ProgressStyle::with_template(
                 "{msg} [{bar:30}] {pos}/{len} flights, {rate}, {elapsed} elapsed, ETA {eta}",
-            )
-            .map_err(|e| e.to_string())?
+            )?
             .with_key(
                 "rate",
                 |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
@@ -1234,7 +1268,7 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
         indicatif::ProgressBar::hidden()
     };
     let start = std::time::Instant::now();
-    let (tx, rx) = std::sync::mpsc::channel::<Result<Row, String>>();
+    let (tx, rx) = std::sync::mpsc::channel::<Result<Row, CosimError>>();
     let mut rows = Vec::with_capacity(todo.len());
     let mut first_error = None;
     std::thread::scope(|scope| {
@@ -1242,12 +1276,8 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
             let tx = tx.clone();
             let (todo, next) = (&todo, &next);
             scope.spawn(move || {
-                let load = || -> Result<(Fmu, Fmu), String> {
-                    let e = |x: crate::cosim::CosimError| x.to_string();
-                    Ok((
-                        Fmu::load(&opts.plant).map_err(e)?,
-                        Fmu::load(&opts.controller).map_err(e)?,
-                    ))
+                let load = || -> Result<(Fmu, Fmu), CosimError> {
+                    Ok((Fmu::load(&opts.plant)?, Fmu::load(&opts.controller)?))
                 };
                 let (plant, ctrl) = match load() {
                     Ok(f) => f,
@@ -1281,7 +1311,7 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
     });
     bar.finish_and_clear();
     if let Some(e) = first_error {
-        return Err(e);
+        return Err(e.into());
     }
     rows.sort_by_key(|r| r.index);
     Ok(RunOutcome {
@@ -1293,25 +1323,26 @@ pub fn run(c: &Campaign, opts: &RunOptions, stop: &AtomicBool) -> Result<RunOutc
 }
 
 /// The table as CSV text (header, then the rows as given): the one formatting of every table.
-pub fn table_text(c: &Campaign, rows: &[Row]) -> Result<String, String> {
+pub fn table_text(c: &Campaign, rows: &[Row]) -> Result<String, CampaignError> {
     let mut w = csv::WriterBuilder::new()
         .terminator(csv::Terminator::Any(b'\n'))
         .from_writer(Vec::new());
     let columns = c.columns();
-    w.write_record(&columns).map_err(|e| e.to_string())?;
+    w.write_record(&columns)?;
     for r in rows {
         if r.cells.len() != columns.len() {
-            return Err(format!(
-                "flight {}: {} cells for {} columns",
-                r.index,
-                r.cells.len(),
-                columns.len()
-            ));
+            return Err(CampaignError::RowLength {
+                index: r.index,
+                cells: r.cells.len(),
+                columns: columns.len(),
+            });
         }
-        w.write_record(&r.cells).map_err(|e| e.to_string())?;
+        w.write_record(&r.cells)?;
     }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    String::from_utf8(bytes).map_err(|e| e.to_string())
+    let bytes = w
+        .into_inner()
+        .map_err(|e| CampaignError::TableText(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| CampaignError::TableText(e.to_string()))
 }
 
 /// A table read back: columns and rows of cells.
@@ -1325,19 +1356,13 @@ pub struct TableData {
 
 impl TableData {
     /// Parses a table written by [`table_text`].
-    pub fn parse(text: &str) -> Result<TableData, String> {
+    pub fn parse(text: &str) -> Result<TableData, CampaignError> {
         let mut r = csv::ReaderBuilder::new().from_reader(text.as_bytes());
-        let columns = r
-            .headers()
-            .map_err(|e| e.to_string())?
-            .iter()
-            .map(String::from)
-            .collect();
+        let columns = r.headers()?.iter().map(String::from).collect();
         let rows = r
             .records()
             .map(|rec| rec.map(|r| r.iter().map(String::from).collect()))
-            .collect::<Result<_, _>>()
-            .map_err(|e| e.to_string())?;
+            .collect::<Result<_, _>>()?;
         Ok(TableData { columns, rows })
     }
 
@@ -1355,21 +1380,24 @@ impl TableData {
 /// Merges shard tables (CSV texts) into the full table's text: the same header, every flight of
 /// the campaign exactly once, sorted by flight. The result is byte-identical to an unsharded
 /// run's table.
-pub fn merge(c: &Campaign, shards: &[String]) -> Result<String, String> {
+pub fn merge(c: &Campaign, shards: &[String]) -> Result<String, CampaignError> {
     let columns = c.columns();
     let mut rows: Vec<Row> = Vec::new();
     for (k, text) in shards.iter().enumerate() {
-        let t = TableData::parse(text).map_err(|e| format!("shard table {}: {e}", k + 1))?;
+        let t = TableData::parse(text).map_err(|e| CampaignError::Shard {
+            shard: k + 1,
+            source: Box::new(e),
+        })?;
         if t.columns != columns {
-            return Err(format!(
-                "shard table {}: its columns are not this campaign's (another campaign file?)",
-                k + 1
-            ));
+            return Err(CampaignError::ShardColumns(k + 1));
         }
         for cells in t.rows {
             let index: usize = cells[0]
                 .parse()
-                .map_err(|_| format!("shard table {}: bad flight number '{}'", k + 1, cells[0]))?;
+                .map_err(|_| CampaignError::ShardFlightNumber {
+                    shard: k + 1,
+                    value: cells[0].clone(),
+                })?;
             rows.push(Row { index, cells });
         }
     }
@@ -1377,20 +1405,17 @@ pub fn merge(c: &Campaign, shards: &[String]) -> Result<String, String> {
     for (k, r) in rows.iter().enumerate() {
         if r.index != k {
             return Err(if r.index < k {
-                format!("flight {} appears in two shards", r.index)
+                CampaignError::DuplicateFlight(r.index)
             } else {
-                format!("flight {k} is missing from the shards")
+                CampaignError::MissingFlight(k)
             });
         }
     }
     if rows.len() != c.len() {
-        return Err(format!(
-            "the shards hold {} flights, the campaign has {} (flights {}..{} missing)",
-            rows.len(),
-            c.len(),
-            rows.len(),
-            c.len() - 1
-        ));
+        return Err(CampaignError::MissingFlights {
+            held: rows.len(),
+            flights: c.len(),
+        });
     }
     table_text(c, &rows)
 }

@@ -3,7 +3,7 @@
 //! metric over the Monte Carlo flights (the bound marked).
 
 use super::{Campaign, METRICS, TableData};
-use crate::plot::{font_available, padded_range, tick_format};
+use crate::plot::{PlotError, font_available, padded_range, tick_format};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -58,11 +58,15 @@ fn sorted_unique(mut v: Vec<f64>) -> Vec<f64> {
 }
 
 /// Heat map of `metric` over V x sigma into `path`.
-pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
     let col = |n: &str| {
-        t.col(n)
-            .ok_or_else(|| format!("the table has no column {n}"))
+        t.col(n).ok_or_else(|| PlotError::MissingColumn {
+            column: n.to_string(),
+        })
     };
     let (cv, cs, cm, cst, cvi) = (
         col("V")?,
@@ -74,7 +78,9 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
     let vs = sorted_unique((0..t.rows.len()).filter_map(|r| t.num(r, cv)).collect());
     let ss = sorted_unique((0..t.rows.len()).filter_map(|r| t.num(r, cs)).collect());
     if vs.is_empty() || ss.is_empty() {
-        return Err(err(&"no points"));
+        return Err(PlotError::NoPoints {
+            path: path.to_path_buf(),
+        });
     }
     let mut cells = vec![vec![Cell::Empty; ss.len()]; vs.len()];
     for (r, row) in t.rows.iter().enumerate() {
@@ -133,7 +139,10 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
         hi = 10.0 * top_bound;
     }
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     }
     let text = font_available();
     let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
@@ -268,7 +277,7 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
             }
         }
     }
-    colour_bar(&right, lo, hi, &bounds, unit, clipped, text).map_err(|e| err(&e))?;
+    colour_bar(&right, path, lo, hi, &bounds, unit, clipped, text)?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
@@ -283,16 +292,22 @@ fn fmt_value(x: f64) -> String {
     }
 }
 
+/// The colour bar of the heat map at `path`.
+#[allow(clippy::too_many_arguments)]
 fn colour_bar(
     area: &DrawingArea<BitMapBackend, Shift>,
+    path: &Path,
     lo: f64,
     hi: f64,
     bounds: &[f64],
     unit: &str,
     clipped: bool,
     text: bool,
-) -> Result<(), String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+) -> Result<(), PlotError> {
+    let e = |x: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.to_path_buf(),
+        message: x.to_string(),
+    };
     let mut b = ChartBuilder::on(area);
     b.margin_top(20)
         .margin_bottom(50)
@@ -354,11 +369,15 @@ fn colour_bar(
 }
 
 /// Histogram of `metric` over the flown flights of the table into `path`, the bound marked.
-pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), String> {
-    let err = |e: &dyn std::fmt::Display| format!("plot {}: {e}", path.display());
+pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result<(), PlotError> {
+    let err = |e: &dyn std::fmt::Display| PlotError::Draw {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
     let col = |n: &str| {
-        t.col(n)
-            .ok_or_else(|| format!("the table has no column {n}"))
+        t.col(n).ok_or_else(|| PlotError::MissingColumn {
+            column: n.to_string(),
+        })
     };
     let (cm, cst) = (col(metric)?, col("status")?);
     let (scale, unit) = display(metric);
@@ -413,7 +432,10 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
     }
     let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| err(&e))?;
+        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
     }
     let text = font_available();
     let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();

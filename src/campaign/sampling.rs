@@ -11,6 +11,7 @@
 //! Sobol sequences with better two-dimensional projections", SIAM J. Sci. Comput. 30 (2008)),
 //! generated in the Gray-code order of Antonov and Saleev.
 
+use super::SamplingError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -100,14 +101,15 @@ fn directions(d: usize) -> [u32; BITS] {
 
 /// The first `n` points of the `dim`-dimensional Sobol sequence, starting with the origin
 /// (point 0) as the sequence is defined; `dim` at most [`SOBOL_MAX_DIM`].
-pub fn sobol(n: usize, dim: usize) -> Result<Vec<Vec<f64>>, String> {
+pub fn sobol(n: usize, dim: usize) -> Result<Vec<Vec<f64>>, SamplingError> {
     if dim > SOBOL_MAX_DIM {
-        return Err(format!(
-            "the Sobol generator has direction numbers for at most {SOBOL_MAX_DIM} dimensions, not {dim}"
-        ));
+        return Err(SamplingError::Dimensions {
+            dim,
+            max: SOBOL_MAX_DIM,
+        });
     }
     if n as u64 > 1u64 << BITS {
-        return Err(format!("at most 2^{BITS} Sobol points"));
+        return Err(SamplingError::Points { bits: BITS });
     }
     let v: Vec<[u32; BITS]> = (0..dim).map(directions).collect();
     let mut x = vec![0u32; dim];

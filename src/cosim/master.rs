@@ -189,7 +189,7 @@ impl Recording {
     pub fn write_csv(&self, path: impl AsRef<Path>) -> Result<()> {
         self.to_table()
             .write_csv(path.as_ref())
-            .map_err(CosimError::Config)
+            .map_err(|e| CosimError::Config(e.to_string()))
     }
 }
 

@@ -11,6 +11,33 @@ use std::cell::RefCell;
 use std::path::Path;
 use std::rc::Rc;
 
+/// Why a native run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NativeError {
+    /// The instance refused to instantiate (its message says why).
+    #[error("{0}")]
+    Instantiate(String),
+    /// A start value for a variable the model does not have.
+    #[error("{model} has no variable {name}")]
+    NoVariable {
+        /// The model identifier.
+        model: String,
+        /// The name asked for.
+        name: String,
+    },
+    /// A call did not return OK (start values, initialization, inputs, a step that errs).
+    #[error("{what} failed: {}", .messages.join("; "))]
+    Failed {
+        /// What was being done (`setting V`, `initialization`, `doStep at t = 0.1`).
+        what: String,
+        /// Every message the instance had logged up to then.
+        messages: Vec<String>,
+    },
+    /// [`NativeResult::completed`]: a step was discarded (the message logged with it).
+    #[error("{0}")]
+    Discarded(String),
+}
+
 /// A start value given by name.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start {
@@ -35,9 +62,9 @@ pub struct NativeResult {
 
 impl NativeResult {
     /// The table of a run that completed, or the discard message as the error.
-    pub fn completed(self) -> Result<Table, String> {
+    pub fn completed(self) -> Result<Table, NativeError> {
         match self.discarded {
-            Some(d) => Err(d),
+            Some(d) => Err(NativeError::Discarded(d)),
             None => Ok(self.table),
         }
     }
@@ -72,7 +99,7 @@ pub fn simulate<M: FmuModel>(
     start: &[(&str, Start)],
     stop_time: Option<f64>,
     step: Option<f64>,
-) -> Result<NativeResult, String> {
+) -> Result<NativeResult, NativeError> {
     run::<M>(&Run {
         start,
         stop_time,
@@ -82,7 +109,7 @@ pub fn simulate<M: FmuModel>(
 }
 
 /// Runs `M` as `opts` says.
-pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, String> {
+pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, NativeError> {
     let Run {
         start,
         stop_time,
@@ -109,14 +136,18 @@ pub fn run<M: FmuModel>(opts: &Run<'_>) -> Result<NativeResult, String> {
         location.as_deref(),
         false,
         Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
-    )?;
-    let fail = |what: &str, log: &Rc<RefCell<Vec<(Status, String)>>>| {
-        let msgs: Vec<String> = log.borrow().iter().map(|(_, m)| m.clone()).collect();
-        format!("{what} failed: {}", msgs.join("; "))
+    )
+    .map_err(NativeError::Instantiate)?;
+    let fail = |what: &str, log: &Rc<RefCell<Vec<(Status, String)>>>| NativeError::Failed {
+        what: what.to_string(),
+        messages: log.borrow().iter().map(|(_, m)| m.clone()).collect(),
     };
     for (name, value) in start {
         let Some(v) = inst.table().by_name(name) else {
-            return Err(format!("{} has no variable {name}", info.model_identifier));
+            return Err(NativeError::NoVariable {
+                model: info.model_identifier.to_string(),
+                name: name.to_string(),
+            });
         };
         let vr = v.vr;
         let s = match value {

@@ -543,7 +543,7 @@ pub fn simulate(
     start: &[(&str, f64)],
     stop_time: Option<f64>,
     step: Option<f64>,
-) -> Result<Table, String> {
+) -> Result<Table, crate::fmi2::native::NativeError> {
     use crate::fmi2::native::{self, Run, Start};
     let start: Vec<(&str, Start)> = start.iter().map(|&(n, v)| (n, Start::Real(v))).collect();
     native::run::<HssvLpvController>(&Run {

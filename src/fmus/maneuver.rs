@@ -267,7 +267,7 @@ pub fn simulate(
     resources: &Path,
     stop_time: Option<f64>,
     step: Option<f64>,
-) -> Result<crate::results::Table, String> {
+) -> Result<crate::results::Table, crate::fmi2::native::NativeError> {
     use crate::fmi2::native::{self, Run};
     native::run::<HssvManeuver>(&Run {
         stop_time,

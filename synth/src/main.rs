@@ -9,8 +9,52 @@ use clap::Parser;
 use hssv::plot::{Panel, plot_against};
 use hssv::results::Table;
 use hssv::vehicle::sixdof::PlantParams;
+use hssv_synth::SynthError;
 use hssv_synth::design::{Config, Report, design, markdown};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// Why `hssv-synth` stopped: the design's error as it is, and which file. The Display text is
+/// what it prints after `hssv-synth: `.
+#[derive(Debug, thiserror::Error)]
+enum CliError {
+    /// A file or folder could not be read, created or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The config file is refused.
+    #[error("{}: {source}", path.display())]
+    Config {
+        path: PathBuf,
+        #[source]
+        source: SynthError,
+    },
+    /// The plant parameter file does not parse.
+    #[error("{}: {source}", path.display())]
+    PlantFile {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    #[error(transparent)]
+    Synth(#[from] SynthError),
+    #[error(transparent)]
+    Data(#[from] hssv::lpv::DataError),
+    /// The report could not be written as JSON.
+    #[error("{0}")]
+    Json(#[from] serde_json::Error),
+    #[error(transparent)]
+    Plot(#[from] hssv::plot::PlotError),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
+    move |source| CliError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// Command line.
 #[derive(Parser, Debug)]
@@ -30,37 +74,36 @@ struct Args {
     plant: Option<PathBuf>,
 }
 
-fn run() -> Result<(), String> {
+fn run() -> Result<(), CliError> {
     let args = Args::parse();
     hssv_synth::lmi::single_thread_blas();
-    let text = std::fs::read_to_string(&args.config)
-        .map_err(|e| format!("{}: {e}", args.config.display()))?;
-    let cfg = Config::from_toml(&text).map_err(|e| format!("{}: {e}", args.config.display()))?;
+    let text = std::fs::read_to_string(&args.config).map_err(io(&args.config))?;
+    let cfg = Config::from_toml(&text).map_err(|source| CliError::Config {
+        path: args.config.clone(),
+        source,
+    })?;
     let params = match &args.plant {
         Some(p) => {
-            let t = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-            serde_json::from_str(&t).map_err(|e| format!("{}: {e}", p.display()))?
+            let t = std::fs::read_to_string(p).map_err(io(p))?;
+            serde_json::from_str(&t).map_err(|source| CliError::PlantFile {
+                path: p.clone(),
+                source,
+            })?
         }
         None => PlantParams::default(),
     };
     let start = std::time::Instant::now();
     let mut log = |m: &str| eprintln!("[{:7.1} s] {m}", start.elapsed().as_secs_f64());
     let (data, report) = design(&cfg, &params, &mut log)?;
-    std::fs::create_dir_all(&args.out).map_err(|e| e.to_string())?;
-    let w = |name: &str, text: String| -> Result<(), String> {
+    std::fs::create_dir_all(&args.out).map_err(io(&args.out))?;
+    let w = |name: &str, text: String| -> Result<(), CliError> {
         let p = args.out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::write(&p, text).map_err(io(&p))?;
         eprintln!("wrote {}", p.display());
         Ok(())
     };
-    w(
-        "controller.json",
-        data.to_json().map_err(|e| e.to_string())?,
-    )?;
-    w(
-        "synthesis_report.json",
-        serde_json::to_string(&report).map_err(|e| e.to_string())?,
-    )?;
+    w("controller.json", data.to_json()?)?;
+    w("synthesis_report.json", serde_json::to_string(&report)?)?;
     w("synthesis_report.md", markdown(&report))?;
     let png = args.out.join("synthesis_hinf.png");
     if report.config.scheduling.v.len() > 1 {
@@ -74,7 +117,7 @@ fn run() -> Result<(), String> {
 }
 
 /// The time-varying check: the scheduling trajectory, |e| and |d|, and the closed-loop state norm.
-fn plot_time_varying(report: &Report, path: &std::path::Path) -> Result<(), String> {
+fn plot_time_varying(report: &Report, path: &Path) -> Result<(), hssv::plot::PlotError> {
     let tv = &report.time_varying;
     let names = ["time", "V", "sigma", "|d|", "|e|", "|x|"];
     let mut table = Table::new(names.iter().map(|s| s.to_string()).collect());
@@ -126,7 +169,7 @@ fn plot_time_varying(report: &Report, path: &std::path::Path) -> Result<(), Stri
 
 /// The closed-loop H-infinity norm against V on the analysis grid, one line per sigma breakpoint,
 /// with the common gamma.
-fn plot_norms(report: &Report, path: &std::path::Path) -> Result<(), String> {
+fn plot_norms(report: &Report, path: &Path) -> Result<(), hssv::plot::PlotError> {
     let sig = &report.config.scheduling.sigma;
     let mut vs: Vec<f64> = report.analysis.iter().map(|a| a.rho[0]).collect();
     vs.sort_by(f64::total_cmp);
