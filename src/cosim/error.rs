@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use super::ffi::RawStatus;
 use super::log::LogMessage;
+use super::model_description::VarType;
 
 /// `fmi2Status` as returned by an FMU (unknown values are kept, not transmuted).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,7 +72,14 @@ pub enum CosimError {
         /// What the zip reader said.
         message: String,
     },
-    /// `modelDescription.xml` is malformed or unsupported.
+    /// `modelDescription.xml` does not parse or is unsupported ([`DescriptionError`]).
+    Description {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with it.
+        source: DescriptionError,
+    },
+    /// `modelDescription.xml` does not fit the FMU (its binary, its guid).
     ModelDescription {
         /// The file.
         path: PathBuf,
@@ -159,6 +167,7 @@ impl fmt::Display for CosimError {
                     path.display()
                 )
             }
+            CosimError::Description { path, source } => write!(f, "{}: {source}", path.display()),
             CosimError::ModelDescription { path, message } => {
                 write!(f, "{}: {message}", path.display())
             }
@@ -199,6 +208,7 @@ impl std::error::Error for CosimError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             CosimError::Io { source, .. } => Some(source),
+            CosimError::Description { source, .. } => Some(source),
             _ => None,
         }
     }
@@ -206,3 +216,148 @@ impl std::error::Error for CosimError {
 
 /// Shorthand for results of the master.
 pub type Result<T, E = CosimError> = std::result::Result<T, E>;
+
+/// A start value that is not of its variable's type ([`super::model_description::Value::parse`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("'{text}' is not {}", expected(*.ty))]
+pub struct ValueError {
+    /// The text given.
+    pub text: String,
+    /// The variable's type.
+    pub ty: VarType,
+}
+
+fn expected(ty: VarType) -> &'static str {
+    match ty {
+        VarType::Real => "a Real number",
+        VarType::Integer => "an Integer (32-bit)",
+        VarType::Boolean => "a Boolean (true, false, 1 or 0)",
+        VarType::String => "a String",
+    }
+}
+
+/// What is wrong with the text of a `modelDescription.xml`
+/// ([`super::model_description::ModelDescription::parse`]).
+#[derive(Debug, thiserror::Error)]
+pub enum DescriptionError {
+    /// Not well-formed XML.
+    #[error("malformed XML near byte {position}: {source}")]
+    Xml {
+        /// The reader's position.
+        position: u64,
+        /// What the XML reader said.
+        #[source]
+        source: quick_xml::Error,
+    },
+    /// A malformed attribute.
+    #[error("malformed attribute in <{tag}>: {message}")]
+    Attribute {
+        /// The element.
+        tag: String,
+        /// What the XML reader said.
+        message: String,
+    },
+    /// An attribute value that does not unescape.
+    #[error("malformed value of {key} in <{tag}>: {message}")]
+    AttributeValue {
+        /// The element.
+        tag: String,
+        /// The attribute.
+        key: String,
+        /// What the XML reader said.
+        message: String,
+    },
+    /// The root element is not `<fmiModelDescription>`.
+    #[error("the root element is <{0}>, expected <fmiModelDescription>")]
+    RootElement(String),
+    /// No element at all.
+    #[error("no <fmiModelDescription> element")]
+    NoRoot,
+    /// No `fmiVersion` attribute.
+    #[error("fmiVersion is missing")]
+    NoFmiVersion,
+    /// An FMI version other than 2.0.
+    #[error("fmiVersion is \"{0}\"; this master imports FMI 2.0 only")]
+    FmiVersion(String),
+    /// No `guid` attribute.
+    #[error("the guid attribute is missing")]
+    NoGuid,
+    /// No `<CoSimulation>` element (a Model Exchange FMU).
+    #[error(
+        "no <CoSimulation> element: this FMU does not support co-simulation \
+         (Model Exchange is not supported by this master)"
+    )]
+    NoCoSimulation,
+    /// Two variables of one name.
+    #[error("the variable name '{0}' is used twice")]
+    DuplicateName(String),
+    /// A boolean attribute that is not `true`, `false`, `1` or `0`.
+    #[error("{key}=\"{value}\" is not a boolean")]
+    NotABoolean {
+        /// The attribute.
+        key: String,
+        /// Its value.
+        value: String,
+    },
+    /// A numeric attribute that is not a number.
+    #[error("{key}=\"{value}\" is not a number")]
+    NotANumber {
+        /// The attribute.
+        key: String,
+        /// Its value.
+        value: String,
+    },
+    /// `<CoSimulation>` without `modelIdentifier`.
+    #[error("<CoSimulation> has no modelIdentifier")]
+    NoModelIdentifier,
+    /// A `modelIdentifier` that is not a C identifier.
+    #[error("modelIdentifier \"{0}\" is not a C identifier (FMI 2.0 requires one)")]
+    ModelIdentifier(String),
+    /// A `DefaultExperiment` step size that is not positive and finite.
+    #[error("DefaultExperiment stepSize must be a positive number")]
+    StepSize,
+    /// A `ScalarVariable` (counted from 1) without a name.
+    #[error("ScalarVariable number {0} has no name")]
+    Unnamed(usize),
+    /// A variable without `valueReference`.
+    #[error("variable '{0}' has no valueReference")]
+    NoValueReference(String),
+    /// A `valueReference` that is not an unsigned 32-bit integer.
+    #[error("variable '{name}': valueReference \"{text}\" is not an unsigned 32-bit integer")]
+    ValueReference {
+        /// The variable.
+        name: String,
+        /// The attribute's text.
+        text: String,
+    },
+    /// An unknown causality.
+    #[error("variable '{name}': unknown causality \"{value}\"")]
+    Causality {
+        /// The variable.
+        name: String,
+        /// The attribute's text.
+        value: String,
+    },
+    /// An unknown variability.
+    #[error("variable '{name}': unknown variability \"{value}\"")]
+    Variability {
+        /// The variable.
+        name: String,
+        /// The attribute's text.
+        value: String,
+    },
+    /// A variable without a type element.
+    #[error(
+        "variable '{0}' has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)"
+    )]
+    NoType(String),
+    /// A start value that is not of the variable's type.
+    #[error("variable '{name}': start value {source}")]
+    Start {
+        /// The variable.
+        name: String,
+        /// Why.
+        #[source]
+        source: ValueError,
+    },
+}

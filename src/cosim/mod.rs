@@ -23,7 +23,7 @@ pub mod log;
 pub mod master;
 pub mod model_description;
 
-pub use error::{CosimError, Result, Status};
+pub use error::{CosimError, DescriptionError, Result, Status, ValueError};
 pub use instance::{FmuState, Instance, InstanceOptions};
 pub use loader::Fmu;
 pub use log::{LogLevel, LogMessage, LogSink, RawCallbacks};

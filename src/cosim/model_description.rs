@@ -10,7 +10,7 @@ use std::path::Path;
 use quick_xml::Reader;
 use quick_xml::events::{BytesStart, Event};
 
-use super::error::{CosimError, Result};
+use super::error::{CosimError, DescriptionError, Result, ValueError};
 
 /// The base type of a scalar variable (which `fmi2Get*`/`fmi2Set*` family accesses it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -44,21 +44,19 @@ pub enum Value {
 
 impl Value {
     /// Parses `text` as a value of type `ty` (Booleans: `true`/`false`/`1`/`0`).
-    pub fn parse(ty: VarType, text: &str) -> std::result::Result<Value, String> {
+    pub fn parse(ty: VarType, text: &str) -> std::result::Result<Value, ValueError> {
         let t = text.trim();
+        let refused = || ValueError {
+            text: text.to_string(),
+            ty,
+        };
         match ty {
-            VarType::Real => t
-                .parse::<f64>()
-                .map(Value::Real)
-                .map_err(|_| format!("'{text}' is not a Real number")),
-            VarType::Integer => t
-                .parse::<i32>()
-                .map(Value::Integer)
-                .map_err(|_| format!("'{text}' is not an Integer (32-bit)")),
+            VarType::Real => t.parse::<f64>().map(Value::Real).map_err(|_| refused()),
+            VarType::Integer => t.parse::<i32>().map(Value::Integer).map_err(|_| refused()),
             VarType::Boolean => match t {
                 "true" | "1" => Ok(Value::Boolean(true)),
                 "false" | "0" => Ok(Value::Boolean(false)),
-                _ => Err(format!("'{text}' is not a Boolean (true, false, 1 or 0)")),
+                _ => Err(refused()),
             },
             VarType::String => Ok(Value::String(text.to_string())),
         }
@@ -143,7 +141,10 @@ impl ModelDescription {
     /// Reads and parses `path`.
     pub fn from_file(path: &Path) -> Result<ModelDescription> {
         let text = std::fs::read_to_string(path).map_err(|e| CosimError::io(path, e))?;
-        ModelDescription::parse(&text).map_err(|message| CosimError::md(path, message))
+        ModelDescription::parse(&text).map_err(|source| CosimError::Description {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// The variable called `name`.
@@ -159,7 +160,7 @@ impl ModelDescription {
     }
 
     /// Parses the text of a `modelDescription.xml`. The error says what is wrong.
-    pub fn parse(xml: &str) -> std::result::Result<ModelDescription, String> {
+    pub fn parse(xml: &str) -> std::result::Result<ModelDescription, DescriptionError> {
         let mut reader = Reader::from_str(xml);
         let mut root: Option<HashMap<String, String>> = None;
         let mut co_simulation: Option<CoSimulation> = None;
@@ -171,7 +172,10 @@ impl ModelDescription {
         loop {
             let event = reader
                 .read_event()
-                .map_err(|e| format!("malformed XML near byte {}: {e}", reader.error_position()))?;
+                .map_err(|source| DescriptionError::Xml {
+                    position: reader.error_position(),
+                    source,
+                })?;
             let (element, empty) = match &event {
                 Event::Start(e) => (Some(e), false),
                 Event::Empty(e) => (Some(e), true),
@@ -192,9 +196,8 @@ impl ModelDescription {
             let name = name.as_ref();
             if depth == 0 {
                 if name != b"fmiModelDescription" {
-                    return Err(format!(
-                        "the root element is <{}>, expected <fmiModelDescription>",
-                        String::from_utf8_lossy(name)
+                    return Err(DescriptionError::RootElement(
+                        String::from_utf8_lossy(name).into_owned(),
                     ));
                 }
                 root = Some(attributes(element)?);
@@ -233,29 +236,21 @@ impl ModelDescription {
             }
         }
 
-        let root = root.ok_or("no <fmiModelDescription> element")?;
+        let root = root.ok_or(DescriptionError::NoRoot)?;
         let fmi_version = root
             .get("fmiVersion")
             .cloned()
-            .ok_or("fmiVersion is missing")?;
+            .ok_or(DescriptionError::NoFmiVersion)?;
         if !(fmi_version == "2.0" || fmi_version.starts_with("2.0.")) {
-            return Err(format!(
-                "fmiVersion is \"{fmi_version}\"; this master imports FMI 2.0 only"
-            ));
+            return Err(DescriptionError::FmiVersion(fmi_version));
         }
-        let guid = root
-            .get("guid")
-            .cloned()
-            .ok_or("the guid attribute is missing")?;
+        let guid = root.get("guid").cloned().ok_or(DescriptionError::NoGuid)?;
         let model_name = root.get("modelName").cloned().unwrap_or_default();
-        let co_simulation = co_simulation.ok_or(
-            "no <CoSimulation> element: this FMU does not support co-simulation \
-             (Model Exchange is not supported by this master)",
-        )?;
+        let co_simulation = co_simulation.ok_or(DescriptionError::NoCoSimulation)?;
         let mut seen = HashSet::new();
         for v in &variables {
             if !seen.insert(v.name.as_str()) {
-                return Err(format!("the variable name '{}' is used twice", v.name));
+                return Err(DescriptionError::DuplicateName(v.name.clone()));
             }
         }
         Ok(ModelDescription {
@@ -269,57 +264,73 @@ impl ModelDescription {
     }
 }
 
-fn attributes(element: &BytesStart<'_>) -> std::result::Result<HashMap<String, String>, String> {
+fn attributes(
+    element: &BytesStart<'_>,
+) -> std::result::Result<HashMap<String, String>, DescriptionError> {
     let tag = String::from_utf8_lossy(element.local_name().as_ref()).into_owned();
     let mut map = HashMap::new();
     for attr in element.attributes() {
-        let attr = attr.map_err(|e| format!("malformed attribute in <{tag}>: {e}"))?;
+        let attr = attr.map_err(|e| DescriptionError::Attribute {
+            tag: tag.clone(),
+            message: e.to_string(),
+        })?;
         let key = String::from_utf8_lossy(attr.key.local_name().as_ref()).into_owned();
         let value = attr
             .unescape_value()
-            .map_err(|e| format!("malformed value of {key} in <{tag}>: {e}"))?
+            .map_err(|e| DescriptionError::AttributeValue {
+                tag: tag.clone(),
+                key: key.clone(),
+                message: e.to_string(),
+            })?
             .into_owned();
         map.insert(key, value);
     }
     Ok(map)
 }
 
-fn flag(attrs: &HashMap<String, String>, key: &str) -> std::result::Result<bool, String> {
+fn flag(attrs: &HashMap<String, String>, key: &str) -> std::result::Result<bool, DescriptionError> {
     match attrs.get(key).map(|s| s.trim()) {
         None => Ok(false),
         Some("true" | "1") => Ok(true),
         Some("false" | "0") => Ok(false),
-        Some(other) => Err(format!("{key}=\"{other}\" is not a boolean")),
+        Some(other) => Err(DescriptionError::NotABoolean {
+            key: key.to_string(),
+            value: other.to_string(),
+        }),
     }
 }
 
-fn real(attrs: &HashMap<String, String>, key: &str) -> std::result::Result<Option<f64>, String> {
+fn real(
+    attrs: &HashMap<String, String>,
+    key: &str,
+) -> std::result::Result<Option<f64>, DescriptionError> {
     attrs
         .get(key)
         .map(|s| {
             s.trim()
                 .parse::<f64>()
-                .map_err(|_| format!("{key}=\"{s}\" is not a number"))
+                .map_err(|_| DescriptionError::NotANumber {
+                    key: key.to_string(),
+                    value: s.clone(),
+                })
         })
         .transpose()
 }
 
 fn parse_co_simulation(
     attrs: &HashMap<String, String>,
-) -> std::result::Result<CoSimulation, String> {
+) -> std::result::Result<CoSimulation, DescriptionError> {
     let model_identifier = attrs
         .get("modelIdentifier")
         .cloned()
-        .ok_or("<CoSimulation> has no modelIdentifier")?;
+        .ok_or(DescriptionError::NoModelIdentifier)?;
     let valid = !model_identifier.is_empty()
         && !model_identifier.starts_with(|c: char| c.is_ascii_digit())
         && model_identifier
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '_');
     if !valid {
-        return Err(format!(
-            "modelIdentifier \"{model_identifier}\" is not a C identifier (FMI 2.0 requires one)"
-        ));
+        return Err(DescriptionError::ModelIdentifier(model_identifier));
     }
     Ok(CoSimulation {
         model_identifier,
@@ -335,7 +346,7 @@ fn parse_co_simulation(
 
 fn parse_default_experiment(
     attrs: &HashMap<String, String>,
-) -> std::result::Result<DefaultExperiment, String> {
+) -> std::result::Result<DefaultExperiment, DescriptionError> {
     let d = DefaultExperiment {
         start_time: real(attrs, "startTime")?,
         stop_time: real(attrs, "stopTime")?,
@@ -343,7 +354,7 @@ fn parse_default_experiment(
         step_size: real(attrs, "stepSize")?,
     };
     if d.step_size.is_some_and(|h| !(h > 0.0 && h.is_finite())) {
-        return Err("DefaultExperiment stepSize must be a positive number".into());
+        return Err(DescriptionError::StepSize);
     }
     Ok(d)
 }
@@ -356,34 +367,44 @@ type OpenVar = (
 fn finish_variable(
     (attrs, ty): OpenVar,
     index: usize,
-) -> std::result::Result<ScalarVariable, String> {
+) -> std::result::Result<ScalarVariable, DescriptionError> {
     let name = attrs
         .get("name")
         .cloned()
-        .ok_or_else(|| format!("ScalarVariable number {index} has no name"))?;
+        .ok_or(DescriptionError::Unnamed(index))?;
     let vr_text = attrs
         .get("valueReference")
-        .ok_or_else(|| format!("variable '{name}' has no valueReference"))?;
-    let value_reference = vr_text.trim().parse::<u32>().map_err(|_| {
-        format!("variable '{name}': valueReference \"{vr_text}\" is not an unsigned 32-bit integer")
-    })?;
+        .ok_or_else(|| DescriptionError::NoValueReference(name.clone()))?;
+    let value_reference =
+        vr_text
+            .trim()
+            .parse::<u32>()
+            .map_err(|_| DescriptionError::ValueReference {
+                name: name.clone(),
+                text: vr_text.clone(),
+            })?;
     let causality = match attrs.get("causality") {
         None => Causality::Local,
-        Some(c) => Causality::parse(c)
-            .ok_or_else(|| format!("variable '{name}': unknown causality \"{c}\""))?,
+        Some(c) => Causality::parse(c).ok_or_else(|| DescriptionError::Causality {
+            name: name.clone(),
+            value: c.clone(),
+        })?,
     };
     let variability = match attrs.get("variability") {
         None => Variability::Continuous,
-        Some(v) => Variability::parse(v)
-            .ok_or_else(|| format!("variable '{name}': unknown variability \"{v}\""))?,
+        Some(v) => Variability::parse(v).ok_or_else(|| DescriptionError::Variability {
+            name: name.clone(),
+            value: v.clone(),
+        })?,
     };
-    let (ty, type_attrs) = ty.ok_or_else(|| {
-        format!("variable '{name}' has no type element (<Real>, <Integer>, <Boolean>, <String> or <Enumeration>)")
-    })?;
+    let (ty, type_attrs) = ty.ok_or_else(|| DescriptionError::NoType(name.clone()))?;
     let start = match type_attrs.get("start") {
         None => None,
         Some(text) => Some(
-            Value::parse(ty, text).map_err(|e| format!("variable '{name}': start value {e}"))?,
+            Value::parse(ty, text).map_err(|source| DescriptionError::Start {
+                name: name.clone(),
+                source,
+            })?,
         ),
     };
     Ok(ScalarVariable {
@@ -445,37 +466,68 @@ mod tests {
 
     #[test]
     fn rejects_what_it_cannot_run_with_a_reason() {
-        let cases = [
+        use DescriptionError as E;
+        type Kind = fn(&E) -> bool;
+        let cases: [(String, Kind, &str); 10] = [
             (
                 XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\""),
+                |e| matches!(e, E::FmiVersion(v) if v == "3.0"),
                 "FMI 2.0 only",
             ),
             (
                 XML.replace("<CoSimulation", "<ModelExchange"),
+                |e| matches!(e, E::NoCoSimulation),
                 "co-simulation",
             ),
-            (XML.replace("guid=\"{abc}\"", ""), "guid"),
+            (
+                XML.replace("guid=\"{abc}\"", ""),
+                |e| matches!(e, E::NoGuid),
+                "guid",
+            ),
             (
                 XML.replace("valueReference=\"3\"", "valueReference=\"-3\""),
+                |e| matches!(e, E::ValueReference { name, text } if name == "e" && text == "-3"),
                 "'e': valueReference",
             ),
             (
                 XML.replace("start=\"3\"", "start=\"x\""),
+                |e| matches!(e, E::Start { name, .. } if name == "n"),
                 "'n': start value",
             ),
-            (XML.replace("name=\"b\"", "name=\"n\""), "used twice"),
-            (XML.replace("m_1", "1m"), "C identifier"),
+            (
+                XML.replace("name=\"b\"", "name=\"n\""),
+                |e| matches!(e, E::DuplicateName(n) if n == "n"),
+                "used twice",
+            ),
+            (
+                XML.replace("m_1", "1m"),
+                |e| matches!(e, E::ModelIdentifier(m) if m == "1m"),
+                "C identifier",
+            ),
             (
                 XML.replace("</ModelVariables>", "</ModelVariable>"),
+                |e| matches!(e, E::Xml { .. }),
                 "malformed XML",
             ),
-            ("<other/>".to_string(), "root element"),
-            (String::new(), "no <fmiModelDescription>"),
+            (
+                "<other/>".to_string(),
+                |e| matches!(e, E::RootElement(r) if r == "other"),
+                "root element",
+            ),
+            (
+                String::new(),
+                |e| matches!(e, E::NoRoot),
+                "no <fmiModelDescription>",
+            ),
         ];
-        for (xml, expected) in cases {
+        for (xml, kind, expected) in cases {
             let err = ModelDescription::parse(&xml).unwrap_err();
             assert!(
-                err.contains(expected),
+                kind(&err),
+                "{err:?} is not the expected kind ({expected:?})"
+            );
+            assert!(
+                err.to_string().contains(expected),
                 "{err:?} should mention {expected:?}"
             );
         }
