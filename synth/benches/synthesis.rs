@@ -205,8 +205,11 @@ fn wu_basis(k: usize) -> Basis {
     b
 }
 
+/// What a case's record stores as its `error`: any failure, as its message.
+type CaseError = Box<dyn std::error::Error>;
+
 /// The grid and options of a case, with a description.
-fn problem(spec: Spec) -> Result<(GridPlant, Options, String), String> {
+fn problem(spec: Spec) -> Result<(GridPlant, Options, String), CaseError> {
     match spec {
         Spec::Wu {
             points,
@@ -262,7 +265,7 @@ fn problem(spec: Spec) -> Result<(GridPlant, Options, String), String> {
                 1 => &[80.0],
                 2 => &[60.0, 100.0],
                 3 => &[60.0, 80.0, 100.0],
-                _ => return Err(format!("no HSSV case with {points} points")),
+                _ => return Err(format!("no HSSV case with {points} points").into()),
             };
             let sigma = 0.03;
             let params = PlantParams::default();
@@ -313,7 +316,7 @@ fn run_case(case: &Case) -> Record {
         return rec;
     }
     match problem(case.spec) {
-        Err(e) => rec.error = Some(e),
+        Err(e) => rec.error = Some(e.to_string()),
         Ok((grid, mut opt, desc)) => {
             rec.problem = desc;
             rec.plant_s = t0.elapsed().as_secs_f64();
@@ -324,7 +327,7 @@ fn run_case(case: &Case) -> Record {
             let res = synthesize_uncertified(&grid, &opt);
             let synth_wall_s = t1.elapsed().as_secs_f64();
             match res {
-                Err(e) => rec.error = Some(e),
+                Err(e) => rec.error = Some(e.to_string()),
                 Ok(s) => {
                     rec.figures = Some(Figures {
                         states: grid.plants[0].n(),
@@ -360,7 +363,7 @@ fn design_case(rec: &mut Record) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/config/envelope.toml");
     let mut problem = String::new();
     let mut rss_before = 0;
-    let mut run = || -> Result<Figures, String> {
+    let mut run = || -> Result<Figures, CaseError> {
         std::env::set_current_dir(root).map_err(|e| format!("{root}: {e}"))?;
         let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
         let cfg = Config::from_toml(&text)?;
@@ -399,7 +402,7 @@ fn design_case(rec: &mut Record) {
     (rec.problem, rec.rss_before_kib) = (problem, rss_before);
     match result {
         Ok(f) => rec.figures = Some(f),
-        Err(e) => rec.error = Some(e),
+        Err(e) => rec.error = Some(e.to_string()),
     }
 }
 

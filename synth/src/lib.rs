@@ -26,7 +26,7 @@ pub mod riccati;
 pub mod tvsim;
 pub mod wu96;
 
-pub use error::SynthError;
+pub use error::{AlgorithmError, SynthError};
 
 #[cfg(test)]
 mod tests;

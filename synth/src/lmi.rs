@@ -17,6 +17,7 @@
 //! - The solver status is reported but never trusted: [`Problem::check`] evaluates every LMI at the
 //!   returned point and gives its extreme eigenvalue in the LMI's own sense (must be negative).
 
+use crate::error::AlgorithmError;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -425,7 +426,7 @@ impl Problem {
     }
 
     /// Solves with clarabel (settings of docs/synthesis.md 7.5) from scratch.
-    pub fn solve(&self, verbose: bool) -> Result<Solution, String> {
+    pub fn solve(&self, verbose: bool) -> Result<Solution, AlgorithmError> {
         let start = std::time::Instant::now();
         let mut ti = Vec::new();
         let mut tj = Vec::new();
@@ -487,9 +488,16 @@ impl Problem {
             .direct_solve_method("faer".to_string())
             .max_threads(self.max_threads)
             .build()
-            .map_err(|e| format!("clarabel settings: {e:?}"))?;
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-            .map_err(|e| format!("clarabel setup: {e}"))?;
+            .map_err(|e| AlgorithmError::Solver {
+                stage: "settings",
+                message: format!("{e:?}"),
+            })?;
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| {
+            AlgorithmError::Solver {
+                stage: "setup",
+                message: e.to_string(),
+            }
+        })?;
         solver.solve();
         let sol = &solver.solution;
         Ok(Solution {

@@ -14,6 +14,7 @@
 //! from every exogenous input the replicas are told about (tested).
 
 use crate::analysis::{Controller, GenPlant};
+use crate::error::AlgorithmError;
 use crate::lmi::{Check, LinIneq, Lmi, Problem, Sense, Size, SymVar};
 use crate::lpvsyn::{
     Balance, Basis, GridPlant, StageReport, balance, certify_stage1, full_basis, stage_report,
@@ -89,14 +90,17 @@ struct SfPlant {
 }
 
 /// Normalizes D12 of a (balanced) plant; errors when D12 lacks full column rank.
-fn normalize(p: &GenPlant) -> Result<SfPlant, String> {
+fn normalize(p: &GenPlant) -> Result<SfPlant, AlgorithmError> {
     let (nu, ne) = (p.nu, p.ne);
     let d12 = p.d12();
     let s12 = d12.singular_values();
     if s12.len() < nu || s12.min() <= 1e-9 * s12.max().max(1.0) {
-        return Err(format!(
-            "D12 has not full column rank {nu}: singular values {s12:?}"
-        ));
+        return Err(AlgorithmError::Rank {
+            matrix: "D12",
+            kind: "column",
+            rank: nu,
+            values: format!("{s12:?}"),
+        });
     }
     let q = full_basis(&d12);
     let mut u = DMatrix::zeros(ne, ne);
@@ -105,7 +109,7 @@ fn normalize(p: &GenPlant) -> Result<SfPlant, String> {
     u.rows_mut(ne - nu, nu)
         .copy_from(&q.columns(0, nu).transpose());
     let r12 = q.columns(0, nu).transpose() * &d12;
-    let tr = r12.try_inverse().ok_or("R12 singular")?;
+    let tr = r12.try_inverse().ok_or(AlgorithmError::Singular("R12"))?;
     Ok(SfPlant {
         a: p.a.clone(),
         b1: p.b1(),
@@ -165,7 +169,7 @@ fn build(
     norm: &[SfPlant],
     opt: &Options,
     gamma_ub: Option<f64>,
-) -> Result<Built, String> {
+) -> Result<Built, AlgorithmError> {
     let n = norm[0].a.nrows();
     let np = pts[0].len();
     let mut prob = Problem::new();
@@ -193,9 +197,7 @@ fn build(
             .collect();
         for &j in &js {
             if !(opt.rate_lo[j].is_finite() && opt.rate_hi[j].is_finite()) {
-                return Err(format!(
-                    "basis depends on parameter {j} with an infinite rate bound"
-                ));
+                return Err(AlgorithmError::InfiniteRateBound(j));
             }
         }
         for (q, v) in vertices(&js, &opt.rate_lo, &opt.rate_hi).iter().enumerate() {
@@ -275,7 +277,7 @@ pub struct SfSynthesis {
 
 /// Balances, normalizes, maximizes g, then (optionally) backs off; fails when no stage passes
 /// the a-posteriori eigenvalue check of every LMI.
-pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String> {
+pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, AlgorithmError> {
     let inputs = active_inputs(&grid.plants);
     let plants: Vec<GenPlant> = grid.plants.iter().map(|p| restrict(p, &inputs)).collect();
     let bal = if opt.balance {
@@ -286,7 +288,7 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String
     let norm: Vec<SfPlant> = plants
         .iter()
         .enumerate()
-        .map(|(i, p)| normalize(&bal.apply(p)).map_err(|e| format!("grid point {i}: {e}")))
+        .map(|(i, p)| normalize(&bal.apply(p)).map_err(|e| crate::lpvsyn::grid_point(i, e)))
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
@@ -317,13 +319,12 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<SfSynthesis, String
         _ => &stage1,
     };
     if !returned.check_passed {
-        return Err(format!(
-            "a-posteriori LMI check failed (status {}): worst eigenvalue {:.3e} ({:.3e} normalized) in {}",
-            returned.status,
-            returned.worst_lmi_eig,
-            returned.worst_lmi_eig_normalized,
-            returned.worst_lmi
-        ));
+        return Err(AlgorithmError::CheckFailed {
+            status: returned.status.clone(),
+            eig: returned.worst_lmi_eig,
+            normalized: returned.worst_lmi_eig_normalized,
+            lmi: returned.worst_lmi.clone(),
+        });
     }
     Ok(SfSynthesis {
         gamma_star,
@@ -347,7 +348,7 @@ fn riccati_stages(
     norm: &[SfPlant],
     b1: &Built,
     opt: &Options,
-) -> Result<Option<RiccatiStages>, String> {
+) -> Result<Option<RiccatiStages>, AlgorithmError> {
     let (Some(f), [rho], [p]) = (opt.backoff, grid.points.as_slice(), norm) else {
         return Ok(None);
     };
@@ -436,7 +437,7 @@ fn lmi_data(p: &SfPlant) -> crate::riccati::SfLmiData {
 }
 
 impl SfSynthesis {
-    fn normalized(&self, p: &GenPlant) -> Result<SfPlant, String> {
+    fn normalized(&self, p: &GenPlant) -> Result<SfPlant, AlgorithmError> {
         normalize(&self.balance.apply(&restrict(p, &self.inputs)))
     }
 
@@ -452,7 +453,7 @@ impl SfSynthesis {
 
     /// The a-posteriori check of the X-LMIs (every rate vertex) with this solution at other
     /// points, each with its own balanced and normalized plant.
-    pub fn check_at(&self, grid: &GridPlant) -> Result<Check, String> {
+    pub fn check_at(&self, grid: &GridPlant) -> Result<Check, AlgorithmError> {
         let norm: Vec<SfPlant> = grid
             .plants
             .iter()
@@ -465,10 +466,10 @@ impl SfSynthesis {
     /// The state-feedback gain `u = F x` at `rho` for the raw plant `p` there (original states
     /// and controls): `F = -(D12' Rh D12)^-1 [(B2 + gamma^-2 B1 D11' Rh D12)' X^-1 + D12' Rh C1]`
     /// with `Rh = (I - gamma^-2 D11 D11')^-1` in the normalized signals (1.4 with no filter part).
-    pub fn gain(&self, rho: &[f64], p: &GenPlant) -> Result<DMatrix<f64>, String> {
+    pub fn gain(&self, rho: &[f64], p: &GenPlant) -> Result<DMatrix<f64>, AlgorithmError> {
         let sp = self.normalized(p)?;
         let x = self.x_at(rho);
-        let xi = x.try_inverse().ok_or("gain: X(rho) is singular")?;
+        let xi = x.try_inverse().ok_or(AlgorithmError::Gain("X(rho)"))?;
         let (ne, nu) = (sp.c1.nrows(), sp.b2.ncols());
         let gi2 = 1.0 / (self.gamma * self.gamma);
         let mut d12 = DMatrix::zeros(ne, nu);
@@ -476,10 +477,10 @@ impl SfSynthesis {
             .copy_from(&DMatrix::<f64>::identity(nu, nu));
         let rh = (DMatrix::<f64>::identity(ne, ne) - &sp.d11 * sp.d11.transpose() * gi2)
             .try_inverse()
-            .ok_or("gain: I - gamma^-2 D11 D11' is singular")?;
+            .ok_or(AlgorithmError::Gain("I - gamma^-2 D11 D11'"))?;
         let m = (d12.transpose() * &rh * &d12)
             .try_inverse()
-            .ok_or("gain: D12' Rh D12 is singular")?;
+            .ok_or(AlgorithmError::Gain("D12' Rh D12"))?;
         let f_n = -m
             * ((&sp.b2 + &sp.b1 * sp.d11.transpose() * &rh * &d12 * gi2).transpose() * &xi
                 + d12.transpose() * &rh * &sp.c1);

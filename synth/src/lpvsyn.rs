@@ -5,6 +5,7 @@
 //! reconstruction (1.4) at any point where the plant is known.
 
 use crate::analysis::{Controller, GenPlant};
+use crate::error::AlgorithmError;
 use crate::lmi::{Check, LinIneq, Lmi, Problem, Sense, Size, SymVar};
 use nalgebra::DMatrix;
 use std::sync::Arc;
@@ -267,7 +268,7 @@ pub(crate) fn full_basis(m: &DMatrix<f64>) -> DMatrix<f64> {
 }
 
 /// Normalizes a plant at one point; errors when D12 lacks full column rank or D21 full row rank.
-pub fn normalize(p: &GenPlant) -> Result<Normalized, String> {
+pub fn normalize(p: &GenPlant) -> Result<Normalized, AlgorithmError> {
     let (nd, nu, ne, ny) = (p.nd, p.nu, p.ne, p.ny);
     let d12 = p.d12();
     let d21 = p.d21();
@@ -275,14 +276,20 @@ pub fn normalize(p: &GenPlant) -> Result<Normalized, String> {
     let s12 = d12.singular_values();
     let s21 = d21.singular_values();
     if s12.len() < nu || s12.min() <= rank_tol * s12.max().max(1.0) {
-        return Err(format!(
-            "D12 has not full column rank {nu}: singular values {s12:?}"
-        ));
+        return Err(AlgorithmError::Rank {
+            matrix: "D12",
+            kind: "column",
+            rank: nu,
+            values: format!("{s12:?}"),
+        });
     }
     if s21.len() < ny || s21.min() <= rank_tol * s21.max().max(1.0) {
-        return Err(format!(
-            "D21 has not full row rank {ny}: singular values {s21:?}"
-        ));
+        return Err(AlgorithmError::Rank {
+            matrix: "D21",
+            kind: "row",
+            rank: ny,
+            values: format!("{s21:?}"),
+        });
     }
     let q12 = full_basis(&d12);
     // U = [Q(:, nu..)'; Q(:, ..nu)'] puts range(D12) last.
@@ -292,14 +299,14 @@ pub fn normalize(p: &GenPlant) -> Result<Normalized, String> {
     u.rows_mut(ne - nu, nu)
         .copy_from(&q12.columns(0, nu).transpose());
     let r12 = q12.columns(0, nu).transpose() * &d12;
-    let tr = r12.try_inverse().ok_or("R12 singular")?;
+    let tr = r12.try_inverse().ok_or(AlgorithmError::Singular("R12"))?;
     let q21 = full_basis(&d21.transpose());
     let mut v = DMatrix::zeros(nd, nd);
     v.columns_mut(0, nd - ny)
         .copy_from(&q21.columns(ny, nd - ny));
     v.columns_mut(nd - ny, ny).copy_from(&q21.columns(0, ny));
     let m21 = &d21 * q21.columns(0, ny);
-    let tlt = m21.try_inverse().ok_or("R21 singular")?;
+    let tlt = m21.try_inverse().ok_or(AlgorithmError::Singular("R21"))?;
     let b1 = p.b1() * &v;
     let b2 = p.b2() * &tr;
     let c1 = &u * p.c1();
@@ -515,7 +522,7 @@ fn build(
     norm: &[Normalized],
     opt: &Options,
     maxfeas: Option<f64>,
-) -> Result<Built, String> {
+) -> Result<Built, AlgorithmError> {
     let n = norm[0].plant.n();
     let np = pts[0].len();
     let mut prob = Problem::new();
@@ -535,15 +542,13 @@ fn build(
         let pp = parts(&nz.plant);
         let (fx, dfx) = opt.xbasis.eval(rho);
         let (fy, dfy) = opt.ybasis.eval(rho);
-        let active = |df: &[Vec<f64>]| -> Result<Vec<usize>, String> {
+        let active = |df: &[Vec<f64>]| -> Result<Vec<usize>, AlgorithmError> {
             let js: Vec<usize> = (0..np)
                 .filter(|&j| df.iter().any(|d| d[j] != 0.0))
                 .collect();
             for &j in &js {
                 if !(opt.rate_lo[j].is_finite() && opt.rate_hi[j].is_finite()) {
-                    return Err(format!(
-                        "basis depends on parameter {j} with an infinite rate bound"
-                    ));
+                    return Err(AlgorithmError::InfiniteRateBound(j));
                 }
             }
             Ok(js)
@@ -695,14 +700,16 @@ pub struct GridPlant {
 /// Runs the synthesis: balance, normalize, stage 1 (max g), optional stage 2 (MaxFeas at
 /// `backoff * gamma*`). Fails when the a-posteriori check of the returned stage fails; when only
 /// the back-off stage fails it, the certified stage-1 solution is returned instead.
-pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
+pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, AlgorithmError> {
     let s = synthesize_uncertified(grid, opt)?;
     let last = s.returned_stage();
     if !last.check_passed {
-        return Err(format!(
-            "a-posteriori LMI check failed (status {}): worst eigenvalue {:.3e} ({:.3e} normalized) in {}",
-            last.status, last.worst_lmi_eig, last.worst_lmi_eig_normalized, last.worst_lmi
-        ));
+        return Err(AlgorithmError::CheckFailed {
+            status: last.status.clone(),
+            eig: last.worst_lmi_eig,
+            normalized: last.worst_lmi_eig_normalized,
+            lmi: last.worst_lmi.clone(),
+        });
     }
     Ok(s)
 }
@@ -712,10 +719,13 @@ pub fn synthesize(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> 
 /// [`Synthesis::returned_stage`] and the Lyapunov matrices are not certified). For measurements
 /// such as the synthesis benchmark, which records the cost of a solve whatever its outcome; a
 /// design must use [`synthesize`]. Still fails on an invalid plant or a solver setup error.
-pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthesis, String> {
+pub fn synthesize_uncertified(
+    grid: &GridPlant,
+    opt: &Options,
+) -> Result<Synthesis, AlgorithmError> {
     for p in &grid.plants {
         if p.d22().iter().any(|v| *v != 0.0) {
-            return Err("D22 must be zero (docs/synthesis.md 1.1 item 1)".into());
+            return Err(AlgorithmError::D22);
         }
     }
     let bal = if opt.balance {
@@ -727,7 +737,7 @@ pub fn synthesize_uncertified(grid: &GridPlant, opt: &Options) -> Result<Synthes
         .plants
         .iter()
         .enumerate()
-        .map(|(i, p)| normalize(&bal.apply(p)).map_err(|e| format!("grid point {i}: {e}")))
+        .map(|(i, p)| normalize(&bal.apply(p)).map_err(|e| grid_point(i, e)))
         .collect::<Result<_, _>>()?;
     let b1 = build(&grid.points, &norm, opt, None)?;
     let size = b1.prob.size();
@@ -829,7 +839,7 @@ impl Synthesis {
 
     /// The a-posteriori check of the section 1.2 LMIs (every rate vertex) with this solution at
     /// other points (e.g. a denser grid), each with its own balanced and normalized plant.
-    pub fn check_at(&self, grid: &GridPlant) -> Result<Check, String> {
+    pub fn check_at(&self, grid: &GridPlant) -> Result<Check, AlgorithmError> {
         let norm: Vec<Normalized> = grid
             .plants
             .iter()
@@ -855,7 +865,7 @@ impl Synthesis {
 
     /// Reconstructs the controller (1.4) at `rho` for the raw plant `p` there, in original
     /// signals; `AK_j` only when X depends on parameter `j`.
-    pub fn controller(&self, rho: &[f64], p: &GenPlant) -> Result<LpvPoint, String> {
+    pub fn controller(&self, rho: &[f64], p: &GenPlant) -> Result<LpvPoint, AlgorithmError> {
         let nz = normalize(&self.balance.apply(p))?;
         let (x, dx, y) = self.xy(rho);
         let zero = vec![0.0; rho.len()];
@@ -882,13 +892,21 @@ impl Synthesis {
     }
 }
 
-fn inv(m: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64>, String> {
+fn inv(m: &DMatrix<f64>, what: &'static str) -> Result<DMatrix<f64>, AlgorithmError> {
     if m.is_empty() {
         return Ok(m.clone());
     }
     m.clone()
         .try_inverse()
-        .ok_or_else(|| format!("reconstruction: {what} is singular"))
+        .ok_or(AlgorithmError::Reconstruction(what))
+}
+
+/// The refusal of the plant at grid point `point`.
+pub(crate) fn grid_point(point: usize, e: AlgorithmError) -> AlgorithmError {
+    AlgorithmError::GridPoint {
+        point,
+        source: Box::new(e),
+    }
 }
 
 /// The controller reconstruction of docs/synthesis.md 1.4 for a balanced, normalized plant, in the
@@ -900,7 +918,7 @@ pub fn reconstruct(
     dx: &[DMatrix<f64>],
     y: &DMatrix<f64>,
     rho_dot: &[f64],
-) -> Result<Controller, String> {
+) -> Result<Controller, AlgorithmError> {
     let (n, nd, nu, ne, ny) = (p.n(), p.nd, p.nu, p.ne, p.ny);
     let (e1, d1) = (ne - nu, nd - ny);
     let (a, b1, b2, c1, c2) = (&p.a, p.b1(), p.b2(), p.c1(), p.c2());

@@ -52,6 +52,8 @@
 use crate::analysis::{Controller, GenPlant, Ss, closed_loop};
 use hssv::lpv::zoh::discretize;
 use nalgebra::{DMatrix, DVector};
+use std::convert::Infallible;
+use std::fmt::Display;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -702,7 +704,7 @@ pub fn simulate_lpv(
         opt,
         traj,
         bounds,
-        |r| Ok(plant_at(r)),
+        |r| Ok::<_, Infallible>(plant_at(r)),
         |r, rd| Ok(controller_at(r, rd)),
         disturbance,
     )
@@ -712,14 +714,15 @@ pub fn simulate_lpv(
 /// `controller_at(rho, rho_dot)` along `traj` from zero initial state, driven by
 /// `disturbance(t)` (length `nd`), with step `opt.h` for `opt.duration` (module doc: midpoint
 /// freeze, exact ZOH/FOH of the frozen step, norms). A failing closure, a change of dimensions or
-/// a refused ZOH discretization ends the run with [`Status::Failed`], divergence with
-/// [`Status::Diverged`]; the figures then cover the steps done. Never panics on a bad system.
-pub fn try_simulate_lpv(
+/// a refused ZOH discretization ends the run with [`Status::Failed`] (whose message is the
+/// closure's error text), divergence with [`Status::Diverged`]; the figures then cover the steps
+/// done. Never panics on a bad system.
+pub fn try_simulate_lpv<E: Display>(
     opt: &SimOptions,
     traj: &Trajectory,
     bounds: &Bounds,
-    mut plant_at: impl FnMut(&[f64]) -> Result<GenPlant, String>,
-    mut controller_at: impl FnMut(&[f64], &[f64]) -> Result<Controller, String>,
+    mut plant_at: impl FnMut(&[f64]) -> Result<GenPlant, E>,
+    mut controller_at: impl FnMut(&[f64], &[f64]) -> Result<Controller, E>,
     mut disturbance: impl FnMut(f64) -> DVector<f64>,
 ) -> TvSim {
     assert_eq!(
@@ -897,11 +900,11 @@ pub fn try_simulate_lpv(
 }
 
 /// The frozen closed loop at `(rho, rho_dot)`, with its own sanity checks.
-fn frozen(
+fn frozen<E: Display>(
     rho: &[f64],
     rho_dot: &[f64],
-    plant_at: &mut impl FnMut(&[f64]) -> Result<GenPlant, String>,
-    controller_at: &mut impl FnMut(&[f64], &[f64]) -> Result<Controller, String>,
+    plant_at: &mut impl FnMut(&[f64]) -> Result<GenPlant, E>,
+    controller_at: &mut impl FnMut(&[f64], &[f64]) -> Result<Controller, E>,
 ) -> Result<Ss, String> {
     let p = plant_at(rho).map_err(|e| format!("plant at {rho:?}: {e}"))?;
     let k = controller_at(rho, rho_dot)

@@ -73,7 +73,7 @@ pub(super) fn analyze(
     plants: &[PlantPoint],
     ks: &[Controller],
     dense_pts: &[(f64, f64)],
-) -> Result<(Vec<AnalysisPoint>, Vec<PlantPoint>), String> {
+) -> Result<(Vec<AnalysisPoint>, Vec<PlantPoint>), crate::SynthError> {
     // The design model without its approximations of the loop delay, for the sampled-loop check
     // (which has the delay itself).
     let no_delay = WeightsConfig {
@@ -174,7 +174,7 @@ pub(super) fn time_varying_check(
         &opt,
         &traj,
         &bounds,
-        |rho| Ok(interpolate_plant(dense_bps, dense_plants, rho)),
+        |rho| Ok::<_, std::convert::Infallible>(interpolate_plant(dense_bps, dense_plants, rho)),
         |rho, rho_dot| {
             Ok(if rate_terms {
                 let at: Vec<Controller> = lpv.iter().map(|k| k.at(rho_dot)).collect();

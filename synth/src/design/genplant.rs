@@ -7,6 +7,7 @@ use super::config::LyapunovConfig;
 use super::config::WeightsConfig;
 use super::plant::{MemoryCoupling, RATE_STATES};
 use crate::analysis::GenPlant;
+use crate::error::AlgorithmError;
 use crate::lpvsf::Readout;
 use hssv::lpv::data::{CONTROLLER_INPUTS, MEASURED_INPUTS};
 use nalgebra::DMatrix;
@@ -269,30 +270,28 @@ pub fn controller_inputs(w: &WeightsConfig) -> Vec<String> {
 /// signals (actuator lags, the delay's Pade state, the ideal model, W_p, the memory-coupling lag)
 /// and runs as a replica; inputs the controller cannot know (the uncertainty channel, noise) are
 /// zero in the replicas. Needs `weights.incidence`.
-pub fn state_readout(gp: &GenPlant, w: &WeightsConfig) -> Result<Readout, String> {
+pub fn state_readout(gp: &GenPlant, w: &WeightsConfig) -> Result<Readout, AlgorithmError> {
     if w.incidence.is_none() {
-        return Err(
-            "lyapunov.feedback = \"state\" needs the incidence estimate (weights.incidence)".into(),
-        );
+        return Err(AlgorithmError::NeedsIncidence);
     }
     let (n, ny, k) = (gp.n(), gp.ny, RATE_STATES.len());
     let (c2, d21, b1) = (gp.c2(), gp.d21(), gp.b1());
     let cy = c2.view((3, 0), (5, k)).into_owned();
     if c2.view((3, k), (5, n - k)).iter().any(|v| *v != 0.0) {
-        return Err(
-            "state readout: the gyros or the incidence see a state beyond the rate loop".into(),
-        );
+        return Err(AlgorithmError::Readout(
+            "the gyros or the incidence see a state beyond the rate loop",
+        ));
     }
-    let cyi = cy
-        .try_inverse()
-        .ok_or("state readout: [p, q, r, alpha, beta] do not determine (w, q, v, r, p)")?;
+    let cyi = cy.try_inverse().ok_or(AlgorithmError::Readout(
+        "[p, q, r, alpha, beta] do not determine (w, q, v, r, p)",
+    ))?;
     let mut t = DMatrix::zeros(k, ny);
     t.view_mut((0, 3), (k, 5)).copy_from(&cyi);
     // r_hat = R^-1 y_ref: the reference columns of D21 (the first three inputs).
     let rm = d21.view((0, 0), (3, 3)).into_owned();
     let rmi = rm
         .try_inverse()
-        .ok_or("state readout: the reference sizes are singular")?;
+        .ok_or(AlgorithmError::Readout("the reference sizes are singular"))?;
     let mut g = DMatrix::zeros(n - k, ny);
     g.view_mut((0, 0), (n - k, 3))
         .copy_from(&(b1.view((k, 0), (n - k, 3)) * rmi));

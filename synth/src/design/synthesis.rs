@@ -12,6 +12,7 @@ use super::genplant::state_readout;
 use super::plant::PlantPoint;
 use super::report::{RunReport, run_report};
 use crate::analysis::{Controller, GenPlant};
+use crate::error::AlgorithmError;
 use crate::error::SynthError;
 use crate::lpvsf::{self, SfSynthesis, replica_controller};
 use crate::lpvsyn::{Basis, GridPlant, Options, Synthesis, synthesize};
@@ -121,7 +122,7 @@ impl Design {
         rho: &[f64],
         gp: &GenPlant,
         w: &WeightsConfig,
-    ) -> Result<crate::lpvsyn::LpvPoint, String> {
+    ) -> Result<crate::lpvsyn::LpvPoint, AlgorithmError> {
         match self {
             Design::Output(s) => s.controller(rho, gp),
             Design::State(v, cf) => {
@@ -142,7 +143,7 @@ impl Design {
             Design::State(v, _) => Some(&v[0].1.inputs),
         }
     }
-    pub(super) fn check_at(&self, grid: &GridPlant) -> Result<crate::lmi::Check, String> {
+    pub(super) fn check_at(&self, grid: &GridPlant) -> Result<crate::lmi::Check, AlgorithmError> {
         match self {
             Design::Output(s) => s.check_at(grid),
             Design::State(v, cf) if v.len() == 1 => v[0].1.check_at(&cf.apply_grid(grid)),
@@ -164,7 +165,7 @@ impl Design {
                         });
                     }
                 }
-                worst.ok_or_else(|| "no points to check".to_string())
+                worst.ok_or(AlgorithmError::NoPoints)
             }
         }
     }
@@ -243,7 +244,7 @@ fn pointwise_designs(
     filtered: &GridPlant,
     o: &lpvsf::Options,
     log: &mut dyn FnMut(&str),
-) -> Result<StateDesigns, String> {
+) -> Result<StateDesigns, AlgorithmError> {
     // The points are independent: solved on all cores from one queue (the point
     // times differ by 3x), each solve on one thread, results kept in grid order.
     let workers = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -251,7 +252,7 @@ fn pointwise_designs(
     let mut o = o.clone();
     o.threads = 1;
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut results: Vec<(usize, Result<SfSynthesis, String>)> = std::thread::scope(|sc| {
+    let mut results: Vec<(usize, Result<SfSynthesis, AlgorithmError>)> = std::thread::scope(|sc| {
         let handles: Vec<_> = (0..workers.min(n))
             .map(|_| {
                 let (f, o, next) = (filtered, &o, &next);
@@ -268,8 +269,10 @@ fn pointwise_designs(
                         };
                         done.push((
                             i,
-                            lpvsf::synthesize(&one, o)
-                                .map_err(|e| format!("pointwise design at {:?}: {e}", f.points[i])),
+                            lpvsf::synthesize(&one, o).map_err(|e| AlgorithmError::Pointwise {
+                                rho: f.points[i].clone(),
+                                source: Box::new(e),
+                            }),
                         ));
                     }
                 })
@@ -308,7 +311,7 @@ pub(super) fn solo_regions(
     plants: &[PlantPoint],
     cert: &Certificate,
     log: &mut dyn FnMut(&str),
-) -> Result<(Vec<RunReport>, Vec<RegionControllers>), String> {
+) -> Result<(Vec<RunReport>, Vec<RegionControllers>), SynthError> {
     let mut solo = Vec::new();
     let mut regional: Vec<RegionControllers> = Vec::new();
     for (r, reg) in cfg
@@ -356,7 +359,7 @@ pub(super) fn solo_regions(
             &s,
         ));
         // The region's own controllers, for the output-blending baseline (3.4).
-        let ks_r: Result<Vec<Controller>, String> = sel
+        let ks_r: Result<Vec<Controller>, AlgorithmError> = sel
             .iter()
             .map(|p| s.controller(&p.rho, &cert.lmi_plant(p)).map(|k| k.k0))
             .collect();
