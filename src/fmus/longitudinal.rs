@@ -287,6 +287,28 @@ impl HssvLongitudinal {
     }
 }
 
+/// Why [`simulate`] or [`simulate_default`] stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulateError {
+    /// A communication step that is not finite and positive.
+    #[error("communication step {0} must be finite and > 0")]
+    Step(f64),
+    /// The model refused its start values or initialization.
+    #[error(transparent)]
+    Model(#[from] crate::fmi2::ModelError),
+    /// A step was discarded: the model left its validity domain ([`StepError::Discard`]).
+    #[error("{message}")]
+    Discard {
+        /// What was wrong, naming the quantity.
+        message: String,
+        /// The time the model reached (s).
+        time: f64,
+    },
+    /// A step failed ([`StepError::Error`]).
+    #[error("{0}")]
+    Fault(String),
+}
+
 /// Runs `model` (already initialized) from its time to `stop_time` with communication step `step`,
 /// inputs held, and returns one row per communication point (columns [`RESULT_COLUMNS`]), the first
 /// at the start time. Communication points are `t0 + k·step`, as a fixed-step master computes them.
@@ -295,9 +317,9 @@ pub fn simulate(
     stop_time: f64,
     step: f64,
     log: &mut dyn Log,
-) -> Result<Vec<[f64; 9]>, String> {
+) -> Result<Vec<[f64; 9]>, SimulateError> {
     if !(step > 0.0 && step.is_finite()) {
-        return Err(format!("communication step {step} must be finite and > 0"));
+        return Err(SimulateError::Step(step));
     }
     let t0 = model.time();
     let n = ((stop_time - t0) / step).round().max(0.0) as usize;
@@ -313,7 +335,8 @@ pub fn simulate(
         let t = t0 + k as f64 * step;
         let t_next = t0 + (k + 1) as f64 * step;
         model.do_step(t, t_next - t, log).map_err(|e| match e {
-            StepError::Discard { message, .. } | StepError::Error(message) => message,
+            StepError::Discard { message, time } => SimulateError::Discard { message, time },
+            StepError::Error(message) => SimulateError::Fault(message),
         })?;
         rows.push(row(model));
     }
@@ -323,11 +346,10 @@ pub fn simulate(
 /// Runs the DefaultExperiment natively (default parameters, trim inputs, `w0` = 0.1 m/s, stop at
 /// [`DEFAULT_STOP_TIME`] with step [`DEFAULT_STEP`]) and returns its rows ([`RESULT_COLUMNS`]): the
 /// reference result of the FMU.
-pub fn simulate_default() -> Result<Vec<[f64; 9]>, String> {
+pub fn simulate_default() -> Result<Vec<[f64; 9]>, SimulateError> {
     let info = HssvLongitudinal::info();
-    let mut m = HssvLongitudinal::new(None).map_err(|e| e.to_string())?;
-    m.initialize(info.start_time, &mut crate::fmi2::NoLog)
-        .map_err(|e| e.to_string())?;
+    let mut m = HssvLongitudinal::new(None)?;
+    m.initialize(info.start_time, &mut crate::fmi2::NoLog)?;
     simulate(
         &mut m,
         info.stop_time,

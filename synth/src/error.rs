@@ -20,6 +20,14 @@ pub enum SynthError {
     /// The vehicle model cannot be trimmed, linearized or evaluated where the design needs it.
     #[error("{0}")]
     Plant(String),
+    /// A linearization lacks a state, input or output the design model reads.
+    #[error("no {kind} {name}")]
+    NoVariable {
+        /// `state`, `input` or `output`.
+        kind: &'static str,
+        /// Its name.
+        name: String,
+    },
     /// A file could not be read.
     #[error("{source}")]
     Io {

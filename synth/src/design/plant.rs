@@ -31,15 +31,23 @@ pub fn mixer() -> DMatrix<f64> {
 /// Rate-loop states by name.
 pub const RATE_STATES: [&str; 5] = ["w", "q", "v", "r", "p"];
 
+/// A linearization without the variable `name` of `kind`.
+fn missing(kind: &'static str, name: &str) -> SynthError {
+    SynthError::NoVariable {
+        kind,
+        name: name.to_string(),
+    }
+}
+
 /// The rate-loop model `(A_p 5x5, B_p 5x5 virtual)` from a linearization.
-pub fn rate_loop(lin: &Linearization) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
+pub fn rate_loop(lin: &Linearization) -> Result<(DMatrix<f64>, DMatrix<f64>), SynthError> {
     let si: Vec<usize> = RATE_STATES
         .iter()
-        .map(|s| lin.state_index(s).ok_or(format!("no state {s}")))
+        .map(|s| lin.state_index(s).ok_or_else(|| missing("state", s)))
         .collect::<Result<_, _>>()?;
     let ui: Vec<usize> = PHYSICAL_CHANNELS
         .iter()
-        .map(|s| lin.input_index(s).ok_or(format!("no input {s}")))
+        .map(|s| lin.input_index(s).ok_or_else(|| missing("input", s)))
         .collect::<Result<_, _>>()?;
     let (a, b) = (lin.a_matrix(), lin.b_matrix());
     let ap = DMatrix::from_fn(5, 5, |i, j| a[(si[i], si[j])]);
@@ -49,14 +57,14 @@ pub fn rate_loop(lin: &Linearization) -> Result<(DMatrix<f64>, DMatrix<f64>), St
 
 /// Rate-loop outputs `(alpha, beta)` of a linearization: their rows of C on [`RATE_STATES`]
 /// (2 x 5; at the zero-incidence trim `d alpha / d w = 1/V`, `d beta / d v = 1/V`).
-pub fn incidence_rows(lin: &Linearization) -> Result<DMatrix<f64>, String> {
+pub fn incidence_rows(lin: &Linearization) -> Result<DMatrix<f64>, SynthError> {
     let si: Vec<usize> = RATE_STATES
         .iter()
-        .map(|s| lin.state_index(s).ok_or(format!("no state {s}")))
+        .map(|s| lin.state_index(s).ok_or_else(|| missing("state", s)))
         .collect::<Result<_, _>>()?;
     let oi: Vec<usize> = INCIDENCE_INPUTS
         .iter()
-        .map(|s| lin.output_index(s).ok_or(format!("no output {s}")))
+        .map(|s| lin.output_index(s).ok_or_else(|| missing("output", s)))
         .collect::<Result<_, _>>()?;
     let c = lin.c_matrix();
     Ok(DMatrix::from_fn(2, 5, |i, j| c[(oi[i], si[j])]))
@@ -130,8 +138,8 @@ pub fn plant_point(
             out.cavity_radius_transom, params.radius
         )));
     }
-    let (ap, bv) = rate_loop(&lin).map_err(SynthError::Plant)?;
-    let c_inc = incidence_rows(&lin).map_err(SynthError::Plant)?;
+    let (ap, bv) = rate_loop(&lin)?;
+    let c_inc = incidence_rows(&lin)?;
     // The incidence unit of this point (scheduled in V and sigma when the config says so).
     let mut w_here = w.clone();
     if let Some(inc) = w_here.incidence.as_mut() {
@@ -142,7 +150,7 @@ pub fn plant_point(
     let coupling = if w.memory_coupling {
         let qs = sixdof::linearize_with_cavity(params, v, sigma, sixdof::LinearCavity::QuasiSteady)
             .map_err(|e| plant_err(&e))?;
-        let (aq, _) = rate_loop(&qs).map_err(SynthError::Plant)?;
+        let (aq, _) = rate_loop(&qs)?;
         MemoryCoupling::new(&ap, &aq, params.length / v)
     } else {
         None
