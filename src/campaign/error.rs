@@ -85,9 +85,10 @@ pub enum CampaignError {
         #[source]
         source: Box<CampaignError>,
     },
-    /// The text is not a campaign (TOML syntax, unknown or mistyped fields).
+    /// The text is not a campaign (TOML syntax, unknown or mistyped fields). Boxed, as are the
+    /// other large sources, to keep the error small.
     #[error("{0}")]
-    Toml(#[from] toml::de::Error),
+    Toml(Box<toml::de::Error>),
     /// A setting is out of range, missing or not allowed there.
     #[error("{message}")]
     Invalid {
@@ -126,7 +127,7 @@ pub enum CampaignError {
     UnknownParameter(String),
     /// A scenario file of `[[scenarios]]` is refused.
     #[error(transparent)]
-    Scenario(#[from] ScenarioError),
+    Scenario(Box<ScenarioError>),
     /// The Monte Carlo design cannot be sampled.
     #[error(transparent)]
     Sampling(#[from] SamplingError),
@@ -159,7 +160,7 @@ pub enum CampaignError {
     Cosim(#[from] CosimError),
     /// A replayed flight could not be flown or measured.
     #[error(transparent)]
-    Flight(#[from] FlightError),
+    Flight(Box<FlightError>),
     /// The progress bar's template is refused (a bug).
     #[error("{0}")]
     Progress(#[from] indicatif::style::TemplateError),
@@ -275,6 +276,24 @@ pub enum CampaignError {
     /// The metrics could not be written as JSON.
     #[error("{0}")]
     Json(#[from] serde_json::Error),
+}
+
+impl From<toml::de::Error> for CampaignError {
+    fn from(e: toml::de::Error) -> CampaignError {
+        CampaignError::Toml(Box::new(e))
+    }
+}
+
+impl From<ScenarioError> for CampaignError {
+    fn from(e: ScenarioError) -> CampaignError {
+        CampaignError::Scenario(Box::new(e))
+    }
+}
+
+impl From<FlightError> for CampaignError {
+    fn from(e: FlightError) -> CampaignError {
+        CampaignError::Flight(Box::new(e))
+    }
 }
 
 /// The trim's message, prefixed with its quantity unless it starts with it.
