@@ -5,9 +5,9 @@
 mod common;
 
 use common::controller as support;
-use hssv::fmi2::instance::Instance;
+use hssv::fmi2::instance::{Instance, InstantiateError};
 use hssv::fmi2::types::Status;
-use hssv::fmi2::{Causality, FmuModel, xml};
+use hssv::fmi2::{Causality, FmuModel, ModelError, xml};
 use hssv::fmus::controller::{self, HssvLpvController};
 use hssv::lpv::data::{CONTROLLER_INPUTS, INCIDENCE_INPUTS, PHYSICAL_CHANNELS};
 use hssv::lpv::runtime::{LpvController, MAX_PARAMS};
@@ -32,7 +32,7 @@ fn data(nk: usize, stiff: bool) -> hssv::lpv::data::ControllerData {
 
 type Log = Rc<RefCell<Vec<String>>>;
 
-fn instantiate(uri: Option<&str>) -> (Result<Instance<HssvLpvController>, String>, Log) {
+fn instantiate(uri: Option<&str>) -> (Result<Instance<HssvLpvController>, InstantiateError>, Log) {
     let log: Log = Rc::default();
     let sink = log.clone();
     let guid = xml::guid::<HssvLpvController>();
@@ -185,7 +185,11 @@ fn data_file_refusals_name_the_file_and_the_problem() {
             std::fs::remove_file(res.file()).unwrap();
         }
         let (r, log) = instantiate(Some(&hssv::cosim::loader::file_uri(&res.path)));
-        let e = r.err().unwrap_or_else(|| panic!("{what}: accepted"));
+        let e = match r {
+            Err(InstantiateError::Model(ModelError::Resources(m))) => m,
+            Err(other) => panic!("{what}: refused as {other:?}, not for its resources"),
+            Ok(_) => panic!("{what}: accepted"),
+        };
         let file = res.file().display().to_string();
         assert!(e.contains(&file), "{what}: {e} does not name {file}");
         assert!(e.contains(problem), "{what}: {e} does not say {problem}");
@@ -196,7 +200,11 @@ fn data_file_refusals_name_the_file_and_the_problem() {
     }
     // No resource location at all.
     let (r, _) = instantiate(None);
-    assert!(r.is_err());
+    assert!(
+        matches!(r, Err(InstantiateError::Resources { location: None })),
+        "{:?}",
+        r.err()
+    );
     assert!(matches!(
         HssvLpvController::new(None),
         Err(hssv::fmi2::ModelError::Resources(m)) if m.contains("resources")

@@ -659,9 +659,8 @@ pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
 /// Parses and expands a campaign from its text; `dir` resolves scenario files, `default_name`
 /// names it when the file does not.
 pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, CampaignError> {
-    use sha2::Digest;
     let file: CampaignFile = toml::from_str(text)?;
-    let digest = format!("{:x}", sha2::Sha256::digest(text.as_bytes()));
+    let digest = crate::lpv::data::sha256_hex(text.as_bytes());
     let name = file
         .name
         .clone()

@@ -9,7 +9,7 @@ use super::input::InputTable;
 use super::instance::InstanceOptions;
 use super::loader::Fmu;
 use super::log::LogLevel;
-use super::master::{Connection, Discarded, Experiment, Master, Order, Timing};
+use super::master::{Connection, ConnectionError, Discarded, Experiment, Master, Order, Timing};
 
 /// Co-simulate FMI 2.0 co-simulation FMUs (ours or anyone's) with a fixed communication step.
 ///
@@ -237,7 +237,9 @@ pub fn run(args: CosimArgs) -> Result<CosimSummary> {
 
     let mut connections = Vec::new();
     for text in &args.connections {
-        let c: Connection = text.parse().map_err(CosimError::Config)?;
+        let c: Connection = text
+            .parse()
+            .map_err(|e: ConnectionError| CosimError::Config(e.to_string()))?;
         master.connect(&c)?;
         connections.push(c);
     }

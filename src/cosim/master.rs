@@ -66,20 +66,42 @@ pub struct Connection {
     pub to: Endpoint,
 }
 
+/// Why a connection's text does not parse.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConnectionError {
+    /// Not two ends joined by `=` or `->`.
+    #[error("connection '{text}' is not of the form a.x=b.y or a.x->b.y")]
+    Form {
+        /// The connection as given.
+        text: String,
+    },
+    /// An end that is not `instance.variable`.
+    #[error("'{end}' in connection '{text}' is not of the form instance.variable")]
+    Endpoint {
+        /// The end at fault.
+        end: String,
+        /// The connection as given.
+        text: String,
+    },
+}
+
 impl std::str::FromStr for Connection {
-    type Err = String;
-    fn from_str(text: &str) -> std::result::Result<Connection, String> {
+    type Err = ConnectionError;
+    fn from_str(text: &str) -> std::result::Result<Connection, ConnectionError> {
         let (a, b) = text
             .split_once("->")
             .or_else(|| text.split_once('='))
-            .ok_or_else(|| format!("connection '{text}' is not of the form a.x=b.y or a.x->b.y"))?;
-        let end = |s: &str| -> std::result::Result<Endpoint, String> {
+            .ok_or_else(|| ConnectionError::Form {
+                text: text.to_string(),
+            })?;
+        let end = |s: &str| -> std::result::Result<Endpoint, ConnectionError> {
             let s = s.trim();
             let (instance, variable) = s
                 .split_once('.')
                 .filter(|(i, v)| !i.is_empty() && !v.is_empty())
-                .ok_or_else(|| {
-                    format!("'{s}' in connection '{text}' is not of the form instance.variable")
+                .ok_or_else(|| ConnectionError::Endpoint {
+                    end: s.to_string(),
+                    text: text.to_string(),
                 })?;
             Ok(Endpoint {
                 instance: instance.to_string(),
@@ -1169,12 +1191,12 @@ mod tests {
                 variable: "q".into()
             }
         );
-        assert!("plant.q".parse::<Connection>().is_err());
-        assert!(
-            "plant=controller.q"
-                .parse::<Connection>()
-                .unwrap_err()
-                .contains("instance.variable")
-        );
+        assert!(matches!(
+            "plant.q".parse::<Connection>(),
+            Err(ConnectionError::Form { .. })
+        ));
+        let e = "plant=controller.q".parse::<Connection>().unwrap_err();
+        assert!(matches!(&e, ConnectionError::Endpoint { end, .. } if end == "plant"));
+        assert!(e.to_string().contains("instance.variable"));
     }
 }

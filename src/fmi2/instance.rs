@@ -6,8 +6,8 @@
 //! model and knows nothing of its physics.
 
 use super::model::{
-    Access, BaseType, Causality, FmuModel, Initial, Log, LogCategory, StepError, Variability,
-    Variable,
+    Access, BaseType, Causality, FmuModel, Initial, Log, LogCategory, ModelError, StepError,
+    Variability, Variable,
 };
 use super::types::Status;
 use serde::{Deserialize, Serialize};
@@ -77,6 +77,48 @@ pub enum Call {
 }
 
 use State as S;
+
+/// Why fmi2Instantiate refused (the Display text is the message logged to the importer).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InstantiateError {
+    /// instanceName is empty or blank.
+    #[error("fmi2Instantiate: instanceName is empty")]
+    EmptyName,
+    /// Model Exchange was requested of a Co-Simulation-only FMU.
+    #[error(
+        "fmi2Instantiate: {model} supports Co-Simulation only, but Model Exchange was requested"
+    )]
+    ModelExchange {
+        /// The model identifier.
+        model: &'static str,
+    },
+    /// fmuGUID is NULL.
+    #[error("fmi2Instantiate: fmuGUID is NULL")]
+    NullGuid,
+    /// fmuGUID is not this binary's.
+    #[error(
+        "fmi2Instantiate: fmuGUID {given} does not match this binary's GUID {expected} (the \
+         modelDescription.xml and the shared library are from different builds)"
+    )]
+    GuidMismatch {
+        /// The GUID the importer passed.
+        given: String,
+        /// This binary's GUID.
+        expected: String,
+    },
+    /// The model needs its resources and fmuResourceLocation gives no readable folder.
+    #[error(
+        "fmi2Instantiate: fmuResourceLocation {location:?} is not a file URI this FMU can read its \
+         resources/ from"
+    )]
+    Resources {
+        /// The location passed.
+        location: Option<String>,
+    },
+    /// The model refused to build (its resources, say).
+    #[error("fmi2Instantiate: {0}")]
+    Model(ModelError),
+}
 
 const fn mask(states: &[State]) -> u8 {
     let mut m = 0;
@@ -476,49 +518,37 @@ impl<M: FmuModel> Instance<M> {
         resource_location: Option<&str>,
         logging_on: bool,
         mut logger: LogFn,
-    ) -> Result<Self, String> {
-        let fail = |logger: &mut LogFn, msg: String| {
-            logger(Status::Error, LogCategory::Error, &msg);
-            Err(msg)
+    ) -> Result<Self, InstantiateError> {
+        let fail = |logger: &mut LogFn, e: InstantiateError| {
+            logger(Status::Error, LogCategory::Error, &e.to_string());
+            Err(e)
         };
         if name.trim().is_empty() {
-            return fail(&mut logger, "fmi2Instantiate: instanceName is empty".into());
+            return fail(&mut logger, InstantiateError::EmptyName);
         }
         if !co_simulation {
-            return fail(
-                &mut logger,
-                format!(
-                    "fmi2Instantiate: {} supports Co-Simulation only, but Model Exchange was requested",
-                    M::info().model_identifier
-                ),
-            );
+            let model = M::info().model_identifier;
+            return fail(&mut logger, InstantiateError::ModelExchange { model });
         }
         match guid_given {
-            None => return fail(&mut logger, "fmi2Instantiate: fmuGUID is NULL".into()),
+            None => return fail(&mut logger, InstantiateError::NullGuid),
             Some(g) if g != guid_expected => {
-                return fail(
-                    &mut logger,
-                    format!(
-                        "fmi2Instantiate: fmuGUID {g} does not match this binary's GUID {guid_expected} \
-                         (the modelDescription.xml and the shared library are from different builds)"
-                    ),
-                );
+                let e = InstantiateError::GuidMismatch {
+                    given: g.to_string(),
+                    expected: guid_expected.to_string(),
+                };
+                return fail(&mut logger, e);
             }
             Some(_) => {}
         }
         let resources = parse_resource_location(resource_location);
         if M::info().needs_resources && resources.is_none() {
-            return fail(
-                &mut logger,
-                format!(
-                    "fmi2Instantiate: fmuResourceLocation {resource_location:?} is not a file URI this FMU can \
-                     read its resources/ from"
-                ),
-            );
+            let location = resource_location.map(str::to_string);
+            return fail(&mut logger, InstantiateError::Resources { location });
         }
         let model = match M::new(resources.as_deref()) {
             Ok(m) => m,
-            Err(e) => return fail(&mut logger, format!("fmi2Instantiate: {e}")),
+            Err(e) => return fail(&mut logger, InstantiateError::Model(e)),
         };
         Ok(Instance {
             name: name.to_string(),

@@ -14,9 +14,9 @@ use std::rc::Rc;
 /// Why a native run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum NativeError {
-    /// The instance refused to instantiate (its message says why).
+    /// The instance refused to instantiate.
     #[error("{0}")]
-    Instantiate(String),
+    Instantiate(super::instance::InstantiateError),
     /// A start value for a variable the model does not have.
     #[error("{model} has no variable {name}")]
     NoVariable {

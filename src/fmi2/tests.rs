@@ -1,7 +1,7 @@
 //! Native tests of the shell on a toy model (a first-order lag), without a C importer. The same
 //! rules are exercised through the real shared libraries in `tests/fmu_abi.rs`.
 
-use super::instance::{Instance, State};
+use super::instance::{Instance, InstantiateError, State};
 use super::model::*;
 use super::types::Status;
 use super::xml;
@@ -188,7 +188,7 @@ fn a_wrong_guid_or_model_exchange_is_refused_with_a_message() {
         false,
         Box::new(move |s, _c, m| sink.borrow_mut().push((s, m.to_string()))),
     );
-    assert!(r.is_err());
+    assert!(matches!(r, Err(InstantiateError::GuidMismatch { ref given, .. }) if given == "{x}"));
     assert!(msgs.borrow()[0].1.contains("does not match"));
     let r = Instance::<Lag>::instantiate(
         "a",
@@ -199,7 +199,10 @@ fn a_wrong_guid_or_model_exchange_is_refused_with_a_message() {
         false,
         Box::new(|_, _, _| {}),
     );
-    assert!(r.is_err());
+    assert!(matches!(
+        r,
+        Err(InstantiateError::ModelExchange { model: "Lag" })
+    ));
     let r = Instance::<Lag>::instantiate(
         " ",
         true,
@@ -209,7 +212,7 @@ fn a_wrong_guid_or_model_exchange_is_refused_with_a_message() {
         false,
         Box::new(|_, _, _| {}),
     );
-    assert!(r.is_err());
+    assert!(matches!(r, Err(InstantiateError::EmptyName)));
 }
 
 #[test]

@@ -239,7 +239,8 @@ const HASH_KEY: &str = "\"content_sha256\":";
 const ZEROS: &str = "0000000000000000000000000000000000000000000000000000000000000000";
 
 /// SHA-256 of `bytes` as 64 lowercase hex digits: the form of `content_sha256` and of
-/// `plant_digest` (the synthesis computes the latter with this function too).
+/// `plant_digest` (the synthesis computes the latter with this function too), and of a campaign
+/// summary's `campaign_sha256`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     Sha256::digest(bytes)
         .iter()
