@@ -493,13 +493,50 @@ mod tables_serde {
 
 /// `x += Σ_k (w z_k) col_k`, `z = (x_K, y)`, over the contiguous columns of `cols` (each `x.len()`
 /// long): one step matrix `[Φ Γ]` applied and weighted. The rows are independent, so this
-/// vectorizes; see [`add_scaled_columns`] for the instruction set.
+/// vectorizes; see [`add_scaled_columns`] for the instruction set. The columns are added four at
+/// a time, `x += (a₀c₀ + a₁c₁) + (a₂c₂ + a₃c₃)`, in this order on every instruction set.
 #[inline(always)]
 fn add_scaled_columns_body(w: f64, cols: &[f64], xk: &[f64], y: &[f64], x: &mut [f64]) {
-    for (col, v) in cols.chunks_exact(x.len()).zip(xk.iter().chain(y)) {
-        let a = w * v;
-        for (xi, c) in x.iter_mut().zip(col) {
-            *xi += a * c;
+    let n = x.len();
+    if n == 0 {
+        return;
+    }
+    let (cx, cy) = cols.split_at((xk.len() * n).min(cols.len()));
+    for (cols, z) in [(cx, xk), (cy, y)] {
+        // Four columns at a time, so that x is loaded and stored once per four.
+        let quads = z.len() / 4;
+        for (c4, z4) in cols.chunks_exact(4 * n).zip(z.chunks_exact(4)).take(quads) {
+            let (c0, r) = c4.split_at(n);
+            let (c1, r) = r.split_at(n);
+            let (c2, c3) = r.split_at(n);
+            let a = [w * z4[0], w * z4[1], w * z4[2], w * z4[3]];
+            let cols4 = c0.iter().zip(c1).zip(c2.iter().zip(c3));
+            for (xi, ((e0, e1), (e2, e3))) in x.iter_mut().zip(cols4) {
+                *xi += (a[0] * e0 + a[1] * e1) + (a[2] * e2 + a[3] * e3);
+            }
+        }
+        let done = 4 * quads;
+        for (col, v) in cols[(done * n).min(cols.len())..]
+            .chunks_exact(n)
+            .zip(&z[done..])
+        {
+            let a = w * v;
+            for (xi, c) in x.iter_mut().zip(col) {
+                *xi += a * c;
+            }
+        }
+    }
+}
+
+/// `acc += Σ_k z_k column_k` over contiguous columns of the [`NU`] channels, each taken as a
+/// fixed-size array so that its six products unroll.
+#[inline(always)]
+fn add_channel_columns(acc: &mut [f64; NU], cols: &[f64], z: &[f64]) {
+    for (col, zk) in cols.chunks_exact(NU).zip(z) {
+        if let Ok(col) = <&[f64; NU]>::try_from(col) {
+            for i in 0..NU {
+                acc[i] += col[i] * zk;
+            }
         }
     }
 }
@@ -624,13 +661,13 @@ impl LpvController {
             let row = &t.out_tab[idx * t.out_stride..(idx + 1) * t.out_stride];
             // Σ_k z_k column_k over contiguous columns of the six channels, in a local
             // accumulator the compiler keeps in registers, then weighted.
-            let (cols, tr) = row.split_at(NU * (nk + NY));
+            let (ck, rest) = row.split_at(NU * nk);
+            let (dk, tr) = rest.split_at(NU * NY);
+            // The states' columns, then the inputs' (two plain loops: a chained iterator would
+            // branch on every column).
             let mut acc = [0.0; NU];
-            for (col, z) in cols.chunks_exact(NU).zip(x.iter().chain(y)) {
-                for (a, c) in acc.iter_mut().zip(col) {
-                    *a += c * z;
-                }
-            }
+            add_channel_columns(&mut acc, ck, x);
+            add_channel_columns(&mut acc, dk, y);
             for i in 0..NU {
                 v[i] += w * acc[i];
                 trim[i] += w * tr[i];
@@ -945,6 +982,39 @@ impl LpvController {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_column_sums_are_the_same_bits_on_every_instruction_set() {
+        // Sizes around the blocking by four and the vector widths; the committed controller's
+        // (25 states, 8 inputs) among them.
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for (n, ny) in [(25, 8), (13, 6), (1, 1), (7, 3), (32, 9)] {
+            let cols: Vec<f64> = (0..n * (n + ny)).map(|_| rnd()).collect();
+            let xk: Vec<f64> = (0..n).map(|_| rnd()).collect();
+            let y: Vec<f64> = (0..ny).map(|_| rnd()).collect();
+            let w = 0.37;
+            let mut plain = vec![0.5; n];
+            add_scaled_columns_body(w, &cols, &xk, &y, &mut plain);
+            let mut dispatched = vec![0.5; n];
+            add_scaled_columns(w, &cols, &xk, &y, &mut dispatched);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&plain), bits(&dispatched), "n = {n}, ny = {ny}");
+            // And the sum it stands for, to rounding.
+            for i in 0..n {
+                let exact: f64 = 0.5
+                    + (0..n + ny)
+                        .map(|k| w * xk.iter().chain(&y).nth(k).unwrap() * cols[k * n + i])
+                        .sum::<f64>();
+                assert!((plain[i] - exact).abs() < 1e-13, "n = {n}, row {i}");
+            }
+        }
+    }
 
     #[test]
     fn canonical_steps_drop_round_off_and_keep_specified_digits() {
