@@ -24,26 +24,26 @@
 //!   the rate bounds (docs/synthesis.md 1.4: never extrapolate beyond the rate box).
 //! - **Discretization.** The state is advanced by the exact zero-order-hold solution over the
 //!   communication step h with y and ρ held: `exp([[A, B], [0, 0]]·h) = [[Φ, Γ], [0, I]]`,
-//!   x⁺ = Φ x + Γ y (Padé scaling and squaring for the block-triangular generator; [`super::zoh`],
-//!   which the synthesis uses too). The controller is stiff (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1),
-//!   so explicit integration would be unusable; the exact ZOH is stable for every h. Φ and Γ are
+//!   `x⁺ = Φ x + Γ y` (Padé scaling and squaring for the block-triangular generator;
+//!   [`super::zoh`], which the synthesis uses too). The controller is stiff (‖AK‖ ≈ 3-6·10⁴ 1/s, docs/synthesis.md 4.1), so
+//!   explicit integration would be unusable; the exact ZOH is stable for every h. Φ and Γ are
 //!   cached and recomputed only when h (beyond round-off, [`STEP_DIGITS`]), the clamped ρ or the
 //!   clamped ρ̇ change (in a speed sweep that is every step; [`LpvController::discretizations`]
 //!   counts them). This exact path is the reference ([`LpvController::set_exact`]).
 //! - **Rescheduling cheaply (the FMU's default, issue 11).** A matrix exponential costs some 60 µs
-//!   for the shipped 25-state controller, and V moves every step in flight. Instead, every grid cell is divided into
-//!   [`SUBDIVISIONS`] sub-cells per parameter; (Φ, Γ) are computed exactly (as above) at the
-//!   corners of the sub-cell holding ρ, cached ([`NODE_CACHE`] nodes, reused by neighbouring
-//!   sub-cells), and blended multilinearly inside it. Inside a grid cell the interpolated [A B]
-//!   is affine in each parameter, so the blend's only error is the curvature of the exponential
-//!   over one sub-cell, second order in its width Δ. `SUBDIVISIONS` = 256 makes Δ = 0.039 m/s on
-//!   the committed controller's 10 m/s cells (and 1e-5 in sigma): with 64 (Δ = 0.16 m/s) the
-//!   controller that holds the incidence at 5 mrad left w and alpha 2.9 times the 1e-6-of-range
-//!   bound off the exact path on the reference maneuver. Holding the last exact discretization
-//!   instead errs to first order in the move.
-//!   The closed loop stays within 1e-6 of every output's range of the exact path
-//!   (`tests/closed_loop_accuracy.rs`). With a ρ̇ term (`AK_rho_dot` non-empty) the exact path
-//!   is always used (ρ̇ would be one more interpolation dimension).
+//!   for the shipped 25-state controller, and V moves every step in flight. Instead, every grid
+//!   cell is divided into [`SUBDIVISIONS`] sub-cells per parameter; (Φ, Γ) are computed exactly (as
+//!   above) at the corners of the sub-cell holding ρ, cached ([`NODE_CACHE`] nodes, reused by
+//!   neighbouring sub-cells), and blended multilinearly inside it. Inside a grid cell the
+//!   interpolated [A B] is affine in each parameter, so the blend's only error is the curvature of
+//!   the exponential over one sub-cell, second order in its width Δ. `SUBDIVISIONS` = 256 makes Δ =
+//!   0.039 m/s on the committed controller's 10 m/s cells (and 1e-5 in sigma): with 64 (Δ = 0.16
+//!   m/s) the controller that holds the incidence at 5 mrad left w and alpha 2.9 times the
+//!   1e-6-of-range bound off the exact path on the reference maneuver. Holding the last exact
+//!   discretization instead errs to first order in the move. The closed loop stays within 1e-6 of
+//!   every output's range of the exact path (`tests/closed_loop_accuracy.rs`). With a ρ̇ term
+//!   (`AK_rho_dot` non-empty) the exact path is always used (ρ̇ would be one more interpolation
+//!   dimension).
 //! - **Anti-windup (conditioned ZOH state).** After each step the unsaturated command
 //!   u⁺ = u_trim + mixer·(CK x⁺ + DK y) is formed; if channels S are beyond their limits, the new
 //!   state is corrected by the least-norm Δx with (mixer·CK)_S Δx = −(u⁺ − clamp(u⁺))_S, so the
