@@ -146,7 +146,13 @@ pub const STEP_DIGITS: i32 = 9;
 /// `h` rounded to [`STEP_DIGITS`] significant digits (see there).
 pub fn canonical_step(h: f64) -> f64 {
     let scale = 10f64.powi(STEP_DIGITS - 1 - h.abs().log10().floor() as i32);
-    (h * scale).round() / scale
+    let rounded = (h * scale).round() / scale;
+    // Steps so small or large that the scale leaves the f64 range (1e-300 s, say) stay as given.
+    if rounded.is_finite() && rounded != 0.0 {
+        rounded
+    } else {
+        h
+    }
 }
 
 /// The immutable part of a loaded controller: the data file and its interpolation tables.
@@ -1030,5 +1036,9 @@ mod tests {
             assert!((rounded - h).abs() <= 5e-10 * h, "{h:e} -> {rounded:e}");
         }
         assert_eq!(canonical_step(1.0000001e-3), 1.0000001e-3);
+        for h in [5e-324, 1e-310, 1e300] {
+            let rounded = canonical_step(h);
+            assert!(rounded > 0.0 && (rounded - h).abs() <= 5e-10 * h, "{h:e} -> {rounded:e}");
+        }
     }
 }
