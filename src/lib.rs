@@ -18,6 +18,7 @@
 pub mod campaign;
 pub mod closed_loop;
 pub mod cosim;
+pub mod error;
 pub mod fmi2;
 pub mod fmus;
 pub mod integrate;

@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand};
 use hssv::cosim::cli::{CosimArgs, run as run_cosim};
+use hssv::error::PathError;
 use hssv::plot::PlotPanels;
 use hssv::results::Table;
 use hssv::vehicle::sixdof::{self, PlantParams};
@@ -14,12 +15,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 enum CliError {
     /// A file or folder could not be read, created or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] PathError),
     /// A JSON file (plant parameters, grid) does not parse.
     #[error("{}: {source}", path.display())]
     JsonFile {
@@ -74,10 +71,7 @@ enum CliError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
-    move |source| CliError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| PathError::at(path)(source).into()
 }
 
 /// High-speed supercavitating vehicle: FMUs, co-simulation, trim and linearization.

@@ -1,5 +1,6 @@
 //! PNG plots of result tables: stacked panels sharing the time axis.
 
+use crate::error::PathError;
 use crate::results::Table;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -36,14 +37,8 @@ pub enum PlotError {
         path: PathBuf,
     },
     /// The directory of the file could not be created.
-    #[error("plot {}: {source}", path.display())]
-    Io {
-        /// The PNG file.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("plot {0}")]
+    Io(#[from] PathError),
     /// The plotting backend failed (drawing or writing the PNG).
     #[error("plot {}: {message}", path.display())]
     Draw {
@@ -195,10 +190,7 @@ pub fn plot_against(
         });
     }
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        std::fs::create_dir_all(dir).map_err(PathError::at(path))?;
     }
     let text = font_available();
     let height = 40 + 260 * panels.len() as u32;

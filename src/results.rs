@@ -1,6 +1,7 @@
 //! Result tables: named columns of samples, time first, read and written as CSV in fmpy's layout
 //! (a header of quoted names, then one row per communication point).
 
+use crate::error::PathError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -8,14 +9,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ResultsError {
     /// A file or directory could not be read, created or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] PathError),
     /// The CSV reader refused the text (its message says where).
     #[error("{0}")]
     Csv(#[from] csv::Error),
@@ -57,10 +52,7 @@ pub enum ResultsError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ResultsError + '_ {
-    move |source| ResultsError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| PathError::at(path)(source).into()
 }
 
 /// A result table: column names and rows of values (the first column is `time`).

@@ -26,6 +26,7 @@
 
 use crate::cosim::input::InputTable;
 use crate::cosim::master::Order;
+use crate::error::PathError;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -116,14 +117,8 @@ pub struct Inputs {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The scenario file.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] PathError),
     /// The file is not a scenario (TOML syntax, unknown or mistyped fields).
     #[error("{}: {source}", path.display())]
     Parse {
@@ -169,10 +164,7 @@ fn invalid(field: impl Into<String>, message: String) -> ScenarioError {
 impl Scenario {
     /// Reads and checks a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(PathError::at(path))?;
         let mut s: Scenario = toml::from_str(&text).map_err(|source| ScenarioError::Parse {
             path: path.to_path_buf(),
             source,

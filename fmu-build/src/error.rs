@@ -1,7 +1,7 @@
 //! The packager's error: what failed while building, checking or zipping an FMU or SSP.
 
 use hssv::fmi2::BaseType;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Why `fmu-build` stopped. The Display text is what it prints after `fmu-build: `.
 #[derive(Debug, thiserror::Error)]
@@ -27,14 +27,8 @@ pub enum PackError {
     #[error("cargo build of the FMU libraries failed")]
     BuildFailed,
     /// A file or directory could not be read or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] hssv::error::PathError),
     /// An archive entry could not be written.
     #[error("{entry}: {source}")]
     Zip {
@@ -124,9 +118,6 @@ pub enum PackError {
 impl PackError {
     /// An I/O error on `path`.
     pub fn io(path: &Path, source: std::io::Error) -> PackError {
-        PackError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
+        hssv::error::PathError::at(path)(source).into()
     }
 }

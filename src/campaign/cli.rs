@@ -3,6 +3,7 @@
 
 use super::{Campaign, CampaignError, METRICS, RunOptions, TableData};
 use crate::cosim::Fmu;
+use crate::error::PathError;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -93,10 +94,7 @@ fn stop_flag() -> &'static AtomicBool {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CampaignError + '_ {
-    move |source| CampaignError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| PathError::at(path)(source).into()
 }
 
 fn write(path: &Path, text: &str) -> Result<(), CampaignError> {

@@ -7,6 +7,7 @@
 
 use crate::closed_loop::FlightError;
 use crate::cosim::CosimError;
+use crate::error::PathError;
 use crate::lpv::DataError;
 use crate::plot::PlotError;
 use crate::results::ResultsError;
@@ -59,14 +60,8 @@ pub enum SamplingError {
 #[derive(Debug, thiserror::Error)]
 pub enum CampaignError {
     /// A file or folder could not be read or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The path.
-        path: PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] PathError),
     /// The campaign file is not UTF-8 text.
     #[error("{}: {source}", path.display())]
     NotUtf8 {

@@ -55,6 +55,7 @@ pub use error::{AxisError, CampaignError, SamplingError};
 
 use crate::closed_loop::{self, FlightError, FlightMetrics, StepMetrics};
 use crate::cosim::{CosimError, Fmu, LogLevel};
+use crate::error::PathError;
 use crate::scenario::{Inputs, Run, Scenario, StepOrder};
 use crate::vehicle::sixdof::{Envelope, PlantParams, TRIM_AUTHORITY_FRACTION, trim};
 use serde::Deserialize;
@@ -636,10 +637,7 @@ const RESERVED_PLANT: [&str; 10] = {
 
 /// Reads and expands a campaign file.
 pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
-    let bytes = std::fs::read(path).map_err(|source| CampaignError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(PathError::at(path))?;
     let text = String::from_utf8(bytes).map_err(|source| CampaignError::NotUtf8 {
         path: path.to_path_buf(),
         source,

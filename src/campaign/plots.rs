@@ -3,6 +3,7 @@
 //! metric over the Monte Carlo flights (the bound marked).
 
 use super::{Campaign, METRICS, TableData};
+use crate::error::PathError;
 use crate::plot::{PlotError, font_available, padded_range, tick_format};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -139,10 +140,7 @@ pub fn heatmap(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Result
         hi = 10.0 * top_bound;
     }
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        std::fs::create_dir_all(dir).map_err(PathError::at(path))?;
     }
     let text = font_available();
     let root = BitMapBackend::new(path, (1000, 640)).into_drawing_area();
@@ -432,10 +430,7 @@ pub fn histogram(c: &Campaign, t: &TableData, metric: &str, path: &Path) -> Resu
     }
     let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.1;
     if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|source| PlotError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        std::fs::create_dir_all(dir).map_err(PathError::at(path))?;
     }
     let text = font_available();
     let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();

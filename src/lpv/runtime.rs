@@ -1038,7 +1038,10 @@ mod tests {
         assert_eq!(canonical_step(1.0000001e-3), 1.0000001e-3);
         for h in [5e-324, 1e-310, 1e300] {
             let rounded = canonical_step(h);
-            assert!(rounded > 0.0 && (rounded - h).abs() <= 5e-10 * h, "{h:e} -> {rounded:e}");
+            assert!(
+                rounded > 0.0 && (rounded - h).abs() <= 5e-10 * h,
+                "{h:e} -> {rounded:e}"
+            );
         }
     }
 }

@@ -28,15 +28,9 @@ pub enum SynthError {
         /// Its name.
         name: String,
     },
-    /// A file could not be read.
-    #[error("{source}")]
-    Io {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The underlying error.
-        #[source]
-        source: std::io::Error,
-    },
+    /// A file could not be read (the message is the I/O error's; callers add the path).
+    #[error("{}", .0.source)]
+    Io(#[from] hssv::error::PathError),
     /// A controller data file (the baseline read, or the one written) is invalid.
     #[error(transparent)]
     Data(#[from] DataError),

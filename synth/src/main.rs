@@ -6,6 +6,7 @@
 //! `synthesis_time_varying.png` (the LPV closed loop along a rate-bound trajectory).
 
 use clap::Parser;
+use hssv::error::PathError;
 use hssv::plot::{Panel, plot_against};
 use hssv::results::Table;
 use hssv::vehicle::sixdof::PlantParams;
@@ -18,12 +19,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 enum CliError {
     /// A file or folder could not be read, created or written.
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] PathError),
     /// The config file is refused.
     #[error("{}: {source}", path.display())]
     Config {
@@ -50,10 +47,7 @@ enum CliError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CliError + '_ {
-    move |source| CliError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| PathError::at(path)(source).into()
 }
 
 /// Command line.

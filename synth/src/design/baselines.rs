@@ -91,10 +91,7 @@ fn baseline_comparison(
     dense_plants: &[PlantPoint],
     cfg: &Config,
 ) -> Result<BaselineComparison, SynthError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SynthError::Io {
-        path: path.into(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(hssv::error::PathError::at(path.as_ref()))?;
     let data = ControllerData::from_json(&text)?;
     let [p] = data.points.as_slice() else {
         return Err(SynthError::Baseline(format!(
