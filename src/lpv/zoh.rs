@@ -10,14 +10,16 @@
 //! The exponential is the [13/13] Padé approximant with scaling and squaring (Higham, "The
 //! scaling and squaring method for the matrix exponential revisited", SIAM J. Matrix Anal. Appl.
 //! 26, 2005: the coefficients `b_k` and `θ₁₃`; the scaling from the norms of the powers of M, of
-//! Al-Mohy and Higham 2009, see [`discretize`]), written for
-//! the block-triangular generator `M = [[A h, B h], [0, 0]]`. Every matrix the algorithm forms
-//! is a polynomial or rational function of M, so it has the form `[[X₁, X₂], [0, c I]]` and is
-//! stored as its top block row `[X₁ X₂]` (nk × (nk + nu)) and the scalar c; a product then costs
-//! nk²(nk + nu) multiplications instead of (nk + nu)³, and the Padé solve is one LU of nk × nk.
-//! The shipped controller (nk = 25, nu = 8, ‖M‖₁ ≈ 1100 at the 1 ms step: poles to 36 000 rad/s)
-//! takes 6 + s = 14 such products. Against nalgebra's general `exp` (the same method with norm
-//! estimates) the results agree to rounding (`tests::agrees_with_the_general_exponential`).
+//! Al-Mohy and Higham 2009, see [`discretize`]), written for the block-triangular generator
+//! `M = [[A h, B h], [0, 0]]`. Every matrix the algorithm forms is a polynomial or rational
+//! function of M, so it has the form `[[X₁, X₂], [0, c I]]` and is stored as its top block row
+//! `[X₁ X₂]` (nk × (nk + nu)) and the scalar c; a product then costs nk²(nk + nu)
+//! multiplications instead of (nk + nu)³, and the Padé solve is one LU of nk × nk. The shipped
+//! controller (nk = 25, nu = 8, ‖M‖₁ = 530-1150 at the 1 ms step: poles to 36 000 rad/s) takes
+//! 6 + s such products, s = 5 squarings at (80, 0.0275) where ‖M‖₁/θ₁₃ would ask for 7: some
+//! 60 µs, against 273 µs for nalgebra's general `exp` (the same method with norm estimates, on
+//! the full matrix). The results agree to rounding (`tests::agrees_with_the_general_exponential`,
+//! `tests::the_shipped_controller_discretizes_as_the_general_exponential`).
 
 use nalgebra::DMatrix;
 
