@@ -15,10 +15,10 @@
 //! function of M, so it has the form `[[X₁, X₂], [0, c I]]` and is stored as its top block row
 //! `[X₁ X₂]` (nk × (nk + nu)) and the scalar c; a product then costs nk²(nk + nu)
 //! multiplications instead of (nk + nu)³, and the Padé solve is one LU of nk × nk. The shipped
-//! controller (nk = 25, nu = 8, ‖M‖₁ = 530-1150 at the 1 ms step: poles to 36 000 rad/s) takes
-//! 6 + s such products, s = 5 squarings at (80, 0.0275) where ‖M‖₁/θ₁₃ would ask for 7: some
-//! 60 µs, against 273 µs for nalgebra's general `exp` (the same method with norm estimates, on
-//! the full matrix). The results agree to rounding (`tests::agrees_with_the_general_exponential`,
+//! controller (nk = 25, nu = 8, ‖M‖₁ = 390-10 700 at the 1 ms step over its grid points: poles
+//! to 36 000 rad/s) takes 6 + s such products, s = 4-7 squarings where ‖M‖₁/θ₁₃ would ask for
+//! 7-11: some 60 µs at (75, 0.03), against 273 µs for nalgebra's general `exp` (the same method
+//! with norm estimates, on the full matrix). The results agree to rounding (`tests::agrees_with_the_general_exponential`,
 //! `tests::the_shipped_controller_discretizes_as_the_general_exponential`).
 
 use nalgebra::DMatrix;
@@ -96,6 +96,16 @@ impl Upper {
         }
     }
 
+    /// The 1-norm (largest column sum of magnitudes) of a matrix with no corner (`c = 0`, as M
+    /// and its powers): its bottom block rows are zero.
+    fn norm1(&self) -> f64 {
+        debug_assert!(self.c == 0.0);
+        self.top
+            .column_iter()
+            .map(|col| col.iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max)
+    }
+
     /// `Σ w_i X_i + w₀ I` (the identity has top `[I 0]` and corner 1).
     fn combination(terms: &[(f64, &Upper)], identity: f64) -> Upper {
         let (nk, n) = terms[0].1.top.shape();
@@ -124,14 +134,11 @@ pub fn discretize(
     h: f64,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>), ZohError> {
     let (nk, ny) = (a.nrows(), b.ncols());
-    let n = nk + ny;
-    let mut top = DMatrix::zeros(nk, n);
+    let mut top = DMatrix::zeros(nk, nk + ny);
     top.view_mut((0, 0), (nk, nk)).copy_from(&(a * h));
     top.view_mut((0, nk), (nk, ny)).copy_from(&(b * h));
-    // ‖M‖₁: the bottom block rows of M are zero.
-    let norm = (0..n)
-        .map(|j| top.column(j).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
+    let mut m = Upper { top, c: 0.0 };
+    let norm = m.norm1();
     if !(norm.is_finite() && norm <= MAX_SCALED_NORM) {
         return Err(ZohError::Norm { h, norm });
     }
@@ -144,18 +151,12 @@ pub fn discretize(
     // at degree 27, bounded through α_p = max(d_p, d_(p+1)), d_k = ‖M^k‖₁^(1/k), for every p with
     // p(p − 1) <= 27. d₂, d₄, d₆ are exact; d₃ <= (‖M²‖‖M‖)^(1/3) and d₅ <= (‖M⁴‖‖M‖)^(1/5)
     // (submultiplicativity), so each α_p below bounds the true one and the scaling is never too
-    // small. For a non-normal M, min α_p is far below ‖M‖₁ (the shipped controller: 4 squarings
-    // fewer than ‖M‖₁/θ₁₃ asks for).
-    let mut m = Upper { top, c: 0.0 };
+    // small. For a non-normal M, min α_p is far below ‖M‖₁ (the shipped controller: 2-4
+    // squarings fewer than ‖M‖₁/θ₁₃ asks for).
     let mut m2 = m.mul(&m);
     let mut m4 = m2.mul(&m2);
     let mut m6 = m4.mul(&m2);
-    let norm1 = |x: &Upper| {
-        (0..n)
-            .map(|j| x.top.column(j).iter().map(|v| v.abs()).sum::<f64>())
-            .fold(0.0, f64::max)
-    };
-    let (n2, n4, n6) = (norm1(&m2), norm1(&m4), norm1(&m6));
+    let (n2, n4, n6) = (m2.norm1(), m4.norm1(), m6.norm1());
     let d2 = n2.sqrt();
     let d3 = (n2 * norm).cbrt();
     let d4 = n4.powf(0.25);
@@ -298,7 +299,7 @@ mod tests {
     #[test]
     fn the_shipped_controller_discretizes_as_the_general_exponential() {
         // data/controller.json at three grid points and between them, at the 1 ms step: poles to
-        // 3.6e4 rad/s and ‖M‖₁ ≈ 1100, where the norms of the powers cut the squarings most.
+        // 3.6e4 rad/s and ‖M‖₁ from 390 to 10 700, where the norms of the powers cut 2-4 squarings.
         use crate::lpv::{ControllerData, runtime::Tables};
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/data/controller.json");
         let data = ControllerData::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
