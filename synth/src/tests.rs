@@ -195,6 +195,7 @@ fn the_incidence_unit_follows_its_schedule_in_speed_and_sigma() {
         sigma_n: 0.001,
         max: [0.05, 0.04],
         v_ref: Some(60.0),
+        v_exponent: [2.0, 2.0],
         sigma_factor: vec![[0.0275, 1.0], [0.035, 0.1]],
     };
     let close =
@@ -208,6 +209,14 @@ fn the_incidence_unit_follows_its_schedule_in_speed_and_sigma() {
     // (V_ref / V)^2: the same V^2 alpha at every speed.
     let at100 = w.max_at(100.0, 0.020);
     assert!((at100[0] * 100.0f64.powi(2) - 0.05 * 60.0f64.powi(2)).abs() < 1e-12);
+    // Another exponent per axis: (60/100)^1.5 on alpha, the square law on beta.
+    let mixed = IncidenceWeights {
+        v_exponent: [1.5, 2.0],
+        ..w.clone()
+    };
+    let m100 = mixed.max_at(100.0, 0.020);
+    assert!((m100[0] - 0.05 * 0.6f64.powf(1.5)).abs() < 1e-15);
+    assert!(close([m100[1], m100[1]], [at100[1], at100[1]]));
     // Without a schedule, max everywhere.
     let plain = IncidenceWeights {
         v_ref: None,

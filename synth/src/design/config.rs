@@ -299,6 +299,15 @@ pub struct IncidenceWeights {
     /// every speed. Absent: `max` at every speed.
     #[serde(default, rename = "V_ref", skip_serializing_if = "Option::is_none")]
     pub v_ref: Option<f64>,
+    /// The exponents of that speed scaling, (alpha, beta) \[1\]: the unit is `max (V_ref /
+    /// V)^k`. Default 2 on both axes (the same incidence-borne lift at every speed); a smaller
+    /// alpha exponent leaves the pitch plane more incidence at high speed. Used only with `V_ref`.
+    #[serde(
+        default = "square_law",
+        rename = "V_exponent",
+        skip_serializing_if = "is_square_law"
+    )]
+    pub v_exponent: [f64; 2],
     /// A factor on `max` against sigma, `[[sigma, factor], ...]` with sigma increasing, linear in
     /// between and constant beyond the ends \[1, 1\]. Empty: 1 everywhere.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -308,7 +317,16 @@ pub struct IncidenceWeights {
 impl IncidenceWeights {
     /// The incidence unit at (V, sigma) \[rad\].
     pub fn max_at(&self, v: f64, sigma: f64) -> [f64; 2] {
-        let speed = self.v_ref.map_or(1.0, |vr| (vr / v).powi(2));
+        let speed = |k: f64| {
+            self.v_ref.map_or(1.0, |vr| {
+                // powi for the default, so that a design without V_exponent keeps its bits.
+                if k == 2.0 {
+                    (vr / v).powi(2)
+                } else {
+                    (vr / v).powf(k)
+                }
+            })
+        };
         let f = &self.sigma_factor;
         let factor = match f.iter().position(|p| p[0] >= sigma) {
             _ if f.is_empty() => 1.0,
@@ -319,8 +337,19 @@ impl IncidenceWeights {
                 f0 + (f1 - f0) * (sigma - s0) / (s1 - s0)
             }
         };
-        self.max.map(|m| m * speed * factor)
+        [
+            self.max[0] * speed(self.v_exponent[0]) * factor,
+            self.max[1] * speed(self.v_exponent[1]) * factor,
+        ]
     }
+}
+
+fn square_law() -> [f64; 2] {
+    [2.0, 2.0]
+}
+
+fn is_square_law(k: &[f64; 2]) -> bool {
+    *k == square_law()
 }
 
 /// `[analysis]`.
