@@ -116,6 +116,13 @@ fn shipped_campaigns_parse() {
             assert!((x / nominal - 1.0).abs() <= 0.2 + 1e-12, "{name} = {x}");
         }
     }
+    // The pitch steps carry the steady pull-up's need, the other axes none. Flight 0: point 0
+    // (80, 0.0275), plant 0, maneuver q+0.1; 4: p+0.5. At 80 m/s the incidence the cavity allows
+    // before the wall carries more than the turn's extra lift: the need falls below the trim's.
+    let q_step = rob.prepare(0).unwrap();
+    let pull_up = q_step.pull_up_authority.unwrap();
+    assert!(pull_up > 0.1 && pull_up < 1.0, "{pull_up}");
+    assert!(rob.prepare(4).unwrap().pull_up_authority.is_none());
     let quick: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .filter_map(|e| e.ok())

@@ -571,6 +571,10 @@ pub struct Prepared {
     pub delta_max: f64,
     /// Largest |trim deflection| / delta_max at the point (-).
     pub trim_authority: f64,
+    /// For a pitch step: the largest deflection / delta_max a steady pitch at the step's rate
+    /// needs at the best incidence short of planing ([`crate::vehicle::sixdof::pull_up`]) (-);
+    /// `None` for other maneuvers or when no steady solution exists.
+    pub pull_up_authority: Option<f64>,
 }
 
 /// Plant parameters (FMU names) a campaign may set, with the [`PlantParams`] field each
@@ -916,6 +920,14 @@ impl Campaign {
                 delta_max: params.delta_max,
             });
         }
+        let pull_up_authority = match &self.maneuvers[id.maneuver] {
+            Maneuver::Step { axis: 1, size, .. } => {
+                crate::vehicle::sixdof::pull_up(&params, speed, sigma, *size)
+                    .ok()
+                    .map(|p| p.authority)
+            }
+            _ => None,
+        };
         let mut scenario = match &self.maneuvers[id.maneuver] {
             Maneuver::Step { axis, size, hold } => {
                 let f = &self.file.flight;
@@ -967,6 +979,7 @@ impl Campaign {
             scenario,
             delta_max: params.delta_max,
             trim_authority,
+            pull_up_authority,
         })
     }
 
@@ -985,6 +998,7 @@ impl Campaign {
                 "status",
                 "reason",
                 "trim_authority",
+                "pull_up_authority",
                 "rise_time",
                 "overshoot",
                 "end_error",
@@ -1068,8 +1082,9 @@ impl Campaign {
             Maneuver::Scenario { .. } => cells.extend([String::new(), String::new()]),
         }
         let clean = |e: &dyn std::fmt::Display| e.to_string().replace(['\n', '\r'], " ");
-        // trim_authority .. peak_deflection; then stable, within_bounds, violations.
-        let blank_metrics = 11;
+        // trim_authority, pull_up_authority .. peak_deflection; then stable, within_bounds,
+        // violations.
+        let blank_metrics = 12;
         let (prepared, flight) = match outcome {
             Err(reason) => {
                 cells.extend(["failed_start".to_string(), clean(reason)]);
@@ -1083,7 +1098,8 @@ impl Campaign {
             Err(reason) => {
                 cells.extend(["failed".to_string(), clean(&reason)]);
                 cells.push(fmt_f(prepared.trim_authority));
-                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 1));
+                cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
+                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 2));
                 cells.extend(["false".into(), "false".into(), "validity".into()]);
                 return Row { index, cells };
             }
@@ -1094,7 +1110,8 @@ impl Campaign {
             Err(reason) => {
                 cells.extend(["failed".to_string(), clean(&reason)]);
                 cells.push(fmt_f(prepared.trim_authority));
-                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 1));
+                cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
+                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 2));
                 cells.extend(["false".into(), "false".into(), "validity".into()]);
                 return Row { index, cells };
             }
@@ -1104,6 +1121,7 @@ impl Campaign {
             None => cells.extend(["ok".to_string(), String::new()]),
         }
         cells.push(fmt_f(prepared.trim_authority));
+        cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
         let violations = self.violations(&m, flight.discarded.is_some());
         let worst = |f: &dyn Fn(&StepMetrics) -> f64| {
             m.steps.iter().map(f).fold(None, |a: Option<f64>, x| {
@@ -1443,6 +1461,7 @@ pub fn schema_json(c: &Campaign) -> String {
             "status" => ("string", "", "ok, discarded (fmi2Discard), failed_start (no trim, a trim beyond delta_max, or invalid parameters) or failed".into()),
             "reason" => ("string", "", "why the flight is not ok".into()),
             "trim_authority" => ("number", "1", "largest |trim deflection| / delta_max at the point".into()),
+            "pull_up_authority" => ("number", "1", "pitch steps: largest deflection / delta_max that a steady pitch at the step's rate needs at the best incidence short of planing (quasi-steady, tube cavity; above 1 only planing holds the rate); empty for other maneuvers".into()),
             "steady_state_error" => ("number", "1", "|mean error| over the last 20 % of the hold, relative to the step size".into()),
             "limit_channel" => ("string", "", "the channel of longest_at_limit".into()),
             "time_in_planing" => ("number", "s", "time with the transom planing on the cavity wall".into()),

@@ -10,8 +10,10 @@
 //! envelope is `sigma >= sigma_min(V)` inside the design box, found by bisection.
 
 use super::PlantError;
+use super::cavity::{self, CavityMode};
 use super::params::PlantParams;
-use super::trim::trim;
+use super::plant::{MAX_INCIDENCE, Vehicle, rigid_rhs, transom_query};
+use super::trim::{TRIM_TOLERANCE, trim};
 use serde::{Deserialize, Serialize};
 
 /// Largest share of `delta_max` a trim deflection may take for the point to be flyable (-).
@@ -26,6 +28,169 @@ pub fn trim_authority(params: &PlantParams, speed: f64, sigma: f64) -> Result<f6
     let d = tr.inputs.deflections();
     let largest = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     Ok(largest / params.delta_max)
+}
+
+/// A quasi-steady pull-up: the deflections that hold a body pitch rate with the incidence where
+/// they are smallest, short of planing ([`pull_up`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PullUp {
+    /// Largest |deflection| (cavitator pitch, elevator) over `delta_max` at the best incidence
+    /// (-); above 1 no incidence short of planing lets the actuators hold the rate.
+    pub authority: f64,
+    /// The incidence at which that is reached \[rad\] (angle of attack, same sign as `q`).
+    pub alpha: f64,
+    /// The incidence at which the transom reaches the cavity wall \[rad\] (the end of the search).
+    pub alpha_wall: f64,
+    /// Cavitator pitch deflection at `alpha` \[rad\].
+    pub delta_c_pitch: f64,
+    /// Elevator `delta_f1 = -delta_f3` at `alpha` \[rad\].
+    pub delta_e: f64,
+}
+
+/// Incidences searched between 0 and the cavity wall by [`pull_up`].
+const PULL_UP_INCIDENCES: usize = 48;
+
+/// How much of `delta_max` a steady pull-up at body pitch rate `q` \[rad/s\] needs at
+/// `(speed, sigma)`, at best over the incidences that keep the transom off the cavity wall.
+///
+/// To hold `q` the vehicle must turn its velocity with its body: a normal force of
+/// `m (g + V q)` at `theta = 0`, split between the cavitator and the fins by the pitch-moment
+/// balance. The deflections alone give that force at zero incidence only when the trim
+/// leaves room for a factor `(g + V q)/g`; incidence adds lift at the cavitator and the fins
+/// (and, as the transom sinks toward the wall, fin immersion), but past the wall the transom
+/// planes. So this solves `w_dot = q_dot = 0` for (cavitator pitch, elevator) at
+/// [`PULL_UP_INCIDENCES`] + 1 incidences from 0 to the wall, and returns the smallest largest
+/// deflection. Quasi-steady, with the memory-free tube cavity (docs/interfaces.md 3): in a pull-up
+/// the memory cavity follows the nose's curved path and sits farther from the transom, so the wall
+/// comes at a smaller incidence and the true need is at least this. A transient can still borrow
+/// a little from a growing incidence (`w_dot > 0`) before the wall.
+///
+/// Errors as [`trim`], and `trim` when the pitch equations have no solution at some incidence.
+pub fn pull_up(params: &PlantParams, speed: f64, sigma: f64, q: f64) -> Result<PullUp, PlantError> {
+    let pitch = PitchPlane::new(params, speed, sigma, q)?;
+    let wall = pitch.wall()?;
+    let mut y = [pitch.trim[0], pitch.trim[1]];
+    let mut best: Option<PullUp> = None;
+    for k in 0..=PULL_UP_INCIDENCES {
+        let alpha = wall * k as f64 / PULL_UP_INCIDENCES as f64;
+        // Newton from the previous incidence's solution.
+        y = pitch.solve(alpha, y)?;
+        let authority = y[0].abs().max(y[1].abs()) / params.delta_max;
+        if best.is_none_or(|b| authority < b.authority) {
+            best = Some(PullUp {
+                authority,
+                alpha,
+                alpha_wall: wall,
+                delta_c_pitch: y[0],
+                delta_e: y[1],
+            });
+        }
+    }
+    best.ok_or_else(|| PlantError::new("trim", "pull-up: no incidence searched"))
+}
+
+/// The pitch plane of a steady pull-up at `(speed, sigma)` and body pitch rate `q`, for
+/// [`pull_up`]: `theta = 0`, `u = V cos alpha`, `w = V sin alpha`, the tube cavity.
+struct PitchPlane {
+    vehicle: Vehicle,
+    speed: f64,
+    sigma: f64,
+    q: f64,
+    thrust: f64,
+    /// The zero-incidence level trim's (cavitator pitch, elevator) \[rad\].
+    trim: [f64; 2],
+}
+
+impl PitchPlane {
+    fn new(params: &PlantParams, speed: f64, sigma: f64, q: f64) -> Result<Self, PlantError> {
+        let tr = trim(params, speed, sigma)?;
+        Ok(PitchPlane {
+            vehicle: Vehicle::new(params.clone())?,
+            speed,
+            sigma,
+            q,
+            thrust: tr.inputs.thrust,
+            trim: [tr.inputs.delta_c_pitch, tr.inputs.delta_f[0]],
+        })
+    }
+
+    /// `(w_dot, q_dot)` and the planing immersion (negative: the transom clears the wall) at
+    /// incidence `alpha` with deflections `y = (delta_c_pitch, delta_e)`.
+    fn eval(&self, alpha: f64, y: [f64; 2]) -> Result<([f64; 2], f64), PlantError> {
+        let v = &self.vehicle;
+        let mut x = [0.0; 12];
+        x[0] = self.speed * alpha.cos();
+        x[2] = self.speed * alpha.sin();
+        x[4] = self.q;
+        let query = transom_query(v, 0.0, &x, 0.0, self.sigma);
+        let section = cavity::section(v.params(), CavityMode::Tube, &query)?;
+        let defl = [y[0], 0.0, y[1], 0.0, -y[1], 0.0];
+        let e = rigid_rhs(v, &x, &defl, self.thrust, self.sigma, &section)?;
+        Ok(([e.rigid_dot[2], e.rigid_dot[4]], e.planing.immersion))
+    }
+
+    /// The incidence (sign of `q`) at which the transom reaches the cavity wall, to 1e-7 rad
+    /// (bisection on the planing immersion), at most [`MAX_INCIDENCE`].
+    fn wall(&self) -> Result<f64, PlantError> {
+        let clear =
+            |alpha: f64| -> Result<bool, PlantError> { Ok(self.eval(alpha, [0.0; 2])?.1 < 0.0) };
+        let end = if self.q < 0.0 {
+            -MAX_INCIDENCE
+        } else {
+            MAX_INCIDENCE
+        };
+        if !clear(0.0)? {
+            return Ok(0.0);
+        }
+        if clear(end)? {
+            return Ok(end);
+        }
+        let (mut lo, mut hi) = (0.0f64, end);
+        while (hi - lo).abs() > 1e-7 {
+            let mid = 0.5 * (lo + hi);
+            if clear(mid)? {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok(lo)
+    }
+
+    /// Newton's method (central-difference Jacobian, as [`trim`]) on `w_dot = q_dot = 0` for
+    /// `(delta_c_pitch, delta_e)` at incidence `alpha`, from `y`.
+    fn solve(&self, alpha: f64, mut y: [f64; 2]) -> Result<[f64; 2], PlantError> {
+        let eps = 1e-6;
+        for _ in 0..20 {
+            let r0 = self.eval(alpha, y)?.0;
+            if r0[0].abs().max(r0[1].abs()) < TRIM_TOLERANCE {
+                return Ok(y);
+            }
+            let mut jac = [[0.0; 2]; 2];
+            for j in 0..2 {
+                let (mut yp, mut ym) = (y, y);
+                yp[j] += eps;
+                ym[j] -= eps;
+                let (rp, rm) = (self.eval(alpha, yp)?.0, self.eval(alpha, ym)?.0);
+                for i in 0..2 {
+                    jac[i][j] = (rp[i] - rm[i]) / (2.0 * eps);
+                }
+            }
+            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+            if det == 0.0 || !det.is_finite() {
+                break;
+            }
+            y[0] -= (jac[1][1] * r0[0] - jac[0][1] * r0[1]) / det;
+            y[1] -= (-jac[1][0] * r0[0] + jac[0][0] * r0[1]) / det;
+        }
+        Err(PlantError::new(
+            "trim",
+            format!(
+                "pull-up at V = {}, sigma = {}, q = {} rad/s: no steady solution at alpha = {alpha:.5} rad",
+                self.speed, self.sigma, self.q
+            ),
+        ))
+    }
 }
 
 /// The flyable envelope over a speed grid: the smallest flyable sigma per speed.
@@ -132,5 +297,49 @@ mod tests {
         assert!((a(60.0, s60) - 0.6).abs() < 1e-3);
         assert!(env.contains(60.0, 0.0275) && !env.contains(60.0, 0.025));
         assert!(env.contains(90.0, 0.020) && !env.contains(110.0, 0.03));
+    }
+
+    /// Without a rate and an incidence the pull-up's equations are the trim's: the same
+    /// deflections (the tube and the frozen cavity coincide in straight flight).
+    #[test]
+    fn the_pull_up_at_rest_is_the_trim() {
+        let p = PlantParams::default();
+        for (v, s) in [(60.0, 0.0275), (100.0, 0.020), (75.0, 0.035)] {
+            let pitch = PitchPlane::new(&p, v, s, 0.0).unwrap();
+            let y = pitch.solve(0.0, [0.0, 0.0]).unwrap();
+            assert!((y[0] - pitch.trim[0]).abs() < 1e-8 && (y[1] - pitch.trim[1]).abs() < 1e-8);
+        }
+    }
+
+    /// The figures of the robustness analysis (README "The controller", issue 10): a +0.1 rad/s
+    /// pull-up at (60, 0.0275) needs 59 % of delta_max for the nominal plant, with the transom at
+    /// the wall (29 mrad), against 52 % to trim; the heaviest plant of the +-20 % campaign with the
+    /// weakest fins (plant 126: mass_scale 1.186, fin_effectiveness 0.460, C_x0 0.663) needs 106 %,
+    /// i.e. it can hold the step only by planing. The wall is where the planing immersion changes
+    /// sign, and the need falls with incidence up to it.
+    #[test]
+    fn a_pull_up_needs_the_quoted_authority_at_the_cavity_wall() {
+        let p = PlantParams::default();
+        let nominal = pull_up(&p, 60.0, 0.0275, 0.1).unwrap();
+        assert!((nominal.authority - 0.594).abs() < 0.005, "{nominal:?}");
+        assert!((nominal.alpha_wall - 0.029).abs() < 0.001, "{nominal:?}");
+        assert_eq!(nominal.alpha, nominal.alpha_wall);
+        let heavy = PlantParams {
+            mass_scale: 1.186,
+            inertia_scale: 0.948,
+            fin_effectiveness: 0.460,
+            c_x0: 0.663,
+            ..p.clone()
+        };
+        let h = pull_up(&heavy, 60.0, 0.0275, 0.1).unwrap();
+        assert!((h.authority - 1.06).abs() < 0.01, "{h:?}");
+        let pitch = PitchPlane::new(&heavy, 60.0, 0.0275, 0.1).unwrap();
+        assert!(pitch.eval(h.alpha_wall, [0.0; 2]).unwrap().1 < 0.0);
+        assert!(pitch.eval(h.alpha_wall + 1e-6, [0.0; 2]).unwrap().1 > 0.0);
+        // More lift is needed than to trim: the (g + V q)/g of the normal force, less what the
+        // incidence gives.
+        let at_zero = pitch.solve(0.0, pitch.trim).unwrap();
+        let ratio = at_zero[1] / pitch.trim[1];
+        assert!(ratio > 1.4 && ratio < (9.81 + 6.0) / 9.81 + 0.05, "{ratio}");
     }
 }
