@@ -129,20 +129,27 @@ impl<const N: usize> Dp5Step<N> {
     /// The continuous extension at `t + θh` (`θ` in \[0, 1\]) and its time derivative. Fourth-order
     /// accurate; exact at both ends (`θ = 1` gives [`Dp5Step::x`] and [`Dp5Step::dx`]).
     pub fn dense(&self, theta: f64) -> ([f64; N], [f64; N]) {
-        let (s, c) = (theta, 1.0 - theta);
-        let r = &self.r;
         let mut x = [0.0; N];
         let mut dx = [0.0; N];
         for i in 0..N {
-            let sv = r[3][i] + c * r[4][i];
-            let rv = r[2][i] + s * sv;
-            let qv = r[1][i] + c * rv;
-            x[i] = r[0][i] + s * qv;
-            let dr = sv - s * r[4][i];
-            let dq = -rv + c * dr;
-            dx[i] = (qv + s * dq) / self.h;
+            (x[i], dx[i]) = self.dense_component(theta, i);
         }
         (x, dx)
+    }
+
+    /// Component `i` of [`Dp5Step::dense`] (the same values, bit for bit): for a caller that
+    /// needs only some of the components. Panics when `i >= N`.
+    #[inline(always)]
+    pub fn dense_component(&self, theta: f64, i: usize) -> (f64, f64) {
+        let (s, c) = (theta, 1.0 - theta);
+        let r = &self.r;
+        let sv = r[3][i] + c * r[4][i];
+        let rv = r[2][i] + s * sv;
+        let qv = r[1][i] + c * rv;
+        let x = r[0][i] + s * qv;
+        let dr = sv - s * r[4][i];
+        let dq = -rv + c * dr;
+        (x, (qv + s * dq) / self.h)
     }
 
     /// The root-mean-square of `err_i / (atol_i + rtol max(|x0_i|, |x_i|))` over the components:

@@ -93,19 +93,19 @@ impl History {
         *self.t.last().expect("a history always holds a sample")
     }
 
-    /// Appends a sample. A sample at the time of the newest one replaces it; an older one is a bug.
-    // Inlined so that a caller's fixed-size arrays are copied as such, not through memcpy.
+    /// Appends a sample of all `W` channels (`W` must be the width). A sample at the time of the
+    /// newest one replaces it; an older one is a bug.
+    // Inlined, with the width a constant, so that the caller's arrays are copied as such, not
+    // through two calls of memcpy.
     #[inline]
-    pub fn push(&mut self, t: f64, x: &[f64], dx: &[f64]) {
-        debug_assert!(x.len() == self.width && dx.len() == self.width);
+    pub fn push<const W: usize>(&mut self, t: f64, x: &[f64; W], dx: &[f64; W]) {
+        assert_eq!(W, self.width, "push to a history of width {}", self.width);
         let newest = self.newest_time();
         assert!(t >= newest, "history samples must be pushed in time order");
         if t == newest {
             let n = self.x.len();
-            for k in 0..self.width {
-                self.x[n - self.width + k] = x[k];
-                self.dx[n - self.width + k] = dx[k];
-            }
+            self.x[n - W..].copy_from_slice(x);
+            self.dx[n - W..].copy_from_slice(dx);
         } else {
             self.t.push(t);
             self.x.extend_from_slice(x);
@@ -119,12 +119,18 @@ impl History {
         // Compact once the dropped samples are half the buffer (keeps the capacity: after the
         // first span no push allocates).
         if self.head > 0 && 2 * self.head >= self.t.len() {
-            let w = self.width;
-            self.t.drain(..self.head);
-            self.x.drain(..self.head * w);
-            self.dx.drain(..self.head * w);
-            self.head = 0;
+            self.compact();
         }
+    }
+
+    /// Removes the dropped samples from the front of the buffers (rare: once per half buffer).
+    #[inline(never)]
+    fn compact(&mut self) {
+        let w = self.width;
+        self.t.drain(..self.head);
+        self.x.drain(..self.head * w);
+        self.dx.drain(..self.head * w);
+        self.head = 0;
     }
 
     /// The index `j` (in `1..len`) of the first sample later than `t`, for `t` strictly inside the

@@ -178,6 +178,8 @@ pub struct StationQuery {
     pub r_c: Vector3<f64>,
     /// Cavitator velocity relative to the water, body axes \[m/s\].
     pub v_c: Vector3<f64>,
+    /// Its magnitude `|v_c|` \[m/s\].
+    pub speed: f64,
     /// Present cumulative cavitator path length \[m\].
     pub path_length: f64,
     /// Present cavitation number \[-\].
@@ -212,7 +214,7 @@ pub fn section_with(
         }
         CavityMode::Tube => {
             let (radius, dradius_dxi) = memo.profile(p, q.xi, q.sigma)?;
-            let vc = q.v_c.norm();
+            let vc = q.speed;
             if !vc.is_finite() {
                 return Err(PlantError::new(
                     "V",
@@ -251,7 +253,7 @@ fn memory_section(
     q: &StationQuery,
 ) -> Result<CavitySection, PlantError> {
     let target = q.path_length - q.xi;
-    let speed_now = q.v_c.norm();
+    let speed_now = q.speed;
     if !speed_now.is_finite() {
         return Err(PlantError::new(
             "V",

@@ -100,7 +100,13 @@ pub struct CavitatorInputs {
 /// `|v_c| > 0`.
 pub fn cavitator(inp: &CavitatorInputs, motion: &BodyMotion) -> Wrench {
     let vc = motion.velocity_at(&inp.r_c);
-    let speed = vc.norm();
+    cavitator_with(inp, &vc, vc.norm())
+}
+
+/// [`cavitator`] with the cavitator's velocity `vc` (body axes) \[m/s\] and its magnitude `speed`
+/// already computed (the plant needs them for the cavity lookup too).
+#[inline]
+pub fn cavitator_with(inp: &CavitatorInputs, vc: &Vector3<f64>, speed: f64) -> Wrench {
     let qa = 0.5 * inp.rho * speed * speed * inp.area * inp.c_x;
     let force = match inp.model {
         CavitatorModel::BenchmarkLift => {
@@ -302,6 +308,8 @@ pub struct PlaningState {
 /// `alpha_p = -n.a - Rdot_c/|v|` (with `Rdot_c/|v| = dR_c/dxi`) and
 /// `f_p = -c rho pi R^2 |v|^2 [1 - (R'/(h'+R'))^2] (1+h')/(1+2h') alpha_p n`, radial and applied on
 /// the body axis at `r_t`, so it has no roll moment (V9). Requires `R_c > R` (the caller checks).
+// Inlined so that the caller's `speed` (a square root) is only computed when the transom planes.
+#[inline]
 pub fn planing(inp: &PlaningInputs, speed: f64, section: &CavitySection) -> (Wrench, PlaningState) {
     let d = section.offset;
     let dn = d.norm();

@@ -189,15 +189,16 @@ pub fn transom_query_at(
     sigma: f64,
     dcm_be: &Matrix3<f64>,
 ) -> StationQuery {
-    let motion = motion_of(x);
     let r_c = v.derived.r_c();
+    let v_c = motion_of(x).velocity_at(&r_c);
     StationQuery {
         t,
         xi: v.params.length,
         x_e: Vector3::new(x[6], x[7], x[8]),
         dcm_be: *dcm_be,
         r_c,
-        v_c: motion.velocity_at(&r_c),
+        v_c,
+        speed: v_c.norm(),
         path_length,
         sigma,
     }
@@ -212,6 +213,11 @@ fn state_name(k: usize) -> &'static str {
     } else {
         APPLIED_NAMES[k - IDX_ACT]
     }
+}
+
+/// The Euler angles `phi, theta, psi` of plant state `x` \[rad\].
+fn angles_of(x: &[f64; NX]) -> [f64; 3] {
+    [x[9], x[10], x[11]]
 }
 
 fn motion_of(x: &[f64; 12]) -> BodyMotion {
@@ -258,10 +264,20 @@ pub fn check_validity(x: &[f64; NX], e: &Evaluation) -> Result<(), PlantError> {
 }
 
 /// Checks the rigid state against the validity domain (finite values, forward speed).
+// Inlined: the check runs at every evaluation; the error path is [`state_error`].
+#[inline]
 pub fn check_state(x: &[f64; 12]) -> Result<(), PlantError> {
-    if x.iter().all(|v| v.is_finite()) && x[0] >= MIN_FORWARD_SPEED {
+    // Every element tested, without an early exit, so that the tests run side by side.
+    if x.iter().fold(true, |ok, v| ok & v.is_finite()) && x[0] >= MIN_FORWARD_SPEED {
         return Ok(());
     }
+    state_error(x)
+}
+
+/// The error of [`check_state`] for a state outside the domain.
+#[cold]
+#[inline(never)]
+fn state_error(x: &[f64; 12]) -> Result<(), PlantError> {
     for (k, xi) in x.iter().enumerate() {
         if !xi.is_finite() {
             let name = RIGID_STATE_NAMES[k];
@@ -315,6 +331,36 @@ pub fn rigid_rhs_at(
     sigma: f64,
     section: &CavitySection,
 ) -> Result<Evaluation, PlantError> {
+    let v_c = motion_of(x).velocity_at(&v.derived.r_c());
+    let cavitator = CavitatorVelocity {
+        v_c,
+        speed: v_c.norm(),
+    };
+    rigid_rhs_with(v, x, att, defl, thrust, sigma, section, &cavitator)
+}
+
+/// The cavitator's velocity through the water, body axes \[m/s\], and its magnitude `|v_c|`
+/// \[m/s\]: computed once per evaluation for the cavity lookup, the path-length rate and the
+/// cavitator force.
+#[derive(Debug, Clone, Copy)]
+struct CavitatorVelocity {
+    v_c: Vector3<f64>,
+    speed: f64,
+}
+
+/// [`rigid_rhs_at`] with the cavitator velocity of `x` already computed.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rigid_rhs_with(
+    v: &Vehicle,
+    x: &[f64; 12],
+    att: &Attitude,
+    defl: &[f64; 6],
+    thrust: f64,
+    sigma: f64,
+    section: &CavitySection,
+    cavitator: &CavitatorVelocity,
+) -> Result<Evaluation, PlantError> {
     let p = &v.params;
     let d = &v.derived;
     check_state(x)?;
@@ -329,13 +375,13 @@ pub fn rigid_rhs_at(
     }
     let motion = motion_of(x);
     let dcm_be = &att.dcm_be;
-    let r_c = d.r_c();
-    let cavitator_speed = motion.velocity_at(&r_c).norm();
+    let cavitator_speed = cavitator.speed;
 
     let w_thrust = forces::thrust(thrust);
-    let w_cav = forces::cavitator(
+    let w_cav = forces::cavitator_with(
         &forces::cavitator_inputs(p, d, defl[0], defl[1], sigma),
-        &motion,
+        &cavitator.v_c,
+        cavitator.speed,
     );
     let fin_in = FinInputs {
         rho: p.rho,
@@ -558,6 +604,8 @@ struct Cached {
     eval: Evaluation,
     /// Rigid-body and path-length derivatives (the actuator part depends on the commands).
     dx: [f64; NX],
+    /// The attitude trig at the present point: the next step's [`AttitudeBase`].
+    base: AttitudeBase,
 }
 
 /// Settings of [`Plant::step_adaptive`].
@@ -721,6 +769,7 @@ impl Plant {
         inputs: &PlantInputs,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
         self.evaluate_at(t, x, inputs, None)
+            .map(|(e, dx, _)| (e, dx))
     }
 
     /// [`Plant::evaluate`] as the adaptive integrator evaluates its inner stages: the attitude's
@@ -735,8 +784,11 @@ impl Plant {
         base: &AttitudeBase,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
         self.evaluate_at(t, x, inputs, Some(base))
+            .map(|(e, dx, _)| (e, dx))
     }
 
+    /// The evaluation, the derivative and the attitude of `x` (from `base` when given, else
+    /// computed afresh).
     #[inline(always)]
     fn evaluate_at(
         &self,
@@ -744,7 +796,7 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
         base: Option<&AttitudeBase>,
-    ) -> Result<(Evaluation, [f64; NX]), PlantError> {
+    ) -> Result<(Evaluation, [f64; NX], Attitude), PlantError> {
         let mut xr = [0.0; 12];
         xr.copy_from_slice(&x[..12]);
         let mut defl = [0.0; 6];
@@ -762,7 +814,11 @@ impl Plant {
             &att.dcm_be,
         );
         let section = cavity::section_with(&self.vehicle.params, &self.memo, self.mode(), &q)?;
-        let e = rigid_rhs_at(
+        let cavitator = CavitatorVelocity {
+            v_c: q.v_c,
+            speed: q.speed,
+        };
+        let e = rigid_rhs_with(
             &self.vehicle,
             &xr,
             &att,
@@ -770,6 +826,7 @@ impl Plant {
             inputs.thrust,
             inputs.sigma,
             &section,
+            &cavitator,
         )?;
         let mut dx = [0.0; NX];
         dx[..12].copy_from_slice(&e.rigid_dot);
@@ -778,7 +835,7 @@ impl Plant {
         for (k, c) in inputs.deflections().iter().enumerate() {
             dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
         }
-        Ok((e, dx))
+        Ok((e, dx, att))
     }
 
     /// The time derivative of the plant state at `(t, x)` under `inputs` (history as it stands).
@@ -872,7 +929,7 @@ impl Plant {
         if h == 0.0 {
             return Ok(());
         }
-        let (mut e0, mut k1) = self.present(inputs)?;
+        let (mut e0, mut k1, mut base) = self.present(inputs)?;
         let p = &self.vehicle.params;
         let (radius, span) = (p.radius, p.fin_span);
         let mut g0 = forces::switching_functions(radius, span, &e0.section);
@@ -904,8 +961,7 @@ impl Plant {
             if last {
                 hi = remaining;
             }
-            let base = AttitudeBase::of(&self.rigid_state());
-            let (step, e1) = self.trial(inputs, &k1, hi, &base)?;
+            let (step, e1, base1) = self.trial(inputs, &k1, hi, &base)?;
             let err = step.error_norm(&self.x, &atol, settings.tolerance);
             // NaN compares false: a non-finite error norm is a rejection too.
             let accepted = err <= 1.0;
@@ -944,6 +1000,7 @@ impl Plant {
             k1 = step.dx;
             g0 = g1;
             e0 = e1;
+            base = base1;
         }
         self.t = t_end;
         self.h_next = hn;
@@ -952,6 +1009,7 @@ impl Plant {
             sigma: inputs.sigma,
             eval: e0,
             dx: k1,
+            base,
         });
         Ok(())
     }
@@ -1017,7 +1075,11 @@ impl Plant {
     /// The evaluation and derivative at the present point under `inputs`: the cached last stage
     /// when thrust and sigma are those it was computed with (the commands enter only the actuator
     /// derivatives, recomputed here), else a fresh evaluation.
-    fn present(&self, inputs: &PlantInputs) -> Result<(Evaluation, [f64; NX]), PlantError> {
+    /// With the attitude base of the present point, for the next step.
+    fn present(
+        &self,
+        inputs: &PlantInputs,
+    ) -> Result<(Evaluation, [f64; NX], AttitudeBase), PlantError> {
         match &self.cached {
             Some(c) if c.thrust == inputs.thrust && c.sigma == inputs.sigma => {
                 let mut dx = c.dx;
@@ -1026,23 +1088,34 @@ impl Plant {
                     dx[IDX_ACT + k] =
                         (cmd.clamp(-p.delta_max, p.delta_max) - self.x[IDX_ACT + k]) / p.tau_act;
                 }
-                Ok((c.eval, dx))
+                Ok((c.eval, dx, c.base))
             }
-            _ => self.evaluate(self.t, &self.x, inputs),
+            _ => {
+                let (e, dx, att) = self.evaluate_at(self.t, &self.x, inputs, None)?;
+                Ok((e, dx, att.base(angles_of(&self.x))))
+            }
+        }
+    }
+
+    /// The evaluation of [`Plant::present`] alone (for the outputs).
+    fn present_evaluation(&self, inputs: &PlantInputs) -> Result<Evaluation, PlantError> {
+        match &self.cached {
+            Some(c) if c.thrust == inputs.thrust && c.sigma == inputs.sigma => Ok(c.eval),
+            _ => self.evaluate(self.t, &self.x, inputs).map(|(e, _)| e),
         }
     }
 
     /// One Dormand-Prince trial step of size `h` from the present point (attitude `base`), with
-    /// the evaluation at its end. The state is not changed.
+    /// the evaluation and the attitude base at its end. The state is not changed.
     fn trial(
         &self,
         inputs: &PlantInputs,
         k1: &[f64; NX],
         h: f64,
         base: &AttitudeBase,
-    ) -> Result<(Dp5Step<NX>, Evaluation), PlantError> {
+    ) -> Result<(Dp5Step<NX>, Evaluation, AttitudeBase), PlantError> {
         let mut failure: Option<PlantError> = None;
-        let mut last: Option<Evaluation> = None;
+        let mut last: Option<(Evaluation, AttitudeBase)> = None;
         let mut calls = 0;
         let step = {
             let mut f = |tt: f64, xx: &[f64; NX]| {
@@ -1055,8 +1128,8 @@ impl Plant {
                 let r = if calls < 6 {
                     self.evaluate_near(tt, xx, inputs, base).map(|(_, d)| d)
                 } else {
-                    self.evaluate(tt, xx, inputs).map(|(e, d)| {
-                        last = Some(e);
+                    self.evaluate_at(tt, xx, inputs, None).map(|(e, d, att)| {
+                        last = Some((e, att.base(angles_of(xx))));
                         d
                     })
                 };
@@ -1078,7 +1151,7 @@ impl Plant {
             ));
         }
         match last {
-            Some(e) => Ok((step, e)),
+            Some((e, b)) => Ok((step, e, b)),
             None => Err(PlantError::new(
                 "step",
                 "internal: no evaluation in the step",
@@ -1185,7 +1258,13 @@ impl Plant {
             let (x, dx) = if tk == t_new {
                 (step.x, step.dx)
             } else {
-                step.dense(theta)
+                // The history logs the rigid state and the path length alone: the actuator
+                // states (IDX_ACT..) of the continuous extension are not needed (left 0).
+                let (mut x, mut dx) = ([0.0; NX], [0.0; NX]);
+                for i in 0..IDX_ACT {
+                    (x[i], dx[i]) = step.dense_component(theta, i);
+                }
+                (x, dx)
             };
             let mut xr = [0.0; 12];
             xr.copy_from_slice(&x[..12]);
@@ -1235,7 +1314,7 @@ impl Plant {
     /// `V_dot` depends on the thrust and sigma without delay).
     pub fn outputs_for(&self, inputs: &PlantInputs) -> Result<PlantOutputs, PlantError> {
         check_inputs(&self.vehicle.params, inputs, &self.memo)?;
-        let (e, _) = self.present(inputs)?;
+        let e = self.present_evaluation(inputs)?;
         let mut applied = [0.0; 6];
         applied.copy_from_slice(&self.x[IDX_ACT..IDX_ACT + 6]);
         Ok(PlantOutputs::from_evaluation(

@@ -45,6 +45,8 @@ pub struct Attitude {
     pub phi: (f64, f64),
     /// `sin theta`, `cos theta`.
     pub theta: (f64, f64),
+    /// `sin psi`, `cos psi`.
+    pub psi: (f64, f64),
     /// Body-to-Earth DCM ([`super::cavity::dcm_body_to_earth`]).
     pub dcm_be: Matrix3<f64>,
 }
@@ -58,7 +60,18 @@ impl Attitude {
         Attitude {
             phi: (sf, cf),
             theta: (st, ct),
+            psi: (sp, cp),
             dcm_be: dcm_from_trig((sf, cf), (st, ct), (sp, cp)),
+        }
+    }
+
+    /// The [`AttitudeBase`] of this attitude, whose Euler angles are `angles` (`phi`, `theta`,
+    /// `psi` \[rad\]): the trig already computed, so that a step's base costs no sine or cosine
+    /// when its start was the previous step's end.
+    pub fn base(&self, angles: [f64; 3]) -> AttitudeBase {
+        AttitudeBase {
+            angles,
+            trig: [self.phi, self.theta, self.psi],
         }
     }
 }
@@ -73,6 +86,7 @@ impl Attitude {
         Attitude {
             phi: t[0],
             theta: t[1],
+            psi: t[2],
             dcm_be: dcm_from_trig(t[0], t[1], t[2]),
         }
     }
