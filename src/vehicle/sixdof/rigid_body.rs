@@ -80,6 +80,7 @@ impl Attitude {
     /// The attitude of rigid state `x` from that of a nearby state `base` (within a step of
     /// it): the sines and cosines by the angle-addition formulas ([`sin_cos_near`]), a few ulp from
     /// [`Attitude::of`] and a fraction of its cost.
+    #[inline]
     pub fn near(base: &AttitudeBase, x: &[f64; 12]) -> Attitude {
         let t: [(f64, f64); 3] =
             std::array::from_fn(|i| sin_cos_near(base.trig[i], base.angles[i], x[9 + i]));
@@ -115,14 +116,23 @@ impl AttitudeBase {
 /// `(sin b, cos b)` from `(sin a, cos a)` of a nearby angle `a` by the angle-addition formulas,
 /// with `sin d` and `cos d` of `d = b - a` from their Taylor series when `|d| <= 0.01` rad
 /// (truncation below 1e-23, round-off a few ulp); `b.sin_cos()` otherwise.
+#[inline]
 pub fn sin_cos_near((sa, ca): (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    // The Taylor coefficients 1/k! as constants: the series in multiplications alone (dividing by
+    // 6, 20, 42, ... cost six divisions per angle, 18 per evaluation, most of the attitude's time).
+    const S3: f64 = 1.0 / 6.0;
+    const S5: f64 = 1.0 / 120.0;
+    const S7: f64 = 1.0 / 5040.0;
+    const C4: f64 = 1.0 / 24.0;
+    const C6: f64 = 1.0 / 720.0;
+    const C8: f64 = 1.0 / 40320.0;
     let d = b - a;
     if d.abs() > 0.01 {
         return b.sin_cos();
     }
     let d2 = d * d;
-    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    let sd = d * (1.0 - d2 * (S3 - d2 * (S5 - d2 * S7)));
+    let cd = 1.0 - d2 * (0.5 - d2 * (C4 - d2 * (C6 - d2 * C8)));
     (sa * cd + ca * sd, ca * cd - sa * sd)
 }
 
