@@ -145,6 +145,7 @@ pub fn dcm_body_to_earth(phi: f64, theta: f64, psi: f64) -> Matrix3<f64> {
 }
 
 /// [`dcm_body_to_earth`] from the `(sin, cos)` of phi, theta and psi.
+#[inline]
 pub fn dcm_from_trig(
     (sf, cf): (f64, f64),
     (st, ct): (f64, f64),

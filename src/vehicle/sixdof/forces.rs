@@ -22,6 +22,7 @@ pub struct Wrench {
 
 impl Wrench {
     /// The zero wrench.
+    #[inline]
     pub fn zero() -> Self {
         Wrench {
             force: Vector3::zeros(),
@@ -30,6 +31,7 @@ impl Wrench {
     }
 
     /// A force applied at `r` (from the c.g., body axes).
+    #[inline]
     pub fn at(r: &Vector3<f64>, force: Vector3<f64>) -> Self {
         Wrench {
             force,
@@ -40,6 +42,7 @@ impl Wrench {
 
 impl std::ops::Add for Wrench {
     type Output = Wrench;
+    #[inline]
     fn add(self, o: Wrench) -> Wrench {
         Wrench {
             force: self.force + o.force,
@@ -59,12 +62,14 @@ pub struct BodyMotion {
 
 impl BodyMotion {
     /// Velocity of the body point at `r` (from the c.g., body axes), body axes \[m/s\].
+    #[inline]
     pub fn velocity_at(&self, r: &Vector3<f64>) -> Vector3<f64> {
         self.v_b + self.omega.cross(r)
     }
 }
 
 /// Thrust `f_t = [T, 0, 0]` along body x through the c.g. (docs/model.md 2.7): no moment.
+#[inline]
 pub fn thrust(t: f64) -> Wrench {
     Wrench {
         force: Vector3::new(t, 0.0, 0.0),
@@ -226,11 +231,11 @@ pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (W
     // The four fins side by side, one array lane per fin, one pass per quantity and no early exit
     // (a fin that is dry or at rest gets a zero force through `active`): their square roots and
     // divisions are independent and pair up in SIMD registers instead of forming one chain of
-    // four (issue 11: the fins were a third of the RHS). The "+" layout's axes e_i = [0, c_i, s_i]
-    // and n_i = [0, -s_i, c_i] enter as constants; with their exact zeros and ones this is the
-    // per-fin formula above operation for operation ([`wetted_span`], `velocity_at`, `norm`).
-    const C: [f64; 4] = [1.0, 0.0, -1.0, 0.0];
-    const S: [f64; 4] = [0.0, 1.0, 0.0, -1.0];
+    // four (issue 11: the fins were a third of the RHS). The "+" layout's axes
+    // e_i = [0, c_i, s_i] and n_i = [0, -s_i, c_i], (c_i, s_i) = (1, 0), (0, 1), (-1, 0), (0, -1),
+    // are written out: each product with c_i or s_i is the term itself, its negation or absent,
+    // which is the per-fin formula above operation for operation ([`wetted_span`],
+    // `velocity_at`, `norm`) without the multiplications by 0 and 1.
     fn lanes(f: impl FnMut(usize) -> f64) -> [f64; 4] {
         std::array::from_fn(f)
     }
@@ -239,12 +244,14 @@ pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (W
     let rc2 = section.radius * section.radius;
     let (r, span) = (inp.radius, inp.span);
     let (rt, v, w) = (&inp.r_t, &motion.v_b, &motion.omega);
-    // wetted_span(R, s, e_i, section): fully wetted when `full`.
-    let ed = lanes(|i| C[i] * d.y + S[i] * d.z);
-    let disc = lanes(|i| rc2 - d2 + ed[i] * ed[i]);
-    let sq = lanes(|i| disc[i].max(0.0).sqrt());
-    let full = |i: usize| disc[i] <= 0.0 || d2 >= rc2;
-    let root = lanes(|i| if full(i) { r } else { r.max(ed[i] + sq[i]) });
+    // wetted_span(R, s, e_i, section), fully wetted when `full`: e_i.d = +-d_y (fins 1, 3) or
+    // +-d_z (fins 2, 4), so opposite fins share (e.d)^2 and the square root.
+    let ed = [d.y, d.z, -d.y, -d.z];
+    let disc_yz = [rc2 - d2 + d.y * d.y, rc2 - d2 + d.z * d.z];
+    let sq_yz = disc_yz.map(|x| x.max(0.0).sqrt());
+    let (disc, sq) = (|i: usize| disc_yz[i % 2], |i: usize| sq_yz[i % 2]);
+    let full = |i: usize| disc(i) <= 0.0 || d2 >= rc2;
+    let root = lanes(|i| if full(i) { r } else { r.max(ed[i] + sq(i)) });
     let s_w = lanes(|i| {
         if full(i) {
             span
@@ -255,19 +262,27 @@ pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (W
     let eta = lanes(|i| s_w[i] / span);
     // r_f = r_t + (root + s_w/2) e_i and v_f = v_B + omega x r_f.
     let k = lanes(|i| root[i] + 0.5 * s_w[i]);
-    let ry = lanes(|i| rt.y + k[i] * C[i]);
-    let rz = lanes(|i| rt.z + k[i] * S[i]);
+    let ry = [rt.y + k[0], rt.y, rt.y - k[2], rt.y];
+    let rz = [rt.z, rt.z + k[1], rt.z, rt.z - k[3]];
     let vx = lanes(|i| v.x + (w.y * rz[i] - w.z * ry[i]));
     let vy = lanes(|i| v.y + (w.z * rt.x - w.x * rz[i]));
     let vz = lanes(|i| v.z + (w.x * ry[i] - w.y * rt.x));
     let speed = lanes(|i| (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]).sqrt());
     let active = |i: usize| s_w[i] > 0.0 && speed[i] > 0.0;
     let q_area = lanes(|i| 0.5 * inp.rho * speed[i] * speed[i] * inp.chord * s_w[i]);
-    let alpha = lanes(|i| inp.deltas[i] + (vz[i] * C[i] - vy[i] * S[i]) / speed[i]);
+    // v_f.n_i
+    let vn = [vz[0], -vy[1], -vz[2], vy[3]];
+    let alpha = lanes(|i| inp.deltas[i] + vn[i] / speed[i]);
     let g = lanes(|i| -q_area[i] * inp.lift_slope * alpha[i]);
     let mut total = Wrench::zero();
     for i in (0..4).filter(|&i| active(i)) {
-        let mut f = Vector3::new(0.0, -(g[i] * S[i]), g[i] * C[i]);
+        // The lift -g n_i... with the sign of g: g n_i = [0, -s_i g, c_i g].
+        let mut f = match i {
+            0 => Vector3::new(0.0, 0.0, g[0]),
+            1 => Vector3::new(0.0, -g[1], 0.0),
+            2 => Vector3::new(0.0, 0.0, -g[2]),
+            _ => Vector3::new(0.0, g[3], 0.0),
+        };
         if inp.drag_coefficient != 0.0 {
             f -= q_area[i] * inp.drag_coefficient * Vector3::new(vx[i], vy[i], vz[i]) / speed[i];
         }
@@ -356,6 +371,7 @@ pub fn planing(inp: &PlaningInputs, speed: f64, section: &CavitySection) -> (Wre
 
 /// Gravity `f_g = DCM_EB [0, 0, m g]` at the c.g. (docs/model.md 2.7, VERIFIED): no moment.
 /// Buoyancy is zero (the body is in gas).
+#[inline]
 pub fn gravity(mass: f64, g: f64, dcm_be: &Matrix3<f64>) -> Wrench {
     Wrench {
         force: dcm_be.transpose() * Vector3::new(0.0, 0.0, mass * g),
@@ -364,6 +380,7 @@ pub fn gravity(mass: f64, g: f64, dcm_be: &Matrix3<f64>) -> Wrench {
 }
 
 /// The cavitator inputs for the present deflections and sigma.
+#[inline]
 pub fn cavitator_inputs(
     p: &PlantParams,
     d: &Derived,

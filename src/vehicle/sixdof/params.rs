@@ -161,10 +161,12 @@ pub struct Derived {
 
 impl Derived {
     /// Cavitator position as a vector (body axes, from the c.g.) \[m\].
+    #[inline]
     pub fn r_c(&self) -> Vector3<f64> {
         Vector3::from(self.r_c)
     }
     /// Transom centre as a vector (body axes, from the c.g.) \[m\].
+    #[inline]
     pub fn r_t(&self) -> Vector3<f64> {
         Vector3::from(self.r_t)
     }

@@ -98,6 +98,7 @@ impl Vehicle {
         &self.derived
     }
     /// Mass and principal inertias about the c.g.
+    #[inline]
     pub fn mass_properties(&self) -> MassProperties {
         let d = &self.derived;
         MassProperties {
@@ -181,6 +182,7 @@ pub fn transom_query(
 }
 
 /// [`transom_query`] with the body-to-Earth DCM of `x` already computed.
+#[inline]
 pub fn transom_query_at(
     v: &Vehicle,
     t: f64,
@@ -220,6 +222,7 @@ fn angles_of(x: &[f64; NX]) -> [f64; 3] {
     [x[9], x[10], x[11]]
 }
 
+#[inline]
 fn motion_of(x: &[f64; 12]) -> BodyMotion {
     BodyMotion {
         v_b: Vector3::new(x[0], x[1], x[2]),
@@ -744,6 +747,7 @@ impl Plant {
         &self.inputs
     }
 
+    #[inline]
     fn mode(&self) -> CavityMode<'_> {
         if self.vehicle.params.memory_effect {
             let horizon = self.history.newest_time() - self.vehicle.params.history_span;
