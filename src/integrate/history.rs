@@ -179,8 +179,9 @@ impl History {
     }
 
     /// Where `t` falls: before the first sample, after the last, or inside interval `i..i+1`.
+    /// Valid until the next push.
     #[inline]
-    fn segment(&self, t: f64) -> Segment {
+    pub fn segment(&self, t: f64) -> Segment {
         let ts = self.times();
         let n = ts.len();
         let first = ts[0];
@@ -274,6 +275,13 @@ impl History {
     /// a caller that knows the width, unrolled.
     #[inline]
     pub fn eval_array<const W: usize>(&self, t: f64) -> [f64; W] {
+        self.array_at(&self.segment(t))
+    }
+
+    /// [`History::eval_array`] at a time already located ([`History::segment`]): for a caller
+    /// that read one channel there first ([`History::channel_at`]).
+    #[inline]
+    pub fn array_at<const W: usize>(&self, seg: &Segment) -> [f64; W] {
         assert_eq!(
             W, self.width,
             "eval_array of a history of width {}",
@@ -281,7 +289,7 @@ impl History {
         );
         let mut out = [0.0; W];
         let (xs, dxs) = (&self.x[self.head * W..], &self.dx[self.head * W..]);
-        match self.segment(t) {
+        match *seg {
             Segment::Before(dt) => {
                 let d: &[f64; W] = self.pre_slope[..W].try_into().expect("width W");
                 let x: &[f64; W] = xs[..W].try_into().expect("width W");
@@ -319,12 +327,20 @@ impl History {
     /// the last the last derivative): one channel's cost, for root finding on it. Panics when
     /// `k >= width`.
     pub fn eval_channel(&self, t: f64, k: usize) -> (f64, f64) {
-        self.channel(&self.segment(t), k, true)
+        self.channel_at(&self.segment(t), k)
+    }
+
+    /// [`History::eval_channel`] at a time already located ([`History::segment`]).
+    #[inline]
+    pub fn channel_at(&self, seg: &Segment, k: usize) -> (f64, f64) {
+        self.channel(seg, k, true)
     }
 }
 
-/// Where a time falls in a [`History`] (see [`History::segment`]).
-enum Segment {
+/// Where a time falls in a [`History`] (see [`History::segment`]): the samples around it and
+/// the interpolation weights there, for reading several channels at that time.
+#[derive(Debug, Clone, Copy)]
+pub enum Segment {
     /// Before the first sample, by this much (<= 0) \[s\].
     Before(f64),
     /// After the last sample (index), by this much (>= 0) \[s\].

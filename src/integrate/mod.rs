@@ -13,7 +13,7 @@ mod dopri;
 mod history;
 
 pub use dopri::{Dp5Step, dopri5_step, step_factor};
-pub use history::History;
+pub use history::{History, Segment};
 
 /// One classical fourth-order Runge-Kutta step of size `h` from `(t, x)`.
 ///

@@ -275,7 +275,8 @@ fn memory_section(
     // the guess, one step, and that read.
     let mut t_f = q.t - q.xi / speed_now;
     let tol = 1e-13 * q.path_length.abs().max(1.0) + 1e-12;
-    let (s0, mut ds) = history.eval_channel(t_f, 6);
+    let mut seg = history.segment(t_f);
+    let (s0, mut ds) = history.channel_at(&seg, 6);
     let mut err = s0 - target;
     let mut read: Option<[f64; HIST_WIDTH]> = None;
     for _ in 0..40 {
@@ -284,13 +285,14 @@ fn memory_section(
         }
         let sp = if ds > 1e-6 { ds } else { speed_now };
         t_f -= err / sp;
-        let all: [f64; HIST_WIDTH] = history.eval_array(t_f);
+        seg = history.segment(t_f);
+        let all: [f64; HIST_WIDTH] = history.array_at(&seg);
         err = all[6] - target;
         if err.abs() <= tol {
             read = Some(all);
             break;
         }
-        ds = history.eval_channel(t_f, 6).1;
+        ds = history.channel_at(&seg, 6).1;
     }
     let converged = err.abs() <= tol;
     if !converged || !t_f.is_finite() {
@@ -321,7 +323,8 @@ fn memory_section(
             ),
         ));
     }
-    let ch = read.unwrap_or_else(|| history.eval_array(t_f));
+    // The guess itself converged: its segment is still the one to read.
+    let ch = read.unwrap_or_else(|| history.array_at(&seg));
     let tau = q.t - t_f;
     let mut centre = Vector3::new(ch[0], ch[1], ch[2]);
     if p.buoyant_drift {
