@@ -93,19 +93,19 @@ impl History {
         *self.t.last().expect("a history always holds a sample")
     }
 
-    /// Appends a sample. A sample at the time of the newest one replaces it; an older one is a bug.
-    // Inlined so that a caller's fixed-size arrays are copied as such, not through memcpy.
+    /// Appends a sample of all `W` channels (`W` must be the width). A sample at the time of the
+    /// newest one replaces it; an older one is a bug.
+    // Inlined, with the width a constant, so that the caller's arrays are copied as such, not
+    // through two calls of memcpy.
     #[inline]
-    pub fn push(&mut self, t: f64, x: &[f64], dx: &[f64]) {
-        debug_assert!(x.len() == self.width && dx.len() == self.width);
+    pub fn push<const W: usize>(&mut self, t: f64, x: &[f64; W], dx: &[f64; W]) {
+        assert_eq!(W, self.width, "push to a history of width {}", self.width);
         let newest = self.newest_time();
         assert!(t >= newest, "history samples must be pushed in time order");
         if t == newest {
             let n = self.x.len();
-            for k in 0..self.width {
-                self.x[n - self.width + k] = x[k];
-                self.dx[n - self.width + k] = dx[k];
-            }
+            self.x[n - W..].copy_from_slice(x);
+            self.dx[n - W..].copy_from_slice(dx);
         } else {
             self.t.push(t);
             self.x.extend_from_slice(x);
@@ -119,12 +119,18 @@ impl History {
         // Compact once the dropped samples are half the buffer (keeps the capacity: after the
         // first span no push allocates).
         if self.head > 0 && 2 * self.head >= self.t.len() {
-            let w = self.width;
-            self.t.drain(..self.head);
-            self.x.drain(..self.head * w);
-            self.dx.drain(..self.head * w);
-            self.head = 0;
+            self.compact();
         }
+    }
+
+    /// Removes the dropped samples from the front of the buffers (rare: once per half buffer).
+    #[inline(never)]
+    fn compact(&mut self) {
+        let w = self.width;
+        self.t.drain(..self.head);
+        self.x.drain(..self.head * w);
+        self.dx.drain(..self.head * w);
+        self.head = 0;
     }
 
     /// The index `j` (in `1..len`) of the first sample later than `t`, for `t` strictly inside the
@@ -173,8 +179,9 @@ impl History {
     }
 
     /// Where `t` falls: before the first sample, after the last, or inside interval `i..i+1`.
+    /// Valid until the next push.
     #[inline]
-    fn segment(&self, t: f64) -> Segment {
+    pub fn segment(&self, t: f64) -> Segment {
         let ts = self.times();
         let n = ts.len();
         let first = ts[0];
@@ -268,6 +275,13 @@ impl History {
     /// a caller that knows the width, unrolled.
     #[inline]
     pub fn eval_array<const W: usize>(&self, t: f64) -> [f64; W] {
+        self.array_at(&self.segment(t))
+    }
+
+    /// [`History::eval_array`] at a time already located ([`History::segment`]): for a caller
+    /// that read one channel there first ([`History::channel_at`]).
+    #[inline]
+    pub fn array_at<const W: usize>(&self, seg: &Segment) -> [f64; W] {
         assert_eq!(
             W, self.width,
             "eval_array of a history of width {}",
@@ -275,7 +289,7 @@ impl History {
         );
         let mut out = [0.0; W];
         let (xs, dxs) = (&self.x[self.head * W..], &self.dx[self.head * W..]);
-        match self.segment(t) {
+        match *seg {
             Segment::Before(dt) => {
                 let d: &[f64; W] = self.pre_slope[..W].try_into().expect("width W");
                 let x: &[f64; W] = xs[..W].try_into().expect("width W");
@@ -313,12 +327,20 @@ impl History {
     /// the last the last derivative): one channel's cost, for root finding on it. Panics when
     /// `k >= width`.
     pub fn eval_channel(&self, t: f64, k: usize) -> (f64, f64) {
-        self.channel(&self.segment(t), k, true)
+        self.channel_at(&self.segment(t), k)
+    }
+
+    /// [`History::eval_channel`] at a time already located ([`History::segment`]).
+    #[inline]
+    pub fn channel_at(&self, seg: &Segment, k: usize) -> (f64, f64) {
+        self.channel(seg, k, true)
     }
 }
 
-/// Where a time falls in a [`History`] (see [`History::segment`]).
-enum Segment {
+/// Where a time falls in a [`History`] (see [`History::segment`]): the samples around it and
+/// the interpolation weights there, for reading several channels at that time.
+#[derive(Debug, Clone, Copy)]
+pub enum Segment {
     /// Before the first sample, by this much (<= 0) \[s\].
     Before(f64),
     /// After the last sample (index), by this much (>= 0) \[s\].
