@@ -934,6 +934,9 @@ impl Plant {
             return Ok(());
         }
         let (mut e0, mut k1, mut base) = self.present(inputs)?;
+        // From here the state may advance before an error: the outputs must then come from the
+        // state reached, not from the evaluation at the start of the step.
+        self.cached = None;
         let p = &self.vehicle.params;
         let (radius, span) = (p.radius, p.fin_span);
         let mut g0 = forces::switching_functions(radius, span, &e0.section);

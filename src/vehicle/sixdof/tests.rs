@@ -930,3 +930,40 @@ fn print_reference_numbers() {
     let d = PlantParams::default().derive().unwrap();
     println!("calibration: {d:?}");
 }
+
+/// A step that fails after advancing (here the transom leaves the cavity under a full elevator)
+/// leaves outputs that describe the state it reached, not the evaluation it started from.
+#[test]
+fn outputs_after_a_failed_step_describe_the_state_reached() {
+    use super::plant::Adaptive;
+    let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+    let settings = Adaptive {
+        max_step: 1e-3,
+        tolerance: 1e-7,
+        history_step: 1e-4,
+    };
+    // One good step first: it leaves its last evaluation cached for the next.
+    let trim = *plant.inputs();
+    plant.step_adaptive(0.0, 1e-3, &trim, &settings).unwrap();
+    let before = plant.outputs().unwrap();
+    let mut inputs = trim;
+    inputs.delta_f = [0.35, 0.0, -0.35, 0.0];
+    inputs.delta_c_pitch = -0.35;
+    assert!(plant.step_adaptive(1e-3, 2.0, &inputs, &settings).is_err());
+    assert!(
+        plant.time() > 1e-3 && plant.time() < 2.0,
+        "{}",
+        plant.time()
+    );
+    let (e, _) = plant
+        .evaluate(plant.time(), plant.state(), &inputs)
+        .unwrap();
+    let fresh = super::plant::PlantOutputs::from_evaluation(
+        &plant.rigid_state(),
+        &plant.state()[IDX_ACT..IDX_ACT + 6].try_into().unwrap(),
+        &e,
+    );
+    let now = plant.outputs().unwrap();
+    assert_eq!(now, fresh);
+    assert_ne!(now.transom_offset, before.transom_offset);
+}
