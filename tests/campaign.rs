@@ -190,6 +190,23 @@ fn latin_hypercube_is_stratified_and_seeded() {
     assert!(x.iter().flatten().all(|u| (0.0..1.0).contains(u)));
 }
 
+/// `--seed` draws another sample from the same file: the file's seed given explicitly changes
+/// nothing but the digest (so shards of a `--seed` run never merge with the file's), another
+/// seed gives other plants.
+#[test]
+fn a_seed_override_draws_another_sample() {
+    let dir = root().join("examples/campaigns");
+    let text = std::fs::read_to_string(dir.join("robustness.toml")).unwrap();
+    let file = campaign::parse(&text, &dir, "r").unwrap();
+    let same = campaign::parse_seeded(&text, &dir, "r", Some(20261215)).unwrap();
+    let other = campaign::parse_seeded(&text, &dir, "r", Some(777)).unwrap();
+    assert_eq!(file.plants, same.plants);
+    assert_ne!(file.digest, same.digest);
+    assert_ne!(file.plants, other.plants);
+    assert_eq!(file.plants.len(), other.plants.len());
+    assert_ne!(same.digest, other.digest);
+}
+
 #[test]
 fn sobol_first_points_and_projections() {
     // The first points of the unscrambled Sobol sequence (Joe-Kuo directions), as published

@@ -55,6 +55,11 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Draw the Monte Carlo plants with this seed instead of the file's: a new sample, e.g. to
+    /// check a design on plants it was not tuned on. Part of the campaign's digest, so shards
+    /// of different seeds do not merge; give it again to `--replay` a flight of that sample.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
 }
 
 /// Parses `I/N` (1 <= I <= N).
@@ -144,7 +149,7 @@ fn controller_with_data(args: &CampaignArgs, dir: &Path) -> Result<PathBuf, Camp
 
 /// Runs `hssv campaign`.
 pub fn run(mut args: CampaignArgs) -> Result<(), CampaignError> {
-    let c = super::load(&args.file)?;
+    let c = super::load_seeded(&args.file, args.seed)?;
     // Kept alive until the campaign ends: the unpacked controller with another data file.
     let unpacked = tempfile::tempdir().map_err(CampaignError::TempDir)?;
     args.controller = controller_with_data(&args, unpacked.path())?;

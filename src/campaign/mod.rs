@@ -641,6 +641,11 @@ const RESERVED_PLANT: [&str; 10] = {
 
 /// Reads and expands a campaign file.
 pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
+    load_seeded(path, None)
+}
+
+/// [`load`] with the Monte Carlo seed replaced by `seed` when given (`hssv campaign --seed`).
+pub fn load_seeded(path: &Path, seed: Option<u64>) -> Result<Campaign, CampaignError> {
     let bytes = std::fs::read(path).map_err(PathError::at(path))?;
     let text = String::from_utf8(bytes).map_err(|source| CampaignError::NotUtf8 {
         path: path.to_path_buf(),
@@ -650,7 +655,7 @@ pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "campaign".into());
-    parse(&text, path.parent().unwrap_or(Path::new(".")), &stem).map_err(|e| {
+    parse_seeded(&text, path.parent().unwrap_or(Path::new(".")), &stem, seed).map_err(|e| {
         CampaignError::InFile {
             path: path.to_path_buf(),
             source: Box::new(e),
@@ -661,8 +666,25 @@ pub fn load(path: &Path) -> Result<Campaign, CampaignError> {
 /// Parses and expands a campaign from its text; `dir` resolves scenario files, `default_name`
 /// names it when the file does not.
 pub fn parse(text: &str, dir: &Path, default_name: &str) -> Result<Campaign, CampaignError> {
-    let file: CampaignFile = toml::from_str(text)?;
-    let digest = crate::lpv::data::sha256_hex(text.as_bytes());
+    parse_seeded(text, dir, default_name, None)
+}
+
+/// [`parse`] with the Monte Carlo seed replaced by `seed` when given; the digest then covers the
+/// replacement too.
+pub fn parse_seeded(
+    text: &str,
+    dir: &Path,
+    default_name: &str,
+    seed: Option<u64>,
+) -> Result<Campaign, CampaignError> {
+    let mut file: CampaignFile = toml::from_str(text)?;
+    let digest = match seed {
+        None => crate::lpv::data::sha256_hex(text.as_bytes()),
+        Some(s) => {
+            file.seed = s;
+            crate::lpv::data::sha256_hex(format!("{text}\n# hssv campaign --seed {s}\n").as_bytes())
+        }
+    };
     let name = file
         .name
         .clone()
@@ -1578,7 +1600,7 @@ pub fn summary(c: &Campaign, t: &TableData, complete: bool) -> serde_json::Value
             d
         })
         .collect();
-    serde_json::json!({
+    let mut summary = serde_json::json!({
         "campaign": c.name,
         "description": c.description,
         "campaign_sha256": c.digest,
@@ -1590,5 +1612,10 @@ pub fn summary(c: &Campaign, t: &TableData, complete: bool) -> serde_json::Value
         "within_bounds": within,
         "metrics": worst,
         "not_ok_first_20": not_ok,
-    })
+    });
+    if c.file.monte_carlo.is_some() {
+        // The sample flown: the file's seed or `--seed`.
+        summary["seed"] = c.file.seed.into();
+    }
+    summary
 }
