@@ -69,11 +69,24 @@ impl<T: Copy> CArray<T> {
     }
 
     /// Element `k` (< `len`).
+    #[inline]
     pub fn at(&self, k: usize) -> T {
-        assert!(k < self.n, "CArray index {k} out of range {}", self.n);
+        if k >= self.n {
+            out_of_range(k, self.n);
+        }
         // SAFETY: k < n and p is non-NULL (n > 0), readable at k by the constructor's contract.
         unsafe { self.p.add(k).read_unaligned() }
     }
+}
+
+/// The panic of an index past a [`CArray`]'s or [`CArrayMut`]'s claimed length. Out of line and
+/// given the numbers by value: an `assert!` formatting `self.n` took the length's address, after
+/// which every write to the importer's array could alias it, and the getters' loops reloaded it
+/// (and spilled the index) per value (issue 11).
+#[cold]
+#[inline(never)]
+fn out_of_range(k: usize, n: usize) -> ! {
+    panic!("C array index {k} out of range {n}")
 }
 
 /// A writable C array, written one element at a time.
@@ -92,8 +105,11 @@ impl<T> CArrayMut<T> {
     }
 
     /// Writes element `k` (< the claimed length).
+    #[inline]
     pub fn put(&mut self, k: usize, v: T) {
-        assert!(k < self.n, "CArrayMut index {k} out of range {}", self.n);
+        if k >= self.n {
+            out_of_range(k, self.n);
+        }
         // SAFETY: k < n and p is non-NULL (n > 0), writable at k by the constructor's contract.
         unsafe { self.p.add(k).write_unaligned(v) }
     }
@@ -465,8 +481,11 @@ macro_rules! getter {
                     match (CArray::new(vr, nvr), CArrayMut::new(value, nvr)) {
                         (Some(v), Some(mut out)) => h.instance.$method(
                             nvr,
-                            &|k| v.at(k),
-                            &mut |k, x| out.put(k, $conv(x)),
+                            // By value (`move`), so the loops hold the arrays' pointers
+                            // and lengths in registers instead of reloading them through a
+                            // reference after every write.
+                            move |k| v.at(k),
+                            move |k, x| out.put(k, $conv(x)),
                         ),
                         _ => h.instance.bad_argument(f, NULL_ARRAY),
                     }
@@ -496,7 +515,7 @@ macro_rules! setter {
                     match (CArray::new(vr, nvr), CArray::new(value, nvr)) {
                         (Some(v), Some(x)) => {
                             h.instance
-                                .$method(nvr, &|k| v.at(k), &|k| $conv(x.at(k)))
+                                .$method(nvr, move |k| v.at(k), move |k| $conv(x.at(k)))
                         }
                         _ => h.instance.bad_argument(f, NULL_ARRAY),
                     }

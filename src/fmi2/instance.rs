@@ -275,87 +275,248 @@ impl<M> Core<M> {
 pub struct VarTable<M> {
     /// The model's variables, in `modelDescription.xml` order.
     pub vars: Vec<Variable<M>>,
-    index: VrIndex,
+    index: VrIndex<M>,
     /// The Real outputs and locals: the getters [`Instance::non_finite_output`] checks after every
     /// call that computes outputs (a list, so that it does not walk the parameters).
     computed: Vec<fn(&M) -> f64>,
-    /// Per variable, its position in `computed` (`usize::MAX` for none).
-    computed_pos: Vec<usize>,
 }
 
-/// Value reference → variable index, per base type: a dense table (the models number their
-/// references from 0 in the hundreds), so that a get or set costs an array read, not a hash of
-/// every reference (SipHash was a third of the closed loop's master overhead, issue 11).
-/// References above [`VrIndex::DENSE_MAX`] go to a map.
-#[derive(Debug, Default)]
-struct VrIndex {
-    /// Per base type, `dense[vr]` = variable index + 1, 0 for none.
-    dense: [Vec<u32>; 3],
-    sparse: HashMap<(BaseType, u32), usize>,
+/// What a get or a checked set of one value reference needs, gathered once per table so that the
+/// getters' and setters' loops do a few loads per value instead of matching on the variable's
+/// causality, initial, access and optional bounds each time (issue 11: `check_write` and the
+/// lookups were half the cost of fmi2SetReal).
+struct Slot<M, T> {
+    /// Index of the variable in [`VarTable::vars`].
+    var: u32,
+    /// The states it may be set in: [`settable_in`] of every [`State`], one bit each
+    /// ([`State::bit`]); 0 when it has no setter.
+    settable: u8,
+    /// The domain a written value must lie in: `min` and `max`, or -/+`f64::MAX` without one, so
+    /// that the one test `lo <= x && x <= hi` also refuses NaN and the infinities.
+    lo: f64,
+    hi: f64,
+    get: fn(&M) -> T,
+    set: Option<fn(&mut M, T)>,
 }
 
-impl VrIndex {
-    const DENSE_MAX: u32 = 4096;
+// Manual impls: a derive would ask `M: Clone`, but the slot only holds function pointers to `M`.
+impl<M, T> Clone for Slot<M, T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<M, T> Copy for Slot<M, T> {}
 
-    #[inline]
-    fn slot(ty: BaseType) -> usize {
-        match ty {
-            BaseType::Real => 0,
-            BaseType::Integer => 1,
-            BaseType::Boolean => 2,
+impl<M, T> Slot<M, T> {
+    /// The slot of variable `var` (`v`).
+    fn new(var: usize, v: &Variable<M>, get: fn(&M) -> T, set: Option<fn(&mut M, T)>) -> Self {
+        let settable = ALL_STATES
+            .into_iter()
+            .filter(|&s| settable_in(v, s))
+            .fold(0, |mask, s| mask | s.bit());
+        Slot {
+            var: var as u32,
+            settable,
+            lo: v.min.filter(|&m| m > -f64::MAX).unwrap_or(-f64::MAX),
+            hi: v.max.filter(|&m| m < f64::MAX).unwrap_or(f64::MAX),
+            get,
+            set,
         }
     }
+}
 
-    fn insert(&mut self, ty: BaseType, vr: u32, i: usize) {
+/// Value reference → [`Slot`] of one base type: a dense table (the models number their references
+/// from 0 in the hundreds), so that a get or set costs an array read, not a hash of every
+/// reference (SipHash was a third of the closed loop's master overhead, issue 11). References
+/// above [`Slots::DENSE_MAX`] go to a map.
+struct Slots<M, T> {
+    dense: Vec<Option<Slot<M, T>>>,
+    sparse: HashMap<u32, Slot<M, T>>,
+}
+
+impl<M, T> Default for Slots<M, T> {
+    fn default() -> Self {
+        Slots {
+            dense: Vec::new(),
+            sparse: HashMap::new(),
+        }
+    }
+}
+
+impl<M, T> Slots<M, T> {
+    const DENSE_MAX: u32 = 4096;
+
+    fn insert(&mut self, vr: u32, slot: Slot<M, T>) {
         if vr <= Self::DENSE_MAX {
-            let d = &mut self.dense[Self::slot(ty)];
-            if d.len() <= vr as usize {
-                d.resize(vr as usize + 1, 0);
+            if self.dense.len() <= vr as usize {
+                self.dense.resize(vr as usize + 1, None);
             }
-            d[vr as usize] = i as u32 + 1;
+            self.dense[vr as usize] = Some(slot);
         } else {
-            self.sparse.insert((ty, vr), i);
+            self.sparse.insert(vr, slot);
         }
     }
 
     // Inlined into the FMU crates' getters and setters (a call across the crate boundary per
     // value otherwise).
     #[inline]
-    fn get(&self, ty: BaseType, vr: u32) -> Option<usize> {
+    fn get(&self, vr: u32) -> Option<&Slot<M, T>> {
         if vr <= Self::DENSE_MAX {
-            match self.dense[Self::slot(ty)].get(vr as usize) {
-                Some(&i) if i > 0 => Some(i as usize - 1),
-                _ => None,
-            }
+            self.dense.get(vr as usize).and_then(Option::as_ref)
         } else {
-            self.sparse.get(&(ty, vr)).copied()
+            self.sparse.get(&vr)
         }
     }
 }
+
+/// The slots of the three base types.
+struct VrIndex<M> {
+    /// Real value reference → its position in the kept values ([`Core`]'s `computed`),
+    /// `u32::MAX` for a Real that is not kept (a parameter or an input) or no Real at all: the
+    /// table fmi2GetReal's loop reads, 4 bytes a reference instead of a [`Slot`]'s 40 (issue 11).
+    kept: Vec<u32>,
+    real: Slots<M, f64>,
+    integer: Slots<M, i32>,
+    boolean: Slots<M, bool>,
+}
+
+impl<M> VrIndex<M> {
+    /// The variable index of `vr` of type `ty`.
+    fn var(&self, ty: BaseType, vr: u32) -> Option<usize> {
+        let var = match ty {
+            BaseType::Real => self.real.get(vr).map(|s| s.var),
+            BaseType::Integer => self.integer.get(vr).map(|s| s.var),
+            BaseType::Boolean => self.boolean.get(vr).map(|s| s.var),
+        };
+        var.map(|i| i as usize)
+    }
+}
+
+/// A base type's Rust value type, with its slots: lets the getters and setters be written once.
+trait Typed: Copy {
+    /// The FMI base type.
+    const TYPE: BaseType;
+    /// The name of the fmi2Get function, for messages.
+    const GET: &'static str;
+    /// The name of the fmi2Set function, for messages.
+    const SET: &'static str;
+    /// The slots of this type.
+    fn slots<M>(index: &VrIndex<M>) -> &Slots<M, Self>;
+    /// The value as compared with the variable's domain (and checked for finiteness).
+    fn as_f64(self) -> f64;
+}
+
+impl Typed for f64 {
+    const TYPE: BaseType = BaseType::Real;
+    const GET: &'static str = "fmi2GetReal";
+    const SET: &'static str = "fmi2SetReal";
+    fn slots<M>(index: &VrIndex<M>) -> &Slots<M, f64> {
+        &index.real
+    }
+    fn as_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Typed for i32 {
+    const TYPE: BaseType = BaseType::Integer;
+    const GET: &'static str = "fmi2GetInteger";
+    const SET: &'static str = "fmi2SetInteger";
+    fn slots<M>(index: &VrIndex<M>) -> &Slots<M, i32> {
+        &index.integer
+    }
+    fn as_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Typed for bool {
+    const TYPE: BaseType = BaseType::Boolean;
+    const GET: &'static str = "fmi2GetBoolean";
+    const SET: &'static str = "fmi2SetBoolean";
+    fn slots<M>(index: &VrIndex<M>) -> &Slots<M, bool> {
+        &index.boolean
+    }
+    /// A Boolean has no domain beyond true and false.
+    fn as_f64(self) -> f64 {
+        0.0
+    }
+}
+
+/// Why a value cannot be read: see [`read_value`].
+enum ReadFault {
+    /// No variable of the type has this value reference.
+    Unknown(u32),
+    /// Variable `.0` is not finite (`.1`).
+    NonFinite(usize, f64),
+}
+
+/// One value through its getter; an unknown reference and a non-finite Real are refused. Apart
+/// from the instance (which reports the refusal) so that a getter's loop can hold other borrows
+/// of it.
+#[inline]
+fn read_value<M, T: Typed>(table: &VarTable<M>, model: &M, vr: u32) -> Result<T, ReadFault> {
+    let Some(slot) = T::slots(&table.index).get(vr) else {
+        return Err(ReadFault::Unknown(vr));
+    };
+    let x = (slot.get)(model);
+    if !x.as_f64().is_finite() {
+        return Err(ReadFault::NonFinite(slot.var as usize, x.as_f64()));
+    }
+    Ok(x)
+}
+
+/// Every state, for the settable masks.
+const ALL_STATES: [State; 7] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::StepFailed,
+    State::Terminated,
+    State::Error,
+    State::Fatal,
+];
 
 impl<M: FmuModel> VarTable<M> {
     /// Builds the table of `M`.
     pub fn new() -> Self {
         let vars = M::variables();
-        let mut index = VrIndex::default();
-        for (i, v) in vars.iter().enumerate() {
-            index.insert(v.access.base_type(), v.vr, i);
-        }
+        let mut index = VrIndex {
+            kept: Vec::new(),
+            real: Slots::default(),
+            integer: Slots::default(),
+            boolean: Slots::default(),
+        };
         let mut computed = Vec::new();
-        let mut computed_pos = vec![usize::MAX; vars.len()];
         for (i, v) in vars.iter().enumerate() {
-            if let (Access::Real { get, .. }, Causality::Output | Causality::Local) =
-                (&v.access, v.causality)
-            {
-                computed_pos[i] = computed.len();
-                computed.push(*get);
+            match v.access {
+                Access::Real { get, set, .. } => {
+                    // Outputs and locals are computed and kept; a reference beyond the dense
+                    // range is read through its getter (`kept` stays small).
+                    if matches!(v.causality, Causality::Output | Causality::Local) {
+                        if v.vr <= Slots::<M, f64>::DENSE_MAX {
+                            let at = v.vr as usize;
+                            if index.kept.len() <= at {
+                                index.kept.resize(at + 1, u32::MAX);
+                            }
+                            index.kept[at] = computed.len() as u32;
+                        }
+                        computed.push(get);
+                    }
+                    index.real.insert(v.vr, Slot::new(i, v, get, set));
+                }
+                Access::Integer { get, set, .. } => {
+                    index.integer.insert(v.vr, Slot::new(i, v, get, set));
+                }
+                Access::Boolean { get, set, .. } => {
+                    index.boolean.insert(v.vr, Slot::new(i, v, get, set));
+                }
             }
         }
         VarTable {
             vars,
             index,
             computed,
-            computed_pos,
         }
     }
 }
@@ -369,7 +530,7 @@ impl<M: FmuModel> Default for VarTable<M> {
 impl<M> VarTable<M> {
     /// The variable with value reference `vr` of type `ty`.
     pub fn find(&self, ty: BaseType, vr: u32) -> Option<&Variable<M>> {
-        self.index.get(ty, vr).map(|i| &self.vars[i])
+        self.index.var(ty, vr).map(|i| &self.vars[i])
     }
 
     /// The variable called `name`.
@@ -791,7 +952,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     fn lookup(&mut self, function: &str, ty: BaseType, vr: u32) -> Result<usize, Status> {
-        match self.table.index.get(ty, vr) {
+        match self.table.index.var(ty, vr) {
             Some(i) => Ok(i),
             None => Err(self.unknown_reference(function, ty, vr)),
         }
@@ -833,30 +994,20 @@ impl<M: FmuModel> Instance<M> {
     /// call answers fmi2Error naming the variable (the model's state is then a fault,
     /// docs/fmi.md 1.7).
     #[inline]
-    fn get_values<T>(
+    fn get_values<T: Typed>(
         &mut self,
-        (function, ty): (&str, BaseType),
         n: usize,
         vr_at: impl Fn(usize) -> u32,
         mut put: impl FnMut(usize, T),
-        read: impl Fn(&Access<M>, &M) -> Option<T>,
-        as_f64: impl Fn(&T) -> f64,
     ) -> Status {
-        let status = self.refresh_before_read(function);
+        let status = self.refresh_before_read(T::GET);
         if status == Status::Error {
             return status;
         }
         for k in 0..n {
-            let vr = vr_at(k);
-            let Some(i) = self.table.index.get(ty, vr) else {
-                return self.unknown_reference(function, ty, vr);
-            };
-            if let Some(x) = read(&self.table.vars[i].access, &self.core.model) {
-                let xf = as_f64(&x);
-                if !xf.is_finite() {
-                    return self.non_finite_read(function, i, xf);
-                }
-                put(k, x);
+            match read_value(&self.table, &self.core.model, vr_at(k)) {
+                Ok(x) => put(k, x),
+                Err(fault) => return self.read_fault::<T>(fault),
             }
         }
         status
@@ -909,59 +1060,53 @@ impl<M: FmuModel> Instance<M> {
         mut put: impl FnMut(usize, f64),
     ) -> Status {
         if self.core.outputs_stale {
-            let status = self.refresh_before_read("fmi2GetReal");
+            let status = self.refresh_before_read(f64::GET);
             if status != Status::Ok {
                 // A warning or error (logged): answer through the general path with that status.
                 if status == Status::Error {
                     return status;
                 }
-                let read = self.get_real_general(n, vr_at, put);
+                let read = self.get_values(n, vr_at, put);
                 return if read == Status::Ok { status } else { read };
             }
         }
-        if !self.core.computed.is_empty() {
-            // The values kept by the last call that computed them, the rest from their getters.
-            let f = "fmi2GetReal";
-            for k in 0..n {
-                let vr = vr_at(k);
-                let Some(i) = self.table.index.get(BaseType::Real, vr) else {
-                    return self.unknown_reference(f, BaseType::Real, vr);
-                };
-                let x = match self.core.computed.get(self.table.computed_pos[i]) {
-                    Some(&x) => x,
-                    None => match &self.table.vars[i].access {
-                        Access::Real { get, .. } => get(&self.core.model),
-                        _ => continue,
-                    },
-                };
-                if !x.is_finite() {
-                    return self.non_finite_read(f, i, x);
-                }
-                put(k, x);
-            }
-            return Status::Ok;
+        if self.core.computed.is_empty() {
+            return self.get_values(n, vr_at, put);
         }
-        self.get_real_general(n, vr_at, put)
+        // The values kept by the last call that computed them (all finite: `non_finite_output`
+        // keeps them only then); the rest (parameters, inputs, unknown references) through
+        // `get_value`. Slices, not `&Vec`s: their pointers and lengths stay in registers while
+        // `put` writes to the importer's array, which the compiler must assume could alias any
+        // heap memory.
+        let (positions, kept) = (
+            self.table.index.kept.as_slice(),
+            self.core.computed.as_slice(),
+        );
+        for k in 0..n {
+            let vr = vr_at(k);
+            let x = match positions
+                .get(vr as usize)
+                .and_then(|&p| kept.get(p as usize))
+            {
+                Some(&x) => x,
+                None => match read_value::<M, f64>(&self.table, &self.core.model, vr) {
+                    Ok(x) => x,
+                    Err(fault) => return self.read_fault::<f64>(fault),
+                },
+            };
+            put(k, x);
+        }
+        Status::Ok
     }
 
-    /// fmi2GetReal through the getters (nothing kept from the last computation).
-    fn get_real_general(
-        &mut self,
-        n: usize,
-        vr_at: impl Fn(usize) -> u32,
-        put: impl FnMut(usize, f64),
-    ) -> Status {
-        self.get_values(
-            ("fmi2GetReal", BaseType::Real),
-            n,
-            vr_at,
-            put,
-            |a, m| match a {
-                Access::Real { get, .. } => Some(get(m)),
-                _ => None,
-            },
-            |x| *x,
-        )
+    /// The fmi2Error of a refused read (see [`read_value`]).
+    #[cold]
+    #[inline(never)]
+    fn read_fault<T: Typed>(&mut self, fault: ReadFault) -> Status {
+        match fault {
+            ReadFault::Unknown(vr) => self.unknown_reference(T::GET, T::TYPE, vr),
+            ReadFault::NonFinite(i, x) => self.non_finite_read(T::GET, i, x),
+        }
     }
 
     /// fmi2GetInteger, element by element.
@@ -971,17 +1116,7 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         put: impl FnMut(usize, i32),
     ) -> Status {
-        self.get_values(
-            ("fmi2GetInteger", BaseType::Integer),
-            n,
-            vr_at,
-            put,
-            |a, m| match a {
-                Access::Integer { get, .. } => Some(get(m)),
-                _ => None,
-            },
-            |_| 0.0,
-        )
+        self.get_values(n, vr_at, put)
     }
 
     /// fmi2GetBoolean, element by element.
@@ -991,17 +1126,7 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         put: impl FnMut(usize, bool),
     ) -> Status {
-        self.get_values(
-            ("fmi2GetBoolean", BaseType::Boolean),
-            n,
-            vr_at,
-            put,
-            |a, m| match a {
-                Access::Boolean { get, .. } => Some(get(m)),
-                _ => None,
-            },
-            |_| 0.0,
-        )
+        self.get_values(n, vr_at, put)
     }
 
     /// fmi2GetReal (`out` at least as long as `vrs`).
@@ -1020,30 +1145,24 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// Checks one write: the variable exists, may be set in this state, and the value is finite and
-    /// within its declared domain (`min`/`max` of the model description). Returns the variable's
-    /// index or the status to answer with: fmi2Error for an unknown reference or a variable that
-    /// cannot be set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
+    /// within its declared domain (`min`/`max` of the model description). Returns the status to
+    /// answer with on a refusal: fmi2Error for an unknown reference or a variable that cannot be
+    /// set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
     /// variable keeps its value, the instance stays usable, docs/fmi.md 1.7).
     #[inline]
-    fn check_write(
-        &mut self,
-        function: &str,
-        ty: BaseType,
-        vr: u32,
-        value: f64,
-    ) -> Result<usize, Status> {
-        let i = self.lookup(function, ty, vr)?;
-        let v = &self.table.vars[i];
-        if !settable_in(v, self.core.state) {
-            return Err(self.not_settable(function, i));
+    fn check_write<T: Typed>(&mut self, vr: u32, value: T) -> Result<(), Status> {
+        let Some(slot) = T::slots(&self.table.index).get(vr) else {
+            return Err(self.unknown_reference(T::SET, T::TYPE, vr));
+        };
+        if slot.settable & self.core.state.bit() == 0 {
+            return Err(self.not_settable(T::SET, slot.var as usize));
         }
-        let out_of_range = !value.is_finite()
-            || v.min.is_some_and(|m| value < m)
-            || v.max.is_some_and(|m| value > m);
-        if out_of_range {
-            return Err(self.refused_value(function, i, value));
+        let x = value.as_f64();
+        // `lo`/`hi` are finite, so this also refuses NaN and the infinities (see `Slot`).
+        if !(slot.lo <= x && x <= slot.hi) {
+            return Err(self.refused_value(T::SET, slot.var as usize, x));
         }
-        Ok(i)
+        Ok(())
     }
 
     /// The error for a write of variable `i` in a state that does not allow it (a cold path of
@@ -1084,18 +1203,16 @@ impl<M: FmuModel> Instance<M> {
     /// The shared body of the setters. Every (reference, value) pair is checked, element by element,
     /// before any is written, so a refused call changes nothing and a lying length is never trusted
     /// past the first refused element; then a second pass over the same elements stores them (no
-    /// allocation), and outputs with direct feedthrough are refreshed.
-    fn set_values<T: Copy>(
+    /// allocation), and outputs with direct feedthrough are marked for a refresh.
+    #[inline]
+    fn set_values<T: Typed>(
         &mut self,
-        (function, ty): (&str, BaseType),
         n: usize,
         vr_at: impl Fn(usize) -> u32,
         value_at: impl Fn(usize) -> T,
-        as_f64: impl Fn(T) -> f64,
-        write: impl Fn(&Access<M>, &mut M, T),
     ) -> Status {
         for k in 0..n {
-            if let Err(s) = self.check_write(function, ty, vr_at(k), as_f64(value_at(k))) {
+            if let Err(s) = self.check_write(vr_at(k), value_at(k)) {
                 return s;
             }
         }
@@ -1104,13 +1221,12 @@ impl<M: FmuModel> Instance<M> {
             self.core.state,
             State::InitializationMode | State::StepComplete
         );
+        let slots = T::slots(&self.table.index);
         for k in 0..n {
-            if let Some(i) = self.table.index.get(ty, vr_at(k)) {
-                write(
-                    &self.table.vars[i].access,
-                    &mut self.core.model,
-                    value_at(k),
-                );
+            // Every slot was found and has a setter: the check pass passed (`settable` is 0
+            // without one).
+            if let Some(Slot { set: Some(set), .. }) = slots.get(vr_at(k)) {
+                set(&mut self.core.model, value_at(k));
             }
         }
         Status::Ok
@@ -1123,18 +1239,7 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         value_at: impl Fn(usize) -> f64,
     ) -> Status {
-        self.set_values(
-            ("fmi2SetReal", BaseType::Real),
-            n,
-            vr_at,
-            value_at,
-            |x| x,
-            |a, m, x| {
-                if let Access::Real { set: Some(set), .. } = a {
-                    set(m, x);
-                }
-            },
-        )
+        self.set_values(n, vr_at, value_at)
     }
 
     /// fmi2SetInteger, element by element.
@@ -1144,18 +1249,7 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         value_at: impl Fn(usize) -> i32,
     ) -> Status {
-        self.set_values(
-            ("fmi2SetInteger", BaseType::Integer),
-            n,
-            vr_at,
-            value_at,
-            f64::from,
-            |a, m, x| {
-                if let Access::Integer { set: Some(set), .. } = a {
-                    set(m, x);
-                }
-            },
-        )
+        self.set_values(n, vr_at, value_at)
     }
 
     /// fmi2SetBoolean, element by element.
@@ -1165,18 +1259,7 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         value_at: impl Fn(usize) -> bool,
     ) -> Status {
-        self.set_values(
-            ("fmi2SetBoolean", BaseType::Boolean),
-            n,
-            vr_at,
-            value_at,
-            |_| 0.0,
-            |a, m, x| {
-                if let Access::Boolean { set: Some(set), .. } = a {
-                    set(m, x);
-                }
-            },
-        )
+        self.set_values(n, vr_at, value_at)
     }
 
     /// fmi2SetReal (`values` at least as long as `vrs`).
