@@ -135,11 +135,24 @@ impl InputTable {
         self.times.partition_point(|&x| x <= t).checked_sub(1)
     }
 
+    /// The row that applies at `t`, for [`InputTable::interpolate_row`] and
+    /// [`InputTable::hold_row`]: the master looks it up once per step for all columns instead of
+    /// once per column and call (issue 11).
+    pub fn row(&self, t: f64) -> Row {
+        Row(self.row_at(t))
+    }
+
     /// Signal `column` at `t`, interpolated linearly (held beyond the ends). `column` indexes
     /// [`InputTable::names`]; an index out of range panics.
     pub fn interpolate(&self, column: usize, t: f64) -> f64 {
+        self.interpolate_row(column, self.row(t), t)
+    }
+
+    /// [`InputTable::interpolate`] with `row` = [`InputTable::row`] of `t`.
+    #[inline]
+    pub fn interpolate_row(&self, column: usize, row: Row, t: f64) -> f64 {
         let values = &self.columns[column];
-        match self.row_at(t) {
+        match row.0 {
             None => values[0],
             Some(i) if i + 1 >= self.times.len() => values[i],
             Some(i) => {
@@ -153,9 +166,20 @@ impl InputTable {
     /// Signal `column` at `t`, held from the last row at or before `t` (zero-order hold).
     /// `column` indexes [`InputTable::names`]; an index out of range panics.
     pub fn hold(&self, column: usize, t: f64) -> f64 {
-        self.columns[column][self.row_at(t).unwrap_or(0)]
+        self.hold_row(column, self.row(t))
+    }
+
+    /// [`InputTable::hold`] with `row` = [`InputTable::row`] of `t`.
+    #[inline]
+    pub fn hold_row(&self, column: usize, row: Row) -> f64 {
+        self.columns[column][row.0.unwrap_or(0)]
     }
 }
+
+/// The row of an [`InputTable`] that applies at some time ([`InputTable::row`]): the last one at or
+/// before it, `None` before the first.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Row(Option<usize>);
 
 #[cfg(test)]
 mod tests {

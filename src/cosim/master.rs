@@ -23,7 +23,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::error::{CosimError, Result, Status};
-use super::input::InputTable;
+use super::input::{InputTable, Row};
 use super::instance::Instance;
 use super::log::LogMessage;
 use super::model_description::{Causality, ScalarVariable, Value, VarType, Variability};
@@ -326,51 +326,129 @@ impl<S: Copy> Feeds<S> {
     }
 }
 
-/// The external and connected inputs of one unit merged, so that a step sets them with one
-/// fmi2SetReal (and at most one fmi2SetInteger and fmi2SetBoolean): the FMU refreshes its
-/// direct-feedthrough outputs once per call. Sized at the start of a run: no allocation per step.
-struct Merged {
-    real_vrs: Vec<u32>,
-    real: Vec<f64>,
-    int_vrs: Vec<u32>,
-    int: Vec<i32>,
-    bool_vrs: Vec<u32>,
-    boolean: Vec<bool>,
+/// The inputs of one base type that a step sets on one unit: the external inputs first, then the
+/// connected ones, set with one call (fmi2SetReal, fmi2SetInteger or fmi2SetBoolean), so that the
+/// FMU checks and refreshes once per step. Their sources are resolved when the run starts, so a
+/// step fills the buffer with straight indexed copies, without matching on a source's type per
+/// value (issue 11), and allocates nothing.
+struct StepValues<T> {
+    vrs: Vec<u32>,
+    values: Vec<T>,
+    /// The input table's column of each external input (`values[..columns.len()]`).
+    columns: Vec<usize>,
+    /// The source of each connected input (the rest of `values`): its unit, and its position in
+    /// that unit's outputs of this type (connections join variables of equal type).
+    links: Vec<(usize, usize)>,
 }
 
-impl Merged {
-    fn new<A, B>(ext: &Feeds<A>, links: &Feeds<B>) -> Merged {
-        let cat = |a: &[u32], b: &[u32]| a.iter().chain(b).copied().collect::<Vec<u32>>();
-        let real_vrs = cat(&ext.real_vrs, &links.real_vrs);
-        let int_vrs = cat(&ext.int_vrs, &links.int_vrs);
-        let bool_vrs = cat(&ext.bool_vrs, &links.bool_vrs);
-        Merged {
-            real: vec![0.0; real_vrs.len()],
-            int: vec![0; int_vrs.len()],
-            boolean: vec![false; bool_vrs.len()],
-            real_vrs,
-            int_vrs,
-            bool_vrs,
+impl<T: Copy + Default> StepValues<T> {
+    fn new<S>(
+        ext_vrs: &[u32],
+        columns: &[usize],
+        link_vrs: &[u32],
+        links: &[S],
+        source: impl Fn(&S) -> (usize, usize),
+    ) -> Self {
+        let vrs: Vec<u32> = ext_vrs.iter().chain(link_vrs).copied().collect();
+        StepValues {
+            values: vec![T::default(); vrs.len()],
+            vrs,
+            columns: columns.to_vec(),
+            links: links.iter().map(source).collect(),
         }
     }
 
-    fn apply<A, B>(&mut self, ext: &Feeds<A>, links: &Feeds<B>, instance: &Instance) -> Result<()> {
-        fn fill<T: Copy>(out: &mut [T], a: &[T], b: &[T]) {
-            for (o, v) in out.iter_mut().zip(a.iter().chain(b)) {
-                *o = *v;
-            }
+    /// Fills the buffer: external inputs from `column`, connected ones from `output(unit,
+    /// position)`, or their type's zero when `zero_links` (Jacobi's first step).
+    #[inline]
+    fn fill(
+        &mut self,
+        column: impl Fn(usize) -> T,
+        output: impl Fn(usize, usize) -> T,
+        zero_links: bool,
+    ) {
+        let (ext, linked) = self.values.split_at_mut(self.columns.len());
+        for (v, &c) in ext.iter_mut().zip(&self.columns) {
+            *v = column(c);
         }
-        if !self.real_vrs.is_empty() {
-            fill(&mut self.real, &ext.real, &links.real);
-            instance.set_real(&self.real_vrs, &self.real)?;
+        for (v, &(unit, slot)) in linked.iter_mut().zip(&self.links) {
+            *v = if zero_links {
+                T::default()
+            } else {
+                output(unit, slot)
+            };
         }
-        if !self.int_vrs.is_empty() {
-            fill(&mut self.int, &ext.int, &links.int);
-            instance.set_integer(&self.int_vrs, &self.int)?;
+    }
+}
+
+/// The Real, Integer and Boolean [`StepValues`] of one unit.
+struct StepInputs {
+    real: StepValues<f64>,
+    int: StepValues<i32>,
+    boolean: StepValues<bool>,
+}
+
+impl StepInputs {
+    fn new(ext: &Feeds<usize>, links: &Feeds<Source>) -> StepInputs {
+        let source = |s: &Source| (s.unit, s.slot);
+        StepInputs {
+            real: StepValues::new(
+                &ext.real_vrs,
+                &ext.real_src,
+                &links.real_vrs,
+                &links.real_src,
+                source,
+            ),
+            int: StepValues::new(
+                &ext.int_vrs,
+                &ext.int_src,
+                &links.int_vrs,
+                &links.int_src,
+                source,
+            ),
+            boolean: StepValues::new(
+                &ext.bool_vrs,
+                &ext.bool_src,
+                &links.bool_vrs,
+                &links.bool_src,
+                source,
+            ),
         }
-        if !self.bool_vrs.is_empty() {
-            fill(&mut self.boolean, &ext.boolean, &links.boolean);
-            instance.set_boolean(&self.bool_vrs, &self.boolean)?;
+    }
+
+    /// Fills the inputs of step `k` at time `t`, the input table's row at `t` being `row`
+    /// (Jacobi: the connected inputs are 0 at the first step), and sets them.
+    fn apply(
+        &mut self,
+        units: &[Unit],
+        table: Option<(&InputTable, Row)>,
+        t: f64,
+        zero_links: bool,
+        instance: &Instance,
+    ) -> Result<()> {
+        // A unit has external inputs only when there is a table (`set_inputs`).
+        let interpolate = |c| table.map_or(0.0, |(tb, row)| tb.interpolate_row(c, row, t));
+        let hold = |c| table.map_or(0.0, |(tb, row)| tb.hold_row(c, row));
+        if !self.real.vrs.is_empty() {
+            self.real
+                .fill(interpolate, |u, s| units[u].outputs.real[s], zero_links);
+            instance.set_real(&self.real.vrs, &self.real.values)?;
+        }
+        if !self.int.vrs.is_empty() {
+            self.int.fill(
+                |c| hold(c).round() as i32,
+                |u, s| units[u].outputs.int[s],
+                zero_links,
+            );
+            instance.set_integer(&self.int.vrs, &self.int.values)?;
+        }
+        if !self.boolean.vrs.is_empty() {
+            self.boolean.fill(
+                |c| hold(c) != 0.0,
+                |u, s| units[u].outputs.boolean[s],
+                zero_links,
+            );
+            instance.set_boolean(&self.boolean.vrs, &self.boolean.values)?;
         }
         Ok(())
     }
@@ -858,36 +936,6 @@ impl Master {
         true
     }
 
-    fn zero_links(&mut self, unit: usize) {
-        let l = &mut self.links[unit];
-        l.real.iter_mut().for_each(|v| *v = 0.0);
-        l.int.iter_mut().for_each(|v| *v = 0);
-        l.boolean.iter_mut().for_each(|v| *v = false);
-    }
-
-    /// The inputs of `unit` at the start of step `k` at time `t` (external inputs, then connected
-    /// inputs; Jacobi: connected inputs 0.0 at the first step), set with one call per base type.
-    fn set_step_inputs(
-        &mut self,
-        unit: usize,
-        k: usize,
-        t: f64,
-        order: Order,
-        merged: &mut Merged,
-    ) -> Result<()> {
-        self.fill_external(unit, t);
-        if order != Order::Jacobi || k > 0 {
-            self.fill_links(unit);
-        } else {
-            self.zero_links(unit);
-        }
-        merged.apply(
-            &self.units[unit].external,
-            &self.links[unit],
-            &self.units[unit].instance,
-        )
-    }
-
     fn record(&self, t: f64, values: &mut Vec<f64>) {
         values.push(t);
         for u in &self.units {
@@ -1010,8 +1058,8 @@ impl Master {
         }
         self.record(e.start_time, &mut values);
 
-        let mut merged: Vec<Merged> = (0..self.units.len())
-            .map(|u| Merged::new(&self.units[u].external, &self.links[u]))
+        let mut step_inputs: Vec<StepInputs> = (0..self.units.len())
+            .map(|u| StepInputs::new(&self.units[u].external, &self.links[u]))
             .collect();
         let mut timing = Timing::default();
         let mut clock = SampledClock::default();
@@ -1019,8 +1067,11 @@ impl Master {
         let loop_start = Instant::now();
         'steps: for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
-            for (u, merged) in merged.iter_mut().enumerate() {
-                self.set_step_inputs(u, k, t, e.order, merged)?;
+            // The table's row at t, found once for every unit and column.
+            let table = self.inputs.as_ref().map(|tb| (tb, tb.row(t)));
+            let zero_links = e.order == Order::Jacobi && k == 0;
+            for (u, inputs) in step_inputs.iter_mut().enumerate() {
+                inputs.apply(&self.units, table, t, zero_links, &self.units[u].instance)?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     if let Some(d) = self.discard(u, t, stepped)? {
