@@ -329,54 +329,66 @@ impl<S: Copy> Feeds<S> {
 /// The inputs of one base type that a step sets on one unit: the external inputs first, then the
 /// connected ones, set with one call (fmi2SetReal, fmi2SetInteger or fmi2SetBoolean), so that the
 /// FMU checks and refreshes once per step. Their sources are resolved when the run starts, so a
-/// step fills the buffer with straight indexed copies, without matching on a source's type per
-/// value (issue 11), and allocates nothing.
+/// step fills the buffer with straight indexed copies from each source unit's cached outputs,
+/// without matching on a source's type per value (issue 11), and allocates nothing.
 struct StepValues<T> {
     vrs: Vec<u32>,
     values: Vec<T>,
     /// The input table's column of each external input (`values[..columns.len()]`).
     columns: Vec<usize>,
-    /// The source of each connected input (the rest of `values`): its unit, and its position in
-    /// that unit's outputs of this type (connections join variables of equal type).
-    links: Vec<(usize, usize)>,
+    /// The source of each connected input (the rest of `values`): its position in its unit's
+    /// outputs of this type (connections join variables of equal type).
+    slots: Vec<usize>,
+    /// Runs of consecutive connected inputs fed by one unit: (unit, end of the run in `slots`),
+    /// so that a unit's outputs are looked up once per run, not per value.
+    runs: Vec<(usize, usize)>,
 }
 
 impl<T: Copy + Default> StepValues<T> {
-    fn new<S>(
-        ext_vrs: &[u32],
-        columns: &[usize],
-        link_vrs: &[u32],
-        links: &[S],
-        source: impl Fn(&S) -> (usize, usize),
-    ) -> Self {
+    fn new(ext_vrs: &[u32], columns: &[usize], link_vrs: &[u32], links: &[Source]) -> Self {
         let vrs: Vec<u32> = ext_vrs.iter().chain(link_vrs).copied().collect();
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for (k, s) in links.iter().enumerate() {
+            match runs.last_mut() {
+                Some((unit, end)) if *unit == s.unit => *end = k + 1,
+                _ => runs.push((s.unit, k + 1)),
+            }
+        }
         StepValues {
             values: vec![T::default(); vrs.len()],
             vrs,
             columns: columns.to_vec(),
-            links: links.iter().map(source).collect(),
+            slots: links.iter().map(|s| s.slot).collect(),
+            runs,
         }
     }
 
-    /// Fills the buffer: external inputs from `column`, connected ones from `output(unit,
-    /// position)`, or their type's zero when `zero_links` (Jacobi's first step).
+    /// Fills the buffer: external inputs from `column`, connected ones from `outputs(unit)`, or
+    /// their type's zero when `zero_links` (Jacobi's first step).
     #[inline]
-    fn fill(
+    fn fill<'a>(
         &mut self,
         column: impl Fn(usize) -> T,
-        output: impl Fn(usize, usize) -> T,
+        outputs: impl Fn(usize) -> &'a [T],
         zero_links: bool,
-    ) {
+    ) where
+        T: 'a,
+    {
         let (ext, linked) = self.values.split_at_mut(self.columns.len());
         for (v, &c) in ext.iter_mut().zip(&self.columns) {
             *v = column(c);
         }
-        for (v, &(unit, slot)) in linked.iter_mut().zip(&self.links) {
-            *v = if zero_links {
-                T::default()
-            } else {
-                output(unit, slot)
-            };
+        if zero_links {
+            linked.fill(T::default());
+            return;
+        }
+        let mut start = 0;
+        for &(unit, end) in &self.runs {
+            let source = outputs(unit);
+            for (v, &s) in linked[start..end].iter_mut().zip(&self.slots[start..end]) {
+                *v = source[s];
+            }
+            start = end;
         }
     }
 }
@@ -390,28 +402,19 @@ struct StepInputs {
 
 impl StepInputs {
     fn new(ext: &Feeds<usize>, links: &Feeds<Source>) -> StepInputs {
-        let source = |s: &Source| (s.unit, s.slot);
         StepInputs {
             real: StepValues::new(
                 &ext.real_vrs,
                 &ext.real_src,
                 &links.real_vrs,
                 &links.real_src,
-                source,
             ),
-            int: StepValues::new(
-                &ext.int_vrs,
-                &ext.int_src,
-                &links.int_vrs,
-                &links.int_src,
-                source,
-            ),
+            int: StepValues::new(&ext.int_vrs, &ext.int_src, &links.int_vrs, &links.int_src),
             boolean: StepValues::new(
                 &ext.bool_vrs,
                 &ext.bool_src,
                 &links.bool_vrs,
                 &links.bool_src,
-                source,
             ),
         }
     }
@@ -431,13 +434,13 @@ impl StepInputs {
         let hold = |c| table.map_or(0.0, |(tb, row)| tb.hold_row(c, row));
         if !self.real.vrs.is_empty() {
             self.real
-                .fill(interpolate, |u, s| units[u].outputs.real[s], zero_links);
+                .fill(interpolate, |u| &units[u].outputs.real, zero_links);
             instance.set_real(&self.real.vrs, &self.real.values)?;
         }
         if !self.int.vrs.is_empty() {
             self.int.fill(
                 |c| hold(c).round() as i32,
-                |u, s| units[u].outputs.int[s],
+                |u| &units[u].outputs.int,
                 zero_links,
             );
             instance.set_integer(&self.int.vrs, &self.int.values)?;
@@ -445,7 +448,7 @@ impl StepInputs {
         if !self.boolean.vrs.is_empty() {
             self.boolean.fill(
                 |c| hold(c) != 0.0,
-                |u, s| units[u].outputs.boolean[s],
+                |u| &units[u].outputs.boolean,
                 zero_links,
             );
             instance.set_boolean(&self.boolean.vrs, &self.boolean.values)?;
@@ -1062,9 +1065,8 @@ impl Master {
             .map(|u| StepInputs::new(&self.units[u].external, &self.links[u]))
             .collect();
         let mut timing = Timing::default();
-        let mut clock = SampledClock::default();
         let mut discarded = None;
-        let loop_start = Instant::now();
+        let mut clock = SampledClock::start();
         'steps: for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
             // The table's row at t, found once for every unit and column.
@@ -1096,8 +1098,7 @@ impl Master {
             timing.steps += 1;
             self.record(w[1], &mut values);
         }
-        timing.total = loop_start.elapsed();
-        timing.in_do_step = clock.estimate(timing.steps);
+        (timing.total, timing.in_do_step) = clock.finish(timing.steps);
 
         for u in &self.units {
             let terminated = u.instance.terminate();
@@ -1150,13 +1151,19 @@ impl Master {
 }
 
 /// Times `fmi2DoStep` on every [`SampledClock::EVERY`]-th step only while steps are cheap, so that
-/// the clock reads (about 20 ns each) do not inflate the overhead they are meant to separate out;
-/// once the sampled steps average more than [`SampledClock::EVERY_STEP_ABOVE`], every step is timed
-/// (for steps of tens of microseconds that vary from step to step, extrapolating from a sample gave
-/// an overhead estimate that was mostly noise).
-#[derive(Debug, Default)]
+/// the clock reads do not inflate the overhead they are meant to separate out; once the sampled
+/// steps average more than [`SampledClock::EVERY_STEP_ABOVE`], every step is timed (for steps of
+/// tens of microseconds that vary from step to step, extrapolating from a sample gave an overhead
+/// estimate that was mostly noise). The steps are timed in [`Ticks`], converted to time at the end
+/// with the rate measured over the whole loop against [`Instant`], which also times the loop.
+#[derive(Debug)]
 struct SampledClock {
-    sampled: Duration,
+    ticks: Ticks,
+    /// When the stepping loop started, by both clocks.
+    started: (Instant, u64),
+    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, measured at the first decision.
+    threshold: Option<f64>,
+    sampled: u64,
     sampled_steps: usize,
     last_step: Option<usize>,
 }
@@ -1165,9 +1172,22 @@ impl SampledClock {
     const EVERY: usize = 8;
     const EVERY_STEP_ABOVE: Duration = Duration::from_micros(2);
 
+    /// A clock for a stepping loop that starts now.
+    fn start() -> Self {
+        let ticks = Ticks::new();
+        SampledClock {
+            started: (Instant::now(), ticks.now()),
+            ticks,
+            threshold: None,
+            sampled: 0,
+            sampled_steps: 0,
+            last_step: None,
+        }
+    }
+
     fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
         let expensive = self.sampled_steps >= 1
-            && self.sampled > Self::EVERY_STEP_ABOVE * self.sampled_steps as u32;
+            && self.sampled as f64 > self.threshold() * self.sampled_steps as f64;
         if !expensive && !step.is_multiple_of(Self::EVERY) {
             return f();
         }
@@ -1175,20 +1195,82 @@ impl SampledClock {
             self.last_step = Some(step);
             self.sampled_steps += 1;
         }
-        let started = Instant::now();
+        let started = self.ticks.now();
         let result = f();
-        self.sampled += started.elapsed();
+        self.sampled += self.ticks.now().wrapping_sub(started);
         result
     }
 
-    /// The estimated time in `fmi2DoStep` over `steps` steps.
-    fn estimate(&self, steps: usize) -> Duration {
-        if self.sampled_steps == 0 {
-            return Duration::ZERO;
-        }
-        self.sampled
-            .mul_f64(steps as f64 / self.sampled_steps as f64)
+    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, at the rate since the loop started (at least
+    /// one step: close enough for a threshold).
+    fn threshold(&mut self) -> f64 {
+        let (ticks, (at, at_ticks)) = (self.ticks, self.started);
+        *self.threshold.get_or_insert_with(|| {
+            let elapsed = ticks.now().wrapping_sub(at_ticks) as f64;
+            let ns = at.elapsed().as_nanos().max(1) as f64;
+            elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64
+        })
     }
+
+    /// The wall time of the loop and the estimated time in `fmi2DoStep` over its `steps` steps.
+    fn finish(&self, steps: usize) -> (Duration, Duration) {
+        let (total, total_ticks) = (
+            self.started.0.elapsed(),
+            self.ticks.now().wrapping_sub(self.started.1),
+        );
+        if self.sampled_steps == 0 || total_ticks == 0 {
+            return (total, Duration::ZERO);
+        }
+        let sampled = total.mul_f64(self.sampled as f64 / total_ticks as f64);
+        (
+            total,
+            sampled.mul_f64(steps as f64 / self.sampled_steps as f64),
+        )
+    }
+}
+
+/// The counter [`SampledClock`] reads: the CPU's time-stamp counter where it runs at a constant
+/// rate (x86-64 with an invariant TSC), else [`Instant`] in nanoseconds. Every step of the plant
+/// is timed (its ~2.6 us are above [`SampledClock::EVERY_STEP_ABOVE`]), two reads per step and
+/// FMU, and a read's cost counts as the master's overhead: RDTSC took 18 ns on this project's
+/// 2-core VM, `Instant::now` 46 ns (issue 11).
+#[derive(Debug, Clone, Copy)]
+struct Ticks {
+    base: Instant,
+    tsc: bool,
+}
+
+impl Ticks {
+    fn new() -> Self {
+        Ticks {
+            base: Instant::now(),
+            tsc: invariant_tsc(),
+        }
+    }
+
+    #[inline]
+    fn now(&self) -> u64 {
+        #[cfg(target_arch = "x86_64")]
+        if self.tsc {
+            // SAFETY: RDTSC exists on every x86-64 CPU and only reads the counter.
+            return unsafe { std::arch::x86_64::_rdtsc() };
+        }
+        self.base.elapsed().as_nanos() as u64
+    }
+}
+
+/// Whether the time-stamp counter runs at a constant rate in every power state (CPUID leaf
+/// 0x8000_0007, EDX bit 8, "invariant TSC"), so that ticks are proportional to wall time.
+#[cfg(target_arch = "x86_64")]
+fn invariant_tsc() -> bool {
+    use std::arch::x86_64::__cpuid;
+    // Leaf 0x8000_0007 is read only if the highest extended leaf (0x8000_0000, EAX) reaches it.
+    __cpuid(0x8000_0000).eax >= 0x8000_0007 && __cpuid(0x8000_0007).edx & (1 << 8) != 0
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn invariant_tsc() -> bool {
+    false
 }
 
 /// The cached value of a connection's source, as f64.
