@@ -26,20 +26,90 @@ use std::collections::HashSet;
 use std::ffi::{CStr, CString, c_char, c_int};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// The live instances of this library: (address, model type). Locked only to insert, remove or look
-/// up one handle, never across a model call, so calls on different instances stay parallel.
-static LIVE: Mutex<Vec<(usize, TypeId)>> = Mutex::new(Vec::new());
+/// The live instances of this library, by address. Read without a lock: the first
+/// [`FAST_SLOTS`] addresses sit in an array of atomics that every call scans (a mutex cost each
+/// fmi2GetReal and fmi2SetReal two atomic read-modify-writes, about 7 ns on this project's
+/// machine, issue 11). Written under [`REGISTRY`], which also holds the instances beyond the
+/// array. The model type is checked in the handle's [`Header`] once its address is found.
+static FAST: [AtomicUsize; FAST_SLOTS] = [const { AtomicUsize::new(0) }; FAST_SLOTS];
+/// The slots of [`FAST`] ever used are below this (it only grows, so a scan stays short).
+static FAST_END: AtomicUsize = AtomicUsize::new(0);
+/// How many live instances [`REGISTRY`]'s overflow list holds (readers lock only when some).
+static OVERFLOW_LEN: AtomicUsize = AtomicUsize::new(0);
+/// Serializes registering and unregistering; holds the instances that found no free slot. Locked
+/// only to insert, remove or look up one handle, never across a model call, so calls on
+/// different instances stay parallel.
+static REGISTRY: Mutex<Vec<usize>> = Mutex::new(Vec::new());
+const FAST_SLOTS: usize = 64;
 
-fn live_list() -> std::sync::MutexGuard<'static, Vec<(usize, TypeId)>> {
-    // A panic while the lock was held cannot leave the list inconsistent (push/retain/contains).
-    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+fn registry() -> std::sync::MutexGuard<'static, Vec<usize>> {
+    // A panic while the lock was held cannot leave the list inconsistent (push/swap_remove).
+    REGISTRY.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Whether `addr` is in [`FAST`].
+fn in_fast(addr: usize) -> bool {
+    let end = FAST_END.load(Ordering::Acquire);
+    FAST[..end]
+        .iter()
+        .any(|s| s.load(Ordering::Acquire) == addr)
+}
+
+/// Whether `addr` is a live handle of this library (of any model).
+fn registered(addr: usize) -> bool {
+    in_fast(addr) || (OVERFLOW_LEN.load(Ordering::Acquire) > 0 && registry().contains(&addr))
+}
+
+/// The model of the handle at `addr`.
+///
+/// # Safety
+/// `addr` is registered: a live `Handle` of this library, which starts with its `Header`
+/// (`repr(C)`), whatever its model.
+unsafe fn model_of(addr: usize) -> TypeId {
+    // SAFETY: by the contract.
+    unsafe { (*(addr as *const Header)).model }
+}
+
+/// Registers a new handle (`list` is the locked [`REGISTRY`]).
+fn register(list: &mut Vec<usize>, addr: usize) {
+    for (i, slot) in FAST.iter().enumerate() {
+        if slot.load(Ordering::Relaxed) == 0 {
+            // The lock is held: no other writer, so a plain store publishes it.
+            slot.store(addr, Ordering::Release);
+            FAST_END.fetch_max(i + 1, Ordering::AcqRel);
+            return;
+        }
+    }
+    list.push(addr);
+    OVERFLOW_LEN.store(list.len(), Ordering::Release);
+}
+
+/// Unregisters a handle (`list` is the locked [`REGISTRY`]); false if it was not registered.
+fn unregister(list: &mut Vec<usize>, addr: usize) -> bool {
+    let end = FAST_END.load(Ordering::Acquire);
+    if let Some(slot) = FAST[..end]
+        .iter()
+        .find(|s| s.load(Ordering::Relaxed) == addr)
+    {
+        slot.store(0, Ordering::Release);
+        return true;
+    }
+    match list.iter().position(|&a| a == addr) {
+        Some(k) => {
+            list.swap_remove(k);
+            OVERFLOW_LEN.store(list.len(), Ordering::Release);
+            true
+        }
+        None => false,
+    }
 }
 
 /// Whether `c` is a live instance of model `M` issued by this library.
 pub fn is_live<M: FmuModel>(c: Fmi2Component) -> bool {
-    let key = (c as usize, TypeId::of::<M>());
-    live_list().contains(&key)
+    // SAFETY: read only once registered.
+    registered(c as usize) && unsafe { model_of(c as usize) } == TypeId::of::<M>()
 }
 
 /// A C array passed by the importer: read one element at a time, never as a slice of the claimed
@@ -119,9 +189,18 @@ impl<T> CArrayMut<T> {
 /// refused instead of being used (a best-effort check: reading a wild pointer is still undefined).
 const INSTANCE_COOKIE: u64 = 0x4853_5356_494e_5354; // "HSSVINST"
 
-/// What an `fmi2Component` points to.
-pub struct Handle<M: FmuModel> {
+/// The start of every [`Handle`], whatever its model: what a registered address can be read as
+/// before its model is known.
+#[repr(C)]
+struct Header {
     cookie: u64,
+    model: TypeId,
+}
+
+/// What an `fmi2Component` points to. `repr(C)`, so that it starts with its [`Header`].
+#[repr(C)]
+pub struct Handle<M: FmuModel> {
+    header: Header,
     instance: Instance<M>,
     /// The FMU states handed out and not yet freed (to refuse foreign pointers and free leftovers).
     states: HashSet<usize>,
@@ -224,7 +303,7 @@ unsafe fn with<M: FmuModel>(
     // SAFETY: c is in the registry of live Handle<M>s of this library (inserted by `instantiate`,
     // removed by `free_instance`).
     let h = unsafe { &mut *(c as *mut Handle<M>) };
-    if h.cookie != INSTANCE_COOKIE {
+    if h.header.cookie != INSTANCE_COOKIE {
         return Status::Error.raw();
     }
     let result = catch_unwind(AssertUnwindSafe(|| {
@@ -310,11 +389,14 @@ pub unsafe fn instantiate<M: FmuModel>(
         ) {
             Ok(instance) => {
                 let c = Box::into_raw(Box::new(Handle {
-                    cookie: INSTANCE_COOKIE,
+                    header: Header {
+                        cookie: INSTANCE_COOKIE,
+                        model: TypeId::of::<M>(),
+                    },
                     instance,
                     states: HashSet::new(),
                 })) as Fmi2Component;
-                live_list().push((c as usize, TypeId::of::<M>()));
+                register(&mut registry(), c as usize);
                 c
             }
             Err(_) => std::ptr::null_mut(),
@@ -333,21 +415,24 @@ pub unsafe fn free_instance<M: FmuModel>(c: Fmi2Component) {
     }
     let _ = catch_unwind(AssertUnwindSafe(|| {
         {
-            let key = (c as usize, TypeId::of::<M>());
-            let mut live = live_list();
-            let Some(k) = live.iter().position(|x| *x == key) else {
-                // Freed already, never issued, or another library's: nothing to free.
+            // Checked and removed under the lock, so that of two racing frees one frees.
+            let (mut list, a) = (registry(), c as usize);
+            // SAFETY: read only once registered.
+            let live =
+                (in_fast(a) || list.contains(&a)) && unsafe { model_of(a) } == TypeId::of::<M>();
+            if !live || !unregister(&mut list, a) {
+                // Freed already, never issued, another library's or another model's: nothing
+                // to free.
                 return;
-            };
-            live.swap_remove(k);
+            }
         }
         // SAFETY: c was in the registry of live handles, so it came from `instantiate` and was not
         // freed; it has just been removed, so no later call can reach it.
         let h = unsafe { &mut *(c as *mut Handle<M>) };
-        if h.cookie != INSTANCE_COOKIE {
+        if h.header.cookie != INSTANCE_COOKIE {
             return;
         }
-        h.cookie = 0;
+        h.header.cookie = 0;
         for &p in &h.states {
             // SAFETY: every pointer in `states` came from Box::into_raw of a Core<M>.
             drop(unsafe { Box::from_raw(p as *mut Core<M>) });

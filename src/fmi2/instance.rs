@@ -187,6 +187,7 @@ impl Call {
     }
 
     /// Whether the function may be called in `state`.
+    #[inline]
     pub fn allowed_in(self, state: State) -> bool {
         self.allowed() & state.bit() != 0
     }
@@ -766,6 +767,7 @@ impl<M: FmuModel> Instance<M> {
 
     /// Applies the status escalation of the standard: Error ends the instance, Fatal makes it
     /// unusable. Returns the status unchanged.
+    #[inline]
     pub fn escalate(&mut self, status: Status) -> Status {
         match status {
             Status::Error if self.core.state != State::Fatal => self.core.state = State::Error,
@@ -785,26 +787,48 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// Checks that `function` (for the log) of group `call` is allowed in the current state.
+    /// Inlined into every C function, its logging and refusal out of line: the common case is
+    /// two tests (issue 11).
+    #[inline]
     pub fn check_state(&mut self, call: Call, function: &str) -> Result<(), Status> {
-        if self.logging_on && self.categories[category_index(LogCategory::FmiCall)] {
-            let msg = format!("{function} called in state {:?}", self.core.state);
-            self.log(LogCategory::FmiCall, &msg);
+        if self.logging_on {
+            self.log_call(function);
         }
         if call.allowed_in(self.core.state) {
             Ok(())
-        } else if self.core.state == State::Fatal {
+        } else {
+            Err(self.refuse_call(function))
+        }
+    }
+
+    /// The `logFmiCall` message of [`Instance::check_state`], formatted only when that category
+    /// is on.
+    #[cold]
+    #[inline(never)]
+    fn log_call(&mut self, function: &str) {
+        if self.categories[category_index(LogCategory::FmiCall)] {
+            let msg = format!("{function} called in state {:?}", self.core.state);
+            self.log(LogCategory::FmiCall, &msg);
+        }
+    }
+
+    /// The refusal of [`Instance::check_state`].
+    #[cold]
+    #[inline(never)]
+    fn refuse_call(&mut self, function: &str) -> Status {
+        if self.core.state == State::Fatal {
             // Nothing is allowed any more; do not escalate further.
             self.log(
                 LogCategory::Error,
                 &format!("{function}: the instance is unusable after an earlier fatal error"),
             );
-            Err(Status::Fatal)
+            Status::Fatal
         } else {
             let msg = format!(
                 "{function}: illegal call sequence, not allowed in state {:?}",
                 self.core.state
             );
-            Err(self.error(msg))
+            self.error(msg)
         }
     }
 
