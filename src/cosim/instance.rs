@@ -110,14 +110,21 @@ impl IntBuffer {
     }
 }
 
+#[inline]
 fn check_len(function: &str, vrs: usize, values: usize) -> Result<()> {
     if vrs == values {
         Ok(())
     } else {
-        Err(CosimError::Config(format!(
-            "{function}: {vrs} value references but room for {values} values"
-        )))
+        Err(length_mismatch(function, vrs, values))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn length_mismatch(function: &str, vrs: usize, values: usize) -> CosimError {
+    CosimError::Config(format!(
+        "{function}: {vrs} value references but room for {values} values"
+    ))
 }
 
 impl Instance {
@@ -180,35 +187,50 @@ impl Instance {
         self.callbacks.sink()
     }
 
-    /// Maps a status; `mark` is the log position before the call.
+    /// Maps a status; `mark` is the log position before the call. Inlined into the getters,
+    /// setters and doStep, the error out of line (issue 11: the stepping loop's calls).
+    #[inline]
     fn check(&self, function: &'static str, mark: u64, raw: RawStatus) -> Result<()> {
         match Status::from_raw(raw) {
             Status::Ok | Status::Warning => Ok(()),
-            status => {
-                if status == Status::Fatal {
-                    self.fatal.set(true);
-                }
-                Err(CosimError::Fmi {
-                    instance: self.name.clone(),
-                    function,
-                    status,
-                    messages: self.callbacks.sink().since(mark),
-                })
-            }
+            status => Err(self.failed(function, mark, status)),
+        }
+    }
+
+    /// The error of a call that answered `status` (neither OK nor Warning).
+    #[cold]
+    #[inline(never)]
+    fn failed(&self, function: &'static str, mark: u64, status: Status) -> CosimError {
+        if status == Status::Fatal {
+            self.fatal.set(true);
+        }
+        CosimError::Fmi {
+            instance: self.name.clone(),
+            function,
+            status,
+            messages: self.callbacks.sink().since(mark),
         }
     }
 
     /// Refuses every call after a Fatal status (FMI 2.0: the FMU may not be called any more).
+    #[inline]
     fn guard(&self, function: &'static str) -> Result<u64> {
         if self.fatal.get() {
-            return Err(CosimError::Fmi {
-                instance: self.name.clone(),
-                function,
-                status: Status::Fatal,
-                messages: vec![],
-            });
+            return Err(self.after_fatal(function));
         }
         Ok(self.callbacks.sink().mark())
+    }
+
+    /// The error of a call after a Fatal status.
+    #[cold]
+    #[inline(never)]
+    fn after_fatal(&self, function: &'static str) -> CosimError {
+        CosimError::Fmi {
+            instance: self.name.clone(),
+            function,
+            status: Status::Fatal,
+            messages: vec![],
+        }
     }
 
     /// `fmi2SetDebugLogging`; an empty `categories` means all categories.
@@ -296,6 +318,7 @@ impl Instance {
     }
 
     /// `fmi2GetReal` of `vrs` into `values` (same length).
+    #[inline]
     pub fn get_real(&self, vrs: &[ValueReference], values: &mut [f64]) -> Result<()> {
         check_len("fmi2GetReal", vrs.len(), values.len())?;
         let mark = self.guard("fmi2GetReal")?;
@@ -312,6 +335,7 @@ impl Instance {
     }
 
     /// `fmi2SetReal` of `vrs` to `values` (same length).
+    #[inline]
     pub fn set_real(&self, vrs: &[ValueReference], values: &[f64]) -> Result<()> {
         check_len("fmi2SetReal", vrs.len(), values.len())?;
         let mark = self.guard("fmi2SetReal")?;
@@ -452,6 +476,7 @@ impl Instance {
 
     /// `fmi2DoStep(current_time, step, noSetFMUStatePriorToCurrentPoint)`. Discard comes back as
     /// `CosimError::Fmi { status: Status::Discard, .. }`; see [`Instance::last_successful_time`].
+    #[inline]
     pub fn do_step(&self, current_time: f64, step: f64, no_set_state_prior: bool) -> Result<()> {
         let mark = self.guard("fmi2DoStep")?;
         // SAFETY: plain values; `component` is live.

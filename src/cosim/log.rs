@@ -108,6 +108,7 @@ impl LogSink {
     }
 
     /// The sequence number the next message will get; pass it to [`LogSink::since`] later.
+    #[inline]
     pub fn mark(&self) -> u64 {
         self.received.load(Ordering::Relaxed)
     }

@@ -466,6 +466,7 @@ struct Unit {
 }
 
 impl Unit {
+    #[inline]
     fn refresh_outputs(&mut self) -> Result<()> {
         let o = &mut self.outputs;
         if !o.real_vrs.is_empty() {
@@ -1076,7 +1077,10 @@ impl Master {
                 inputs.apply(&self.units, table, t, zero_links, &self.units[u].instance)?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    if let Some(d) = self.discard(u, t, stepped)? {
+                    // Tested here, so that a step that went well moves no error value around.
+                    if stepped.is_err()
+                        && let Some(d) = self.discard(u, t, stepped)?
+                    {
                         discarded = Some(d);
                         break 'steps;
                     }
@@ -1086,7 +1090,9 @@ impl Master {
             if e.order != Order::GaussSeidel {
                 for u in 0..self.units.len() {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    if let Some(d) = self.discard(u, t, stepped)? {
+                    if stepped.is_err()
+                        && let Some(d) = self.discard(u, t, stepped)?
+                    {
                         discarded = Some(d);
                         break 'steps;
                     }
