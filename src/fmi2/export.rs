@@ -197,7 +197,8 @@ struct Header {
     model: TypeId,
 }
 
-/// What an `fmi2Component` points to. `repr(C)`, so that it starts with its [`Header`].
+/// What an `fmi2Component` points to. `repr(C)`, so that it starts with its header (cookie and
+/// model type), which the handle check reads before the model is known.
 #[repr(C)]
 pub struct Handle<M: FmuModel> {
     header: Header,
