@@ -150,7 +150,9 @@ pub struct Timing {
     pub steps: usize,
     /// Wall time of the stepping loop.
     pub total: Duration,
-    /// Of which inside `fmi2DoStep` (all instances), estimated from every 8th step.
+    /// Of which inside `fmi2DoStep` (all instances): estimated from every 8th step while steps
+    /// are cheap, measured at every step once they average more than 2 us (timed with the
+    /// time-stamp counter where it is invariant, converted with its rate over the loop).
     pub in_do_step: Duration,
 }
 

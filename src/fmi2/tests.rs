@@ -634,3 +634,60 @@ fn outputs_refresh_at_the_first_read_after_writes_only() {
     assert_eq!(i.get_boolean(&[], &mut []), Status::Ok);
     assert_eq!(i.snapshot().model.refreshes, 1);
 }
+
+#[test]
+fn the_handle_registry_holds_more_instances_than_its_lock_free_part() {
+    use super::export::{free_instance, instantiate, is_live, setup_experiment};
+    use super::types::{FMI2_CO_SIMULATION, Fmi2CallbackFunctions};
+    use std::ffi::CString;
+    let guid = xml::guid::<Lag>();
+    let c_guid = CString::new(guid.clone()).unwrap();
+    let callbacks = Fmi2CallbackFunctions {
+        logger: None,
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut(),
+    };
+    // More than the 64 slots read without a lock: the rest go to the locked list.
+    let handles: Vec<_> = (0..100)
+        .map(|k| {
+            let name = CString::new(format!("lag{k}")).unwrap();
+            // SAFETY: valid C strings and callbacks that outlive the call.
+            unsafe {
+                instantiate::<Lag>(
+                    &guid,
+                    name.as_ptr(),
+                    FMI2_CO_SIMULATION,
+                    c_guid.as_ptr(),
+                    std::ptr::null(),
+                    &callbacks,
+                    0,
+                    0,
+                )
+            }
+        })
+        .collect();
+    for &c in &handles {
+        assert!(!c.is_null() && is_live::<Lag>(c));
+        // SAFETY: a live handle.
+        let s = unsafe { setup_experiment::<Lag>(c, 0, 0.0, 0.0, 0, 0.0) };
+        assert_eq!(s, Status::Ok.raw());
+    }
+    for &c in handles.iter().step_by(2) {
+        // SAFETY: a live handle, freed once.
+        unsafe { free_instance::<Lag>(c) };
+    }
+    for (k, &c) in handles.iter().enumerate() {
+        assert_eq!(is_live::<Lag>(c), k % 2 == 1, "handle {k}");
+    }
+    for &c in handles.iter().skip(1).step_by(2) {
+        // SAFETY: a live handle, freed once.
+        unsafe { free_instance::<Lag>(c) };
+    }
+    assert!(handles.iter().all(|&c| !is_live::<Lag>(c)));
+    // A freed handle is refused, not used.
+    // SAFETY: the registry refuses it before any dereference.
+    let s = unsafe { setup_experiment::<Lag>(handles[70], 0, 0.0, 0.0, 0, 0.0) };
+    assert_eq!(s, Status::Error.raw());
+}
