@@ -23,7 +23,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::error::{CosimError, Result, Status};
-use super::input::InputTable;
+use super::input::{InputTable, Row};
 use super::instance::Instance;
 use super::log::LogMessage;
 use super::model_description::{Causality, ScalarVariable, Value, VarType, Variability};
@@ -150,7 +150,9 @@ pub struct Timing {
     pub steps: usize,
     /// Wall time of the stepping loop.
     pub total: Duration,
-    /// Of which inside `fmi2DoStep` (all instances), estimated from every 8th step.
+    /// Of which inside `fmi2DoStep` (all instances): estimated from every 8th step while steps
+    /// are cheap, measured at every step once they average more than 2 us (timed with the
+    /// time-stamp counter where it is invariant, converted with its rate over the loop).
     pub in_do_step: Duration,
 }
 
@@ -326,51 +328,132 @@ impl<S: Copy> Feeds<S> {
     }
 }
 
-/// The external and connected inputs of one unit merged, so that a step sets them with one
-/// fmi2SetReal (and at most one fmi2SetInteger and fmi2SetBoolean): the FMU refreshes its
-/// direct-feedthrough outputs once per call. Sized at the start of a run: no allocation per step.
-struct Merged {
-    real_vrs: Vec<u32>,
-    real: Vec<f64>,
-    int_vrs: Vec<u32>,
-    int: Vec<i32>,
-    bool_vrs: Vec<u32>,
-    boolean: Vec<bool>,
+/// The inputs of one base type that a step sets on one unit: the external inputs first, then the
+/// connected ones, set with one call (fmi2SetReal, fmi2SetInteger or fmi2SetBoolean), so that the
+/// FMU checks and refreshes once per step. Their sources are resolved when the run starts, so a
+/// step fills the buffer with straight indexed copies from each source unit's cached outputs,
+/// without matching on a source's type per value (issue 11), and allocates nothing.
+struct StepValues<T> {
+    vrs: Vec<u32>,
+    values: Vec<T>,
+    /// The input table's column of each external input (`values[..columns.len()]`).
+    columns: Vec<usize>,
+    /// The source of each connected input (the rest of `values`): its position in its unit's
+    /// outputs of this type (connections join variables of equal type).
+    slots: Vec<usize>,
+    /// Runs of consecutive connected inputs fed by one unit: (unit, end of the run in `slots`),
+    /// so that a unit's outputs are looked up once per run, not per value.
+    runs: Vec<(usize, usize)>,
 }
 
-impl Merged {
-    fn new<A, B>(ext: &Feeds<A>, links: &Feeds<B>) -> Merged {
-        let cat = |a: &[u32], b: &[u32]| a.iter().chain(b).copied().collect::<Vec<u32>>();
-        let real_vrs = cat(&ext.real_vrs, &links.real_vrs);
-        let int_vrs = cat(&ext.int_vrs, &links.int_vrs);
-        let bool_vrs = cat(&ext.bool_vrs, &links.bool_vrs);
-        Merged {
-            real: vec![0.0; real_vrs.len()],
-            int: vec![0; int_vrs.len()],
-            boolean: vec![false; bool_vrs.len()],
-            real_vrs,
-            int_vrs,
-            bool_vrs,
+impl<T: Copy + Default> StepValues<T> {
+    fn new(ext_vrs: &[u32], columns: &[usize], link_vrs: &[u32], links: &[Source]) -> Self {
+        let vrs: Vec<u32> = ext_vrs.iter().chain(link_vrs).copied().collect();
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for (k, s) in links.iter().enumerate() {
+            match runs.last_mut() {
+                Some((unit, end)) if *unit == s.unit => *end = k + 1,
+                _ => runs.push((s.unit, k + 1)),
+            }
+        }
+        StepValues {
+            values: vec![T::default(); vrs.len()],
+            vrs,
+            columns: columns.to_vec(),
+            slots: links.iter().map(|s| s.slot).collect(),
+            runs,
         }
     }
 
-    fn apply<A, B>(&mut self, ext: &Feeds<A>, links: &Feeds<B>, instance: &Instance) -> Result<()> {
-        fn fill<T: Copy>(out: &mut [T], a: &[T], b: &[T]) {
-            for (o, v) in out.iter_mut().zip(a.iter().chain(b)) {
-                *o = *v;
+    /// Fills the buffer: external inputs from `column`, connected ones from `outputs(unit)`, or
+    /// their type's zero when `zero_links` (Jacobi's first step).
+    #[inline]
+    fn fill<'a>(
+        &mut self,
+        column: impl Fn(usize) -> T,
+        outputs: impl Fn(usize) -> &'a [T],
+        zero_links: bool,
+    ) where
+        T: 'a,
+    {
+        let (ext, linked) = self.values.split_at_mut(self.columns.len());
+        for (v, &c) in ext.iter_mut().zip(&self.columns) {
+            *v = column(c);
+        }
+        if zero_links {
+            linked.fill(T::default());
+            return;
+        }
+        let mut start = 0;
+        for &(unit, end) in &self.runs {
+            let source = outputs(unit);
+            for (v, &s) in linked[start..end].iter_mut().zip(&self.slots[start..end]) {
+                *v = source[s];
             }
+            start = end;
         }
-        if !self.real_vrs.is_empty() {
-            fill(&mut self.real, &ext.real, &links.real);
-            instance.set_real(&self.real_vrs, &self.real)?;
+    }
+}
+
+/// The Real, Integer and Boolean [`StepValues`] of one unit.
+struct StepInputs {
+    real: StepValues<f64>,
+    int: StepValues<i32>,
+    boolean: StepValues<bool>,
+}
+
+impl StepInputs {
+    fn new(ext: &Feeds<usize>, links: &Feeds<Source>) -> StepInputs {
+        StepInputs {
+            real: StepValues::new(
+                &ext.real_vrs,
+                &ext.real_src,
+                &links.real_vrs,
+                &links.real_src,
+            ),
+            int: StepValues::new(&ext.int_vrs, &ext.int_src, &links.int_vrs, &links.int_src),
+            boolean: StepValues::new(
+                &ext.bool_vrs,
+                &ext.bool_src,
+                &links.bool_vrs,
+                &links.bool_src,
+            ),
         }
-        if !self.int_vrs.is_empty() {
-            fill(&mut self.int, &ext.int, &links.int);
-            instance.set_integer(&self.int_vrs, &self.int)?;
+    }
+
+    /// Fills the inputs of step `k` at time `t`, the input table's row at `t` being `row`
+    /// (Jacobi: the connected inputs are 0 at the first step), and sets them.
+    fn apply(
+        &mut self,
+        units: &[Unit],
+        table: Option<(&InputTable, Row)>,
+        t: f64,
+        zero_links: bool,
+        instance: &Instance,
+    ) -> Result<()> {
+        // A unit has external inputs only when there is a table (`set_inputs`).
+        let interpolate = |c| table.map_or(0.0, |(tb, row)| tb.interpolate_row(c, row, t));
+        let hold = |c| table.map_or(0.0, |(tb, row)| tb.hold_row(c, row));
+        if !self.real.vrs.is_empty() {
+            self.real
+                .fill(interpolate, |u| &units[u].outputs.real, zero_links);
+            instance.set_real(&self.real.vrs, &self.real.values)?;
         }
-        if !self.bool_vrs.is_empty() {
-            fill(&mut self.boolean, &ext.boolean, &links.boolean);
-            instance.set_boolean(&self.bool_vrs, &self.boolean)?;
+        if !self.int.vrs.is_empty() {
+            self.int.fill(
+                |c| hold(c).round() as i32,
+                |u| &units[u].outputs.int,
+                zero_links,
+            );
+            instance.set_integer(&self.int.vrs, &self.int.values)?;
+        }
+        if !self.boolean.vrs.is_empty() {
+            self.boolean.fill(
+                |c| hold(c) != 0.0,
+                |u| &units[u].outputs.boolean,
+                zero_links,
+            );
+            instance.set_boolean(&self.boolean.vrs, &self.boolean.values)?;
         }
         Ok(())
     }
@@ -385,6 +468,7 @@ struct Unit {
 }
 
 impl Unit {
+    #[inline]
     fn refresh_outputs(&mut self) -> Result<()> {
         let o = &mut self.outputs;
         if !o.real_vrs.is_empty() {
@@ -858,36 +942,6 @@ impl Master {
         true
     }
 
-    fn zero_links(&mut self, unit: usize) {
-        let l = &mut self.links[unit];
-        l.real.iter_mut().for_each(|v| *v = 0.0);
-        l.int.iter_mut().for_each(|v| *v = 0);
-        l.boolean.iter_mut().for_each(|v| *v = false);
-    }
-
-    /// The inputs of `unit` at the start of step `k` at time `t` (external inputs, then connected
-    /// inputs; Jacobi: connected inputs 0.0 at the first step), set with one call per base type.
-    fn set_step_inputs(
-        &mut self,
-        unit: usize,
-        k: usize,
-        t: f64,
-        order: Order,
-        merged: &mut Merged,
-    ) -> Result<()> {
-        self.fill_external(unit, t);
-        if order != Order::Jacobi || k > 0 {
-            self.fill_links(unit);
-        } else {
-            self.zero_links(unit);
-        }
-        merged.apply(
-            &self.units[unit].external,
-            &self.links[unit],
-            &self.units[unit].instance,
-        )
-    }
-
     fn record(&self, t: f64, values: &mut Vec<f64>) {
         values.push(t);
         for u in &self.units {
@@ -1010,20 +1064,25 @@ impl Master {
         }
         self.record(e.start_time, &mut values);
 
-        let mut merged: Vec<Merged> = (0..self.units.len())
-            .map(|u| Merged::new(&self.units[u].external, &self.links[u]))
+        let mut step_inputs: Vec<StepInputs> = (0..self.units.len())
+            .map(|u| StepInputs::new(&self.units[u].external, &self.links[u]))
             .collect();
         let mut timing = Timing::default();
-        let mut clock = SampledClock::default();
         let mut discarded = None;
-        let loop_start = Instant::now();
+        let mut clock = SampledClock::start();
         'steps: for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
-            for (u, merged) in merged.iter_mut().enumerate() {
-                self.set_step_inputs(u, k, t, e.order, merged)?;
+            // The table's row at t, found once for every unit and column.
+            let table = self.inputs.as_ref().map(|tb| (tb, tb.row(t)));
+            let zero_links = e.order == Order::Jacobi && k == 0;
+            for (u, inputs) in step_inputs.iter_mut().enumerate() {
+                inputs.apply(&self.units, table, t, zero_links, &self.units[u].instance)?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    if let Some(d) = self.discard(u, t, stepped)? {
+                    // Tested here, so that a step that went well moves no error value around.
+                    if stepped.is_err()
+                        && let Some(d) = self.discard(u, t, stepped)?
+                    {
                         discarded = Some(d);
                         break 'steps;
                     }
@@ -1033,7 +1092,9 @@ impl Master {
             if e.order != Order::GaussSeidel {
                 for u in 0..self.units.len() {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    if let Some(d) = self.discard(u, t, stepped)? {
+                    if stepped.is_err()
+                        && let Some(d) = self.discard(u, t, stepped)?
+                    {
                         discarded = Some(d);
                         break 'steps;
                     }
@@ -1045,8 +1106,7 @@ impl Master {
             timing.steps += 1;
             self.record(w[1], &mut values);
         }
-        timing.total = loop_start.elapsed();
-        timing.in_do_step = clock.estimate(timing.steps);
+        (timing.total, timing.in_do_step) = clock.finish(timing.steps);
 
         for u in &self.units {
             let terminated = u.instance.terminate();
@@ -1099,13 +1159,19 @@ impl Master {
 }
 
 /// Times `fmi2DoStep` on every [`SampledClock::EVERY`]-th step only while steps are cheap, so that
-/// the clock reads (about 20 ns each) do not inflate the overhead they are meant to separate out;
-/// once the sampled steps average more than [`SampledClock::EVERY_STEP_ABOVE`], every step is timed
-/// (for steps of tens of microseconds that vary from step to step, extrapolating from a sample gave
-/// an overhead estimate that was mostly noise).
-#[derive(Debug, Default)]
+/// the clock reads do not inflate the overhead they are meant to separate out; once the sampled
+/// steps average more than [`SampledClock::EVERY_STEP_ABOVE`], every step is timed (for steps of
+/// tens of microseconds that vary from step to step, extrapolating from a sample gave an overhead
+/// estimate that was mostly noise). The steps are timed in [`Ticks`], converted to time at the end
+/// with the rate measured over the whole loop against [`Instant`], which also times the loop.
+#[derive(Debug)]
 struct SampledClock {
-    sampled: Duration,
+    ticks: Ticks,
+    /// When the stepping loop started, by both clocks.
+    started: (Instant, u64),
+    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, measured at the first decision.
+    threshold: Option<f64>,
+    sampled: u64,
     sampled_steps: usize,
     last_step: Option<usize>,
 }
@@ -1114,9 +1180,22 @@ impl SampledClock {
     const EVERY: usize = 8;
     const EVERY_STEP_ABOVE: Duration = Duration::from_micros(2);
 
+    /// A clock for a stepping loop that starts now.
+    fn start() -> Self {
+        let ticks = Ticks::new();
+        SampledClock {
+            started: (Instant::now(), ticks.now()),
+            ticks,
+            threshold: None,
+            sampled: 0,
+            sampled_steps: 0,
+            last_step: None,
+        }
+    }
+
     fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
         let expensive = self.sampled_steps >= 1
-            && self.sampled > Self::EVERY_STEP_ABOVE * self.sampled_steps as u32;
+            && self.sampled as f64 > self.threshold() * self.sampled_steps as f64;
         if !expensive && !step.is_multiple_of(Self::EVERY) {
             return f();
         }
@@ -1124,20 +1203,82 @@ impl SampledClock {
             self.last_step = Some(step);
             self.sampled_steps += 1;
         }
-        let started = Instant::now();
+        let started = self.ticks.now();
         let result = f();
-        self.sampled += started.elapsed();
+        self.sampled += self.ticks.now().wrapping_sub(started);
         result
     }
 
-    /// The estimated time in `fmi2DoStep` over `steps` steps.
-    fn estimate(&self, steps: usize) -> Duration {
-        if self.sampled_steps == 0 {
-            return Duration::ZERO;
-        }
-        self.sampled
-            .mul_f64(steps as f64 / self.sampled_steps as f64)
+    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, at the rate since the loop started (at least
+    /// one step: close enough for a threshold).
+    fn threshold(&mut self) -> f64 {
+        let (ticks, (at, at_ticks)) = (self.ticks, self.started);
+        *self.threshold.get_or_insert_with(|| {
+            let elapsed = ticks.now().wrapping_sub(at_ticks) as f64;
+            let ns = at.elapsed().as_nanos().max(1) as f64;
+            elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64
+        })
     }
+
+    /// The wall time of the loop and the estimated time in `fmi2DoStep` over its `steps` steps.
+    fn finish(&self, steps: usize) -> (Duration, Duration) {
+        let (total, total_ticks) = (
+            self.started.0.elapsed(),
+            self.ticks.now().wrapping_sub(self.started.1),
+        );
+        if self.sampled_steps == 0 || total_ticks == 0 {
+            return (total, Duration::ZERO);
+        }
+        let sampled = total.mul_f64(self.sampled as f64 / total_ticks as f64);
+        (
+            total,
+            sampled.mul_f64(steps as f64 / self.sampled_steps as f64),
+        )
+    }
+}
+
+/// The counter [`SampledClock`] reads: the CPU's time-stamp counter where it runs at a constant
+/// rate (x86-64 with an invariant TSC), else [`Instant`] in nanoseconds. Every step of the plant
+/// is timed (its ~2.6 us are above [`SampledClock::EVERY_STEP_ABOVE`]), two reads per step and
+/// FMU, and a read's cost counts as the master's overhead: RDTSC took 18 ns on this project's
+/// 2-core VM, `Instant::now` 46 ns (issue 11).
+#[derive(Debug, Clone, Copy)]
+struct Ticks {
+    base: Instant,
+    tsc: bool,
+}
+
+impl Ticks {
+    fn new() -> Self {
+        Ticks {
+            base: Instant::now(),
+            tsc: invariant_tsc(),
+        }
+    }
+
+    #[inline]
+    fn now(&self) -> u64 {
+        #[cfg(target_arch = "x86_64")]
+        if self.tsc {
+            // SAFETY: RDTSC exists on every x86-64 CPU and only reads the counter.
+            return unsafe { std::arch::x86_64::_rdtsc() };
+        }
+        self.base.elapsed().as_nanos() as u64
+    }
+}
+
+/// Whether the time-stamp counter runs at a constant rate in every power state (CPUID leaf
+/// 0x8000_0007, EDX bit 8, "invariant TSC"), so that ticks are proportional to wall time.
+#[cfg(target_arch = "x86_64")]
+fn invariant_tsc() -> bool {
+    use std::arch::x86_64::__cpuid;
+    // Leaf 0x8000_0007 is read only if the highest extended leaf (0x8000_0000, EAX) reaches it.
+    __cpuid(0x8000_0000).eax >= 0x8000_0007 && __cpuid(0x8000_0007).edx & (1 << 8) != 0
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn invariant_tsc() -> bool {
+    false
 }
 
 /// The cached value of a connection's source, as f64.
