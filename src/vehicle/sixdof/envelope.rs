@@ -13,7 +13,7 @@ use super::PlantError;
 use super::cavity::{self, CavityMode};
 use super::params::PlantParams;
 use super::plant::{MAX_INCIDENCE, Vehicle, rigid_rhs, transom_query};
-use super::trim::{TRIM_TOLERANCE, trim};
+use super::trim::{NewtonEnd, TRIM_TOLERANCE, newton2, trim};
 use serde::{Deserialize, Serialize};
 
 /// Largest share of `delta_max` a trim deflection may take for the point to be flyable (-).
@@ -157,39 +157,19 @@ impl PitchPlane {
         Ok(lo)
     }
 
-    /// Newton's method (central-difference Jacobian, as [`trim`]) on `w_dot = q_dot = 0` for
-    /// `(delta_c_pitch, delta_e)` at incidence `alpha`, from `y`.
-    fn solve(&self, alpha: f64, mut y: [f64; 2]) -> Result<[f64; 2], PlantError> {
-        let eps = 1e-6;
-        for _ in 0..20 {
-            let r0 = self.eval(alpha, y)?.0;
-            if r0[0].abs().max(r0[1].abs()) < TRIM_TOLERANCE {
-                return Ok(y);
-            }
-            let mut jac = [[0.0; 2]; 2];
-            for j in 0..2 {
-                let (mut yp, mut ym) = (y, y);
-                yp[j] += eps;
-                ym[j] -= eps;
-                let (rp, rm) = (self.eval(alpha, yp)?.0, self.eval(alpha, ym)?.0);
-                for i in 0..2 {
-                    jac[i][j] = (rp[i] - rm[i]) / (2.0 * eps);
-                }
-            }
-            let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-            if det == 0.0 || !det.is_finite() {
-                break;
-            }
-            y[0] -= (jac[1][1] * r0[0] - jac[0][1] * r0[1]) / det;
-            y[1] -= (-jac[1][0] * r0[0] + jac[0][0] * r0[1]) / det;
+    /// `w_dot = q_dot = 0` for `(delta_c_pitch, delta_e)` at incidence `alpha`, from `y`
+    /// ([`newton2`], as the trim).
+    fn solve(&self, alpha: f64, y: [f64; 2]) -> Result<[f64; 2], PlantError> {
+        match newton2(|y| Ok(self.eval(alpha, y)?.0), y, TRIM_TOLERANCE)? {
+            (y, NewtonEnd::Converged) => Ok(y),
+            _ => Err(PlantError::new(
+                "trim",
+                format!(
+                    "pull-up at V = {}, sigma = {}, q = {} rad/s: no steady solution at alpha = {alpha:.5} rad",
+                    self.speed, self.sigma, self.q
+                ),
+            )),
         }
-        Err(PlantError::new(
-            "trim",
-            format!(
-                "pull-up at V = {}, sigma = {}, q = {} rad/s: no steady solution at alpha = {alpha:.5} rad",
-                self.speed, self.sigma, self.q
-            ),
-        ))
     }
 }
 

@@ -69,6 +69,57 @@ fn inputs_of(y: [f64; 2], thrust: f64, sigma: f64) -> PlantInputs {
     }
 }
 
+/// How [`newton2`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum NewtonEnd {
+    /// The residual fell below the tolerance.
+    Converged,
+    /// The Jacobian was singular or not finite at the returned point.
+    Singular,
+    /// [`NEWTON_ITERATIONS`] iterations without convergence.
+    Exhausted,
+}
+
+/// Iterations [`newton2`] makes at most.
+const NEWTON_ITERATIONS: usize = 20;
+
+/// Newton's method on two equations in two unknowns (the pitch plane's force and moment in the
+/// trim and the pull-up), with a central-difference Jacobian of step 1e-6: from `y`, until
+/// `max |r(y)| < tol`. Returns the last iterate and how the iteration ended; errors are
+/// `residual`'s.
+pub(super) fn newton2(
+    residual: impl Fn([f64; 2]) -> Result<[f64; 2], PlantError>,
+    mut y: [f64; 2],
+    tol: f64,
+) -> Result<([f64; 2], NewtonEnd), PlantError> {
+    let eps = 1e-6;
+    for _ in 0..NEWTON_ITERATIONS {
+        let r0 = residual(y)?;
+        if r0[0].abs().max(r0[1].abs()) < tol {
+            return Ok((y, NewtonEnd::Converged));
+        }
+        let mut jac = [[0.0; 2]; 2];
+        for k in 0..2 {
+            let mut yp = y;
+            let mut ym = y;
+            yp[k] += eps;
+            ym[k] -= eps;
+            let (rp, rm) = (residual(yp)?, residual(ym)?);
+            for i in 0..2 {
+                jac[i][k] = (rp[i] - rm[i]) / (2.0 * eps);
+            }
+        }
+        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
+        if det == 0.0 || !det.is_finite() {
+            return Ok((y, NewtonEnd::Singular));
+        }
+        let dy0 = (jac[1][1] * r0[0] - jac[0][1] * r0[1]) / det;
+        let dy1 = (-jac[1][0] * r0[0] + jac[0][0] * r0[1]) / det;
+        y = [y[0] - dy0, y[1] - dy1];
+    }
+    Ok((y, NewtonEnd::Exhausted))
+}
+
 /// The zero-incidence level trim at speed `speed` \[m/s\] and cavitation number `sigma`.
 ///
 /// Errors name `V` or `sigma` when the point is outside the model's domain, and `trim` when the
@@ -94,34 +145,12 @@ pub fn trim(params: &PlantParams, speed: f64, sigma: f64) -> Result<Trim, PlantE
         let (r, _, _) = residual(&v, &state, &inputs_of(y, 0.0, sigma))?;
         Ok([r[1], r[2]])
     };
-    let mut y = [0.0, 0.0];
-    let eps = 1e-6;
-    for _ in 0..20 {
-        let r0 = pitch_res(y)?;
-        if r0[0].abs().max(r0[1].abs()) < 0.1 * TRIM_TOLERANCE {
-            break;
-        }
-        let mut jac = [[0.0; 2]; 2];
-        for k in 0..2 {
-            let mut yp = y;
-            let mut ym = y;
-            yp[k] += eps;
-            ym[k] -= eps;
-            let (rp, rm) = (pitch_res(yp)?, pitch_res(ym)?);
-            for i in 0..2 {
-                jac[i][k] = (rp[i] - rm[i]) / (2.0 * eps);
-            }
-        }
-        let det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0];
-        if det == 0.0 || !det.is_finite() {
-            return Err(PlantError::new(
-                "trim",
-                "trim: singular pitch Jacobian (no control authority)",
-            ));
-        }
-        let dy0 = (jac[1][1] * r0[0] - jac[0][1] * r0[1]) / det;
-        let dy1 = (-jac[1][0] * r0[0] + jac[0][0] * r0[1]) / det;
-        y = [y[0] - dy0, y[1] - dy1];
+    let (y, end) = newton2(pitch_res, [0.0, 0.0], 0.1 * TRIM_TOLERANCE)?;
+    if end == NewtonEnd::Singular {
+        return Err(PlantError::new(
+            "trim",
+            "trim: singular pitch Jacobian (no control authority)",
+        ));
     }
     let thrust = thrust_for(y)?;
     let inputs = inputs_of(y, thrust, sigma);
