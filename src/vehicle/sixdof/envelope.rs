@@ -48,7 +48,7 @@ pub struct PullUp {
 }
 
 /// Incidences searched between 0 and the cavity wall by [`pull_up`].
-const PULL_UP_INCIDENCES: usize = 48;
+pub const PULL_UP_INCIDENCES: usize = 48;
 
 /// How much of `delta_max` a steady pull-up at body pitch rate `q` \[rad/s\] needs at
 /// `(speed, sigma)`, at best over the incidences that keep the transom off the cavity wall.
