@@ -3,7 +3,8 @@
 //! kept in `$TMPDIR/hssv_plant_replay_reference.csv`; delete it after changing the FMUs), then
 //! steps `Plant::step_adaptive` with them `reps` times and prints the best ns per step.
 //! `cargo run --release --example plant_replay [reps]`; `... plant_replay rhs [n]` times `n` calls
-//! of `Plant::derivatives` at the trim, as the bench does.
+//! of `Plant::derivatives` at the trim, as the bench does; `... plant_replay stage [n]` times `n`
+//! calls of `Plant::evaluate_near` as the bench's inner stage.
 
 use hssv::closed_loop;
 use hssv::cosim::LogLevel;
@@ -14,6 +15,38 @@ use std::path::Path;
 use std::time::Instant;
 
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("stage") {
+        use hssv::vehicle::sixdof::rigid_body::AttitudeBase;
+        let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+        let (x, u) = (*plant.state(), *plant.inputs());
+        let n: u32 = std::env::args()
+            .nth(2)
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(5_000_000);
+        let mut xr = [0.0; 12];
+        xr.copy_from_slice(&x[..12]);
+        let base = AttitudeBase::of(&xr);
+        let mut xs = x;
+        xs[10] += 1e-4; // as the bench: a stage's attitude a little off the base
+        let start = Instant::now();
+        for _ in 0..n {
+            std::hint::black_box(
+                plant
+                    .evaluate_near(
+                        std::hint::black_box(0.0),
+                        std::hint::black_box(&xs),
+                        std::hint::black_box(&u),
+                        &base,
+                    )
+                    .unwrap(),
+            );
+        }
+        println!(
+            "stage {:.1} ns",
+            start.elapsed().as_nanos() as f64 / n as f64
+        );
+        return;
+    }
     if std::env::args().nth(1).as_deref() == Some("rhs") {
         let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
         let (x, u) = (*plant.state(), *plant.inputs());

@@ -110,7 +110,7 @@ impl ProfileMemo {
 }
 
 /// The cavity cross-section at a body station, as the force models see it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CavitySection {
     /// Section radius `R_c(xi)` \[m\].
     pub radius: f64,
@@ -197,6 +197,7 @@ pub fn section(
 }
 
 /// [`section`] with the profile taken through `memo`.
+#[inline(always)]
 pub fn section_with(
     p: &PlantParams,
     memo: &ProfileMemo,
@@ -246,6 +247,7 @@ pub fn section_with(
     }
 }
 
+#[inline(always)]
 fn memory_section(
     p: &PlantParams,
     memo: &ProfileMemo,

@@ -227,6 +227,7 @@ pub struct FinInputs {
 /// Per fin: `v_f = v_B + omega x r_f` at `r_f = r_t + r_cp e_i` with `r_cp = max(R, r*) + s_w/2`,
 /// `alpha = delta_i + v_f.n_i/|v_f|`, force `-1/2 rho |v_f|^2 c s_w C_La cos(Lambda) alpha n_i`
 /// plus the optional drag `1/2 rho |v_f|^2 c s_w C_D0 (-v_f/|v_f|)`, all body axes.
+#[inline(always)]
 pub fn fins(inp: &FinInputs, motion: &BodyMotion, section: &CavitySection) -> (Wrench, [f64; 4]) {
     // The four fins side by side, one array lane per fin, one pass per quantity and no early exit
     // (a fin that is dry or at rest gets a zero force through `active`): their square roots and
@@ -308,7 +309,7 @@ pub struct PlaningInputs {
 }
 
 /// Result of the planing computation, besides the wrench.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct PlaningState {
     /// Immersion `h = |d_t| + R - R_c` \[m\] (planing iff > 0).
     pub immersion: f64,

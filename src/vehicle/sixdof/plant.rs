@@ -149,7 +149,7 @@ impl PlantInputs {
 }
 
 /// The plant evaluated at one instant: rigid-body derivatives and the force-model diagnostics.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Evaluation {
     /// Time derivative of the 12 rigid-body states.
     pub rigid_dot: [f64; 12],
@@ -611,6 +611,10 @@ struct Cached {
     base: AttitudeBase,
 }
 
+/// What one evaluation of the plant writes in place ([`Plant::evaluate_into`]): the
+/// evaluation and the derivative of the plant state, as [`Plant::evaluate`] returns them.
+type Stage = (Evaluation, [f64; NX]);
+
 /// Settings of [`Plant::step_adaptive`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Adaptive {
@@ -772,14 +776,14 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
-        self.evaluate_at(t, x, inputs, None)
-            .map(|(e, dx, _)| (e, dx))
+        let mut out = Stage::default();
+        self.evaluate_into(t, x, inputs, None, &mut out)?;
+        Ok(out)
     }
 
     /// [`Plant::evaluate`] as the adaptive integrator evaluates its inner stages: the attitude's
     /// trig from that of the step's start `base` by angle addition ([`Attitude::near`]; a few ulp
     /// from [`Plant::evaluate`], three sine-cosine pairs cheaper).
-    #[inline]
     pub fn evaluate_near(
         &self,
         t: f64,
@@ -787,20 +791,64 @@ impl Plant {
         inputs: &PlantInputs,
         base: &AttitudeBase,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
-        self.evaluate_at(t, x, inputs, Some(base))
-            .map(|(e, dx, _)| (e, dx))
+        let mut out = Stage::default();
+        self.evaluate_into(t, x, inputs, Some(base), &mut out)?;
+        Ok(out)
     }
 
-    /// The evaluation, the derivative and the attitude of `x` (from `base` when given, else
-    /// computed afresh).
-    #[inline(always)]
-    fn evaluate_at(
+    /// The evaluation and the derivative at `(t, x)`, written to `out` (unspecified on error),
+    /// and the attitude of `x` (from `base` when given, else computed afresh).
+    ///
+    /// The one entry of the right-hand side: on a CPU with AVX2 it runs [`Plant::evaluate_avx2`],
+    /// the same code compiled for AVX2 (the FMU is built for baseline x86-64, any importer's
+    /// machine). Its results are in place rather than returned: the evaluation and derivative
+    /// (about 600 bytes) would otherwise be copied out of each `Result` on the way up.
+    #[inline]
+    fn evaluate_into(
         &self,
         t: f64,
         x: &[f64; NX],
         inputs: &PlantInputs,
         base: Option<&AttitudeBase>,
-    ) -> Result<(Evaluation, [f64; NX], Attitude), PlantError> {
+        out: &mut Stage,
+    ) -> Result<Attitude, PlantError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the function.
+            return unsafe { self.evaluate_avx2(t, x, inputs, base, out) };
+        }
+        self.evaluate_body(t, x, inputs, base, out)
+    }
+
+    /// [`Plant::evaluate_body`] compiled for AVX2, with the force models, the cavity lookup and
+    /// the rigid body inlined into it (`#[inline(always)]` on each): three-operand instructions
+    /// instead of SSE2's register copies, and the four fins in one 4-lane register. Bit for bit
+    /// the results of the baseline build: without `fma` enabled, every operation is the same IEEE
+    /// operation in the same order (Rust never contracts `a * b + c` into a fused multiply-add;
+    /// checked by a test).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn evaluate_avx2(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: Option<&AttitudeBase>,
+        out: &mut Stage,
+    ) -> Result<Attitude, PlantError> {
+        self.evaluate_body(t, x, inputs, base, out)
+    }
+
+    /// The body of [`Plant::evaluate_into`].
+    #[inline(always)]
+    fn evaluate_body(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: Option<&AttitudeBase>,
+        out: &mut Stage,
+    ) -> Result<Attitude, PlantError> {
         let mut xr = [0.0; 12];
         xr.copy_from_slice(&x[..12]);
         let mut defl = [0.0; 6];
@@ -832,14 +880,15 @@ impl Plant {
             &section,
             &cavitator,
         )?;
-        let mut dx = [0.0; NX];
+        let dx = &mut out.1;
         dx[..12].copy_from_slice(&e.rigid_dot);
         dx[IDX_PATH] = e.cavitator_speed;
         let p = &self.vehicle.params;
         for (k, c) in inputs.deflections().iter().enumerate() {
             dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
         }
-        Ok((e, dx, att))
+        out.0 = e;
+        Ok(att)
     }
 
     /// The time derivative of the plant state at `(t, x)` under `inputs` (history as it stands).
@@ -849,7 +898,9 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<[f64; NX], PlantError> {
-        self.evaluate(t, x, inputs).map(|(_, dx)| dx)
+        let mut out = Stage::default();
+        self.evaluate_into(t, x, inputs, None, &mut out)?;
+        Ok(out.1)
     }
 
     /// Advances from `t` (which must be the present time) by `h` with fixed RK4 steps of at most
@@ -1098,8 +1149,9 @@ impl Plant {
                 Ok((c.eval, dx, c.base))
             }
             _ => {
-                let (e, dx, att) = self.evaluate_at(self.t, &self.x, inputs, None)?;
-                Ok((e, dx, att.base(angles_of(&self.x))))
+                let mut out = Stage::default();
+                let att = self.evaluate_into(self.t, &self.x, inputs, None, &mut out)?;
+                Ok((out.0, out.1, att.base(angles_of(&self.x))))
             }
         }
     }
@@ -1124,26 +1176,28 @@ impl Plant {
         let mut failure: Option<PlantError> = None;
         let mut last: Option<(Evaluation, AttitudeBase)> = None;
         let mut calls = 0;
+        // Every stage writes here (the inner stages' diagnostics are not read).
+        let mut out = Stage::default();
         let step = {
             let mut f = |tt: f64, xx: &[f64; NX]| {
                 calls += 1;
                 // The inner stages from the step's attitude; the last one (at the new point, the
                 // next step's first stage and the outputs) exactly as `evaluate`, so that it
                 // depends on the new state alone (a restored FMU state continues bit for bit).
-                // The inner stages need the derivative alone (the evaluation's diagnostics are
-                // dropped where `evaluate_at` is inlined).
-                let r = if calls < 6 {
-                    self.evaluate_near(tt, xx, inputs, base).map(|(_, d)| d)
-                } else {
-                    self.evaluate_at(tt, xx, inputs, None).map(|(e, d, att)| {
-                        last = Some((e, att.base(angles_of(xx))));
-                        d
-                    })
-                };
-                r.unwrap_or_else(|e| {
-                    failure.get_or_insert(e);
-                    [0.0; NX]
-                })
+                let inner = calls < 6;
+                let base = if inner { Some(base) } else { None };
+                match self.evaluate_into(tt, xx, inputs, base, &mut out) {
+                    Ok(att) => {
+                        if !inner {
+                            last = Some((out.0, att.base(angles_of(xx))));
+                        }
+                        out.1
+                    }
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        [0.0; NX]
+                    }
+                }
             };
             dopri5_step(&mut f, self.t, &self.x, k1, h)
         };
@@ -1329,5 +1383,87 @@ impl Plant {
             &applied,
             &e,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every number of an evaluation and its derivative, as bits.
+    fn bits((e, dx): &Stage) -> Vec<u64> {
+        let s = &e.section;
+        let pl = &e.planing;
+        let mut v: Vec<f64> = e.rigid_dot.to_vec();
+        v.extend([pl.immersion, pl.alpha_p, pl.force]);
+        v.extend(e.fin_immersion);
+        v.extend([s.radius, s.dradius_dxi]);
+        v.extend(s.offset.iter().chain(s.tangent_aft.iter()));
+        v.push(e.cavitator_speed);
+        v.extend(dx);
+        v.into_iter().map(f64::to_bits).collect()
+    }
+
+    /// The right-hand side compiled for AVX2 gives the bits of the baseline (SSE2) build, at the
+    /// trim and along a manoeuvre that wets the fins, planes and ages the cavity memory, for the
+    /// first stage of a step (fresh attitude) and the inner ones (attitude from a base).
+    #[test]
+    fn the_right_hand_side_is_the_same_bits_on_every_instruction_set() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 on this CPU: only the baseline build runs");
+            return;
+        }
+        let mut plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
+        let settings = Adaptive {
+            max_step: 1e-3,
+            tolerance: 1e-7,
+            history_step: 1e-4,
+        };
+        let mut inputs = *plant.inputs();
+        inputs.delta_f = [0.3, -0.1, -0.3, 0.1];
+        inputs.delta_c_pitch = -0.3;
+        inputs.delta_c_yaw = 0.05;
+        let (mut planing, mut checked) = (0, 0);
+        for k in 0..400 {
+            if plant
+                .step_adaptive(k as f64 * 1e-3, 1e-3, &inputs, &settings)
+                .is_err()
+            {
+                break;
+            }
+            let (t, x) = (plant.time(), *plant.state());
+            let mut xr = [0.0; 12];
+            xr.copy_from_slice(&x[..12]);
+            // A stage's point: a little ahead of the state, its attitude from the state's.
+            let base = AttitudeBase::of(&xr);
+            let mut ahead = x;
+            for (xi, d) in ahead
+                .iter_mut()
+                .zip(plant.derivatives(t, &x, &inputs).unwrap())
+            {
+                *xi += 3e-4 * d;
+            }
+            for (point, b) in [(&x, None), (&ahead, Some(&base))] {
+                let mut plain = Stage::default();
+                let a_plain = plant.evaluate_body(t, point, &inputs, b, &mut plain);
+                #[cfg(target_arch = "x86_64")]
+                {
+                    let mut wide = Stage::default();
+                    // SAFETY: AVX2 was detected at the start of the test.
+                    let a_wide = unsafe { plant.evaluate_avx2(t, point, &inputs, b, &mut wide) };
+                    assert_eq!(a_plain.is_ok(), a_wide.is_ok(), "t = {t}");
+                    assert_eq!(bits(&plain), bits(&wide), "t = {t}, base {}", b.is_some());
+                    if let (Ok(a), Ok(w)) = (a_plain, a_wide) {
+                        assert_eq!(a, w, "t = {t}");
+                    }
+                }
+                planing += usize::from(plain.0.planing.force > 0.0);
+                checked += 1;
+            }
+        }
+        // The manoeuvre reached the regimes the test is about.
+        assert!(checked > 50, "{checked} points");
+        assert!(planing > 0, "no planing in {checked} points");
     }
 }

@@ -39,7 +39,7 @@ pub struct MassProperties {
 
 /// The attitude of a rigid state: the sines and cosines of its 3-2-1 Euler angles and the
 /// body-to-Earth DCM, computed once per evaluation of the right-hand side.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Attitude {
     /// `sin phi`, `cos phi`.
     pub phi: (f64, f64),
@@ -147,6 +147,7 @@ pub fn rigid_body_derivatives(
 }
 
 /// [`rigid_body_derivatives`] with the attitude of `x` already computed.
+#[inline(always)]
 pub fn rigid_body_derivatives_at(
     mp: &MassProperties,
     x: &[f64; 12],
