@@ -110,7 +110,7 @@ impl ProfileMemo {
 }
 
 /// The cavity cross-section at a body station, as the force models see it.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CavitySection {
     /// Section radius `R_c(xi)` \[m\].
     pub radius: f64,

@@ -309,7 +309,7 @@ pub struct PlaningInputs {
 }
 
 /// Result of the planing computation, besides the wrench.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaningState {
     /// Immersion `h = |d_t| + R - R_c` \[m\] (planing iff > 0).
     pub immersion: f64,

@@ -149,7 +149,7 @@ impl PlantInputs {
 }
 
 /// The plant evaluated at one instant: rigid-body derivatives and the force-model diagnostics.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation {
     /// Time derivative of the 12 rigid-body states.
     pub rigid_dot: [f64; 12],
@@ -611,8 +611,8 @@ struct Cached {
     base: AttitudeBase,
 }
 
-/// What one evaluation of the plant writes in place ([`Plant::evaluate_into`]): the
-/// evaluation and the derivative of the plant state, as [`Plant::evaluate`] returns them.
+/// What one evaluation of the plant gives ([`Plant::evaluate_at`]): the evaluation and the
+/// derivative of the plant state, as [`Plant::evaluate`] returns them.
 type Stage = (Evaluation, [f64; NX]);
 
 /// Settings of [`Plant::step_adaptive`].
@@ -776,9 +776,7 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
-        let mut out = Stage::default();
-        self.evaluate_into(t, x, inputs, None, &mut out)?;
-        Ok(out)
+        self.evaluate_at(t, x, inputs, None, None)
     }
 
     /// [`Plant::evaluate`] as the adaptive integrator evaluates its inner stages: the attitude's
@@ -791,33 +789,33 @@ impl Plant {
         inputs: &PlantInputs,
         base: &AttitudeBase,
     ) -> Result<(Evaluation, [f64; NX]), PlantError> {
-        let mut out = Stage::default();
-        self.evaluate_into(t, x, inputs, Some(base), &mut out)?;
-        Ok(out)
+        self.evaluate_at(t, x, inputs, Some(base), None)
     }
 
-    /// The evaluation and the derivative at `(t, x)`, written to `out` (unspecified on error),
-    /// and the attitude of `x` (from `base` when given, else computed afresh).
+    /// The evaluation and the derivative at `(t, x)`, the attitude of `x` from `base` when given
+    /// (else computed afresh), and written to `base_out` when given, as the base of a step from
+    /// `x`.
     ///
     /// The one entry of the right-hand side: on a CPU with AVX2 it runs [`Plant::evaluate_avx2`],
     /// the same code compiled for AVX2 (the FMU is built for baseline x86-64, any importer's
-    /// machine). Its results are in place rather than returned: the evaluation and derivative
-    /// (about 600 bytes) would otherwise be copied out of each `Result` on the way up.
+    /// machine). Every function on the way returns this same `Result` type, so that the result
+    /// (about 400 bytes) is built once, in the caller's slot, instead of being copied out of one
+    /// `Result` into the next.
     #[inline]
-    fn evaluate_into(
+    fn evaluate_at(
         &self,
         t: f64,
         x: &[f64; NX],
         inputs: &PlantInputs,
         base: Option<&AttitudeBase>,
-        out: &mut Stage,
-    ) -> Result<Attitude, PlantError> {
+        base_out: Option<&mut AttitudeBase>,
+    ) -> Result<Stage, PlantError> {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the function.
-            return unsafe { self.evaluate_avx2(t, x, inputs, base, out) };
+            return unsafe { self.evaluate_avx2(t, x, inputs, base, base_out) };
         }
-        self.evaluate_body(t, x, inputs, base, out)
+        self.evaluate_body(t, x, inputs, base, base_out)
     }
 
     /// [`Plant::evaluate_body`] compiled for AVX2, with the force models, the cavity lookup and
@@ -834,12 +832,12 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
         base: Option<&AttitudeBase>,
-        out: &mut Stage,
-    ) -> Result<Attitude, PlantError> {
-        self.evaluate_body(t, x, inputs, base, out)
+        base_out: Option<&mut AttitudeBase>,
+    ) -> Result<Stage, PlantError> {
+        self.evaluate_body(t, x, inputs, base, base_out)
     }
 
-    /// The body of [`Plant::evaluate_into`].
+    /// The body of [`Plant::evaluate_at`].
     #[inline(always)]
     fn evaluate_body(
         &self,
@@ -847,8 +845,8 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
         base: Option<&AttitudeBase>,
-        out: &mut Stage,
-    ) -> Result<Attitude, PlantError> {
+        base_out: Option<&mut AttitudeBase>,
+    ) -> Result<Stage, PlantError> {
         let mut xr = [0.0; 12];
         xr.copy_from_slice(&x[..12]);
         let mut defl = [0.0; 6];
@@ -857,6 +855,9 @@ impl Plant {
             Some(b) => Attitude::near(b, &xr),
             None => Attitude::of(&xr),
         };
+        if let Some(out) = base_out {
+            *out = att.base(angles_of(x));
+        }
         let q = transom_query_at(
             &self.vehicle,
             t,
@@ -880,15 +881,14 @@ impl Plant {
             &section,
             &cavitator,
         )?;
-        let dx = &mut out.1;
+        let mut dx = [0.0; NX];
         dx[..12].copy_from_slice(&e.rigid_dot);
         dx[IDX_PATH] = e.cavitator_speed;
         let p = &self.vehicle.params;
         for (k, c) in inputs.deflections().iter().enumerate() {
             dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
         }
-        out.0 = e;
-        Ok(att)
+        Ok((e, dx))
     }
 
     /// The time derivative of the plant state at `(t, x)` under `inputs` (history as it stands).
@@ -898,9 +898,7 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<[f64; NX], PlantError> {
-        let mut out = Stage::default();
-        self.evaluate_into(t, x, inputs, None, &mut out)?;
-        Ok(out.1)
+        self.evaluate(t, x, inputs).map(|(_, dx)| dx)
     }
 
     /// Advances from `t` (which must be the present time) by `h` with fixed RK4 steps of at most
@@ -1149,9 +1147,9 @@ impl Plant {
                 Ok((c.eval, dx, c.base))
             }
             _ => {
-                let mut out = Stage::default();
-                let att = self.evaluate_into(self.t, &self.x, inputs, None, &mut out)?;
-                Ok((out.0, out.1, att.base(angles_of(&self.x))))
+                let mut base = AttitudeBase::default();
+                let (e, dx) = self.evaluate_at(self.t, &self.x, inputs, None, Some(&mut base))?;
+                Ok((e, dx, base))
             }
         }
     }
@@ -1176,23 +1174,24 @@ impl Plant {
         let mut failure: Option<PlantError> = None;
         let mut last: Option<(Evaluation, AttitudeBase)> = None;
         let mut calls = 0;
-        // Every stage writes here (the inner stages' diagnostics are not read).
-        let mut out = Stage::default();
         let step = {
             let mut f = |tt: f64, xx: &[f64; NX]| {
                 calls += 1;
                 // The inner stages from the step's attitude; the last one (at the new point, the
                 // next step's first stage and the outputs) exactly as `evaluate`, so that it
                 // depends on the new state alone (a restored FMU state continues bit for bit).
-                let inner = calls < 6;
-                let base = if inner { Some(base) } else { None };
-                match self.evaluate_into(tt, xx, inputs, base, &mut out) {
-                    Ok(att) => {
-                        if !inner {
-                            last = Some((out.0, att.base(angles_of(xx))));
-                        }
-                        out.1
+                let r = if calls < 6 {
+                    self.evaluate_at(tt, xx, inputs, Some(base), None)
+                } else {
+                    let mut b = AttitudeBase::default();
+                    let r = self.evaluate_at(tt, xx, inputs, None, Some(&mut b));
+                    if let Ok((e, _)) = &r {
+                        last = Some((*e, b));
                     }
+                    r
+                };
+                match r {
+                    Ok((_, d)) => d,
                     Err(e) => {
                         failure.get_or_insert(e);
                         [0.0; NX]
@@ -1445,19 +1444,20 @@ mod tests {
                 *xi += 3e-4 * d;
             }
             for (point, b) in [(&x, None), (&ahead, Some(&base))] {
-                let mut plain = Stage::default();
-                let a_plain = plant.evaluate_body(t, point, &inputs, b, &mut plain);
+                let (mut b_plain, mut b_wide) = (AttitudeBase::default(), AttitudeBase::default());
+                let plain = plant.evaluate_body(t, point, &inputs, b, Some(&mut b_plain));
                 #[cfg(target_arch = "x86_64")]
                 {
-                    let mut wide = Stage::default();
                     // SAFETY: AVX2 was detected at the start of the test.
-                    let a_wide = unsafe { plant.evaluate_avx2(t, point, &inputs, b, &mut wide) };
-                    assert_eq!(a_plain.is_ok(), a_wide.is_ok(), "t = {t}");
-                    assert_eq!(bits(&plain), bits(&wide), "t = {t}, base {}", b.is_some());
-                    if let (Ok(a), Ok(w)) = (a_plain, a_wide) {
-                        assert_eq!(a, w, "t = {t}");
+                    let wide =
+                        unsafe { plant.evaluate_avx2(t, point, &inputs, b, Some(&mut b_wide)) };
+                    assert_eq!(plain.is_ok(), wide.is_ok(), "t = {t}");
+                    if let (Ok(p), Ok(w)) = (&plain, &wide) {
+                        assert_eq!(bits(p), bits(w), "t = {t}, base {}", b.is_some());
+                        assert_eq!(b_plain, b_wide, "t = {t}");
                     }
                 }
+                let plain = plain.unwrap();
                 planing += usize::from(plain.0.planing.force > 0.0);
                 checked += 1;
             }

@@ -39,7 +39,7 @@ pub struct MassProperties {
 
 /// The attitude of a rigid state: the sines and cosines of its 3-2-1 Euler angles and the
 /// body-to-Earth DCM, computed once per evaluation of the right-hand side.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Attitude {
     /// `sin phi`, `cos phi`.
     pub phi: (f64, f64),
@@ -94,7 +94,7 @@ impl Attitude {
 }
 
 /// The Euler angles of a state and their `(sin, cos)`: the base of [`Attitude::near`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AttitudeBase {
     /// `phi`, `theta`, `psi` \[rad\].
     pub angles: [f64; 3],
