@@ -180,7 +180,9 @@ impl History {
 
     /// Where `t` falls: before the first sample, after the last, or inside interval `i..i+1`.
     /// Valid until the next push.
-    #[inline]
+    // Always inlined: the plant's right-hand side reads the cavity memory through these,
+    // compiled with its own instruction set (`Plant::evaluate_avx2`).
+    #[inline(always)]
     pub fn segment(&self, t: f64) -> Segment {
         let ts = self.times();
         let n = ts.len();
@@ -280,7 +282,9 @@ impl History {
 
     /// [`History::eval_array`] at a time already located ([`History::segment`]): for a caller
     /// that read one channel there first ([`History::channel_at`]).
-    #[inline]
+    // Always inlined: the plant's right-hand side reads the cavity memory through these,
+    // compiled with its own instruction set (`Plant::evaluate_avx2`).
+    #[inline(always)]
     pub fn array_at<const W: usize>(&self, seg: &Segment) -> [f64; W] {
         assert_eq!(
             W, self.width,
@@ -331,7 +335,9 @@ impl History {
     }
 
     /// [`History::eval_channel`] at a time already located ([`History::segment`]).
-    #[inline]
+    // Always inlined: the plant's right-hand side reads the cavity memory through these,
+    // compiled with its own instruction set (`Plant::evaluate_avx2`).
+    #[inline(always)]
     pub fn channel_at(&self, seg: &Segment, k: usize) -> (f64, f64) {
         self.channel(seg, k, true)
     }

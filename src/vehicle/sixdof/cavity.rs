@@ -98,6 +98,9 @@ impl PartialEq for ProfileMemo {
 impl ProfileMemo {
     /// [`profile`]`(p, xi, sigma)`, from the memo when `(xi, sigma)` are those of the last call.
     /// `p` must be the same parameter set at every call.
+    // Always inlined (the lookup, not `profile` on a miss): the plant's right-hand side calls it
+    // from code compiled for its own instruction set (`Plant::evaluate_avx2`).
+    #[inline(always)]
     pub fn profile(&self, p: &PlantParams, xi: f64, sigma: f64) -> Result<(f64, f64), PlantError> {
         let [mx, ms, r, dr] = self.0.get();
         if mx == xi && ms == sigma {
