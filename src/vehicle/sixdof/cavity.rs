@@ -301,13 +301,7 @@ fn memory_section(
     }
     let converged = err.abs() <= tol;
     if !converged || !t_f.is_finite() {
-        return Err(PlantError::new(
-            "cavity_age",
-            format!(
-                "cavity memory: no section age found for the station {} m aft of the cavitator at t = {}",
-                q.xi, q.t
-            ),
-        ));
+        return Err(no_section_age(q.xi, q.t));
     }
     if t_f < oldest_valid {
         return Err(PlantError::new(
@@ -358,6 +352,19 @@ fn memory_section(
         offset,
         tangent_aft,
     })
+}
+
+/// The error of a lookup that found no section age for the station `xi` \[m\] at time `t` \[s\].
+// Its own function, with the values passed by value: a message formatted in place borrows the
+// station query's fields, which keeps the whole query in memory on the hot path too.
+#[cold]
+fn no_section_age(xi: f64, t: f64) -> PlantError {
+    PlantError::new(
+        "cavity_age",
+        format!(
+            "cavity memory: no section age found for the station {xi} m aft of the cavitator at t = {t}"
+        ),
+    )
 }
 
 /// The normative initial history (docs/model.md 2.6 step 6): the level straight past path through

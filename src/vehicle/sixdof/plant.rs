@@ -898,7 +898,7 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<[f64; NX], PlantError> {
-        self.evaluate(t, x, inputs).map(|(_, dx)| dx)
+        self.evaluate_at(t, x, inputs, None, None).map(|(_, dx)| dx)
     }
 
     /// Advances from `t` (which must be the present time) by `h` with fixed RK4 steps of at most
