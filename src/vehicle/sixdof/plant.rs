@@ -837,7 +837,42 @@ impl Plant {
         self.evaluate_body(t, x, inputs, base, base_out)
     }
 
-    /// The body of [`Plant::evaluate_at`].
+    /// The derivative of [`Plant::evaluate_at`] alone, for the callers that keep nothing else
+    /// (the inner stages of a step, [`Plant::derivatives`]): an entry of its own, so that the
+    /// derivative is built in the caller's slot and the evaluation's diagnostics are never stored
+    /// (copying the derivative out of the pair cost a `memcpy` per call).
+    #[inline]
+    fn derivatives_at(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: Option<&AttitudeBase>,
+    ) -> Result<[f64; NX], PlantError> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above), the only requirement of the function.
+            return unsafe { self.derivatives_avx2(t, x, inputs, base) };
+        }
+        self.evaluate_body(t, x, inputs, base, None)
+            .map(|(_, dx)| dx)
+    }
+
+    /// [`Plant::derivatives_at`] compiled for AVX2 (as [`Plant::evaluate_avx2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn derivatives_avx2(
+        &self,
+        t: f64,
+        x: &[f64; NX],
+        inputs: &PlantInputs,
+        base: Option<&AttitudeBase>,
+    ) -> Result<[f64; NX], PlantError> {
+        self.evaluate_body(t, x, inputs, base, None)
+            .map(|(_, dx)| dx)
+    }
+
+    /// The body of [`Plant::evaluate_at`] and [`Plant::derivatives_at`].
     #[inline(always)]
     fn evaluate_body(
         &self,
@@ -898,7 +933,7 @@ impl Plant {
         x: &[f64; NX],
         inputs: &PlantInputs,
     ) -> Result<[f64; NX], PlantError> {
-        self.evaluate_at(t, x, inputs, None, None).map(|(_, dx)| dx)
+        self.derivatives_at(t, x, inputs, None)
     }
 
     /// Advances from `t` (which must be the present time) by `h` with fixed RK4 steps of at most
@@ -1181,17 +1216,17 @@ impl Plant {
                 // next step's first stage and the outputs) exactly as `evaluate`, so that it
                 // depends on the new state alone (a restored FMU state continues bit for bit).
                 let r = if calls < 6 {
-                    self.evaluate_at(tt, xx, inputs, Some(base), None)
+                    self.derivatives_at(tt, xx, inputs, Some(base))
                 } else {
                     let mut b = AttitudeBase::default();
-                    let r = self.evaluate_at(tt, xx, inputs, None, Some(&mut b));
-                    if let Ok((e, _)) = &r {
-                        last = Some((*e, b));
-                    }
-                    r
+                    self.evaluate_at(tt, xx, inputs, None, Some(&mut b))
+                        .map(|(e, d)| {
+                            last = Some((e, b));
+                            d
+                        })
                 };
                 match r {
-                    Ok((_, d)) => d,
+                    Ok(d) => d,
                     Err(e) => {
                         failure.get_or_insert(e);
                         [0.0; NX]
@@ -1455,6 +1490,11 @@ mod tests {
                     if let (Ok(p), Ok(w)) = (&plain, &wide) {
                         assert_eq!(bits(p), bits(w), "t = {t}, base {}", b.is_some());
                         assert_eq!(b_plain, b_wide, "t = {t}");
+                    }
+                    // SAFETY: as above.
+                    let dx_wide = unsafe { plant.derivatives_avx2(t, point, &inputs, b) };
+                    if let (Ok((_, dx)), Ok(dw)) = (&plain, &dx_wide) {
+                        assert_eq!(dx.map(f64::to_bits), dw.map(f64::to_bits), "t = {t}");
                     }
                 }
                 let plain = plain.unwrap();

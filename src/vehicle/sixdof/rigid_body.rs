@@ -80,10 +80,16 @@ impl Attitude {
     /// The attitude of rigid state `x` from that of a nearby state `base` (within a step of
     /// it): the sines and cosines by the angle-addition formulas ([`sin_cos_near`]), a few ulp from
     /// [`Attitude::of`] and a fraction of its cost.
-    #[inline]
+    // Always inlined, the three angles written out (not `array::from_fn`, which the inliner left
+    // as a call in the plant's right-hand side, 140 instructions a call).
+    #[inline(always)]
     pub fn near(base: &AttitudeBase, x: &[f64; 12]) -> Attitude {
-        let t: [(f64, f64); 3] =
-            std::array::from_fn(|i| sin_cos_near(base.trig[i], base.angles[i], x[9 + i]));
+        let (b, a) = (&base.trig, &base.angles);
+        let t = [
+            sin_cos_near(b[0], a[0], x[9]),
+            sin_cos_near(b[1], a[1], x[10]),
+            sin_cos_near(b[2], a[2], x[11]),
+        ];
         Attitude {
             phi: t[0],
             theta: t[1],
