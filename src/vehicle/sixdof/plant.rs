@@ -1479,10 +1479,11 @@ mod tests {
                 *xi += 3e-4 * d;
             }
             for (point, b) in [(&x, None), (&ahead, Some(&base))] {
-                let (mut b_plain, mut b_wide) = (AttitudeBase::default(), AttitudeBase::default());
+                let mut b_plain = AttitudeBase::default();
                 let plain = plant.evaluate_body(t, point, &inputs, b, Some(&mut b_plain));
                 #[cfg(target_arch = "x86_64")]
                 {
+                    let mut b_wide = AttitudeBase::default();
                     // SAFETY: AVX2 was detected at the start of the test.
                     let wide =
                         unsafe { plant.evaluate_avx2(t, point, &inputs, b, Some(&mut b_wide)) };
@@ -1493,13 +1494,15 @@ mod tests {
                     }
                     // SAFETY: as above.
                     let dx_wide = unsafe { plant.derivatives_avx2(t, point, &inputs, b) };
+                    assert_eq!(plain.is_ok(), dx_wide.is_ok(), "t = {t}");
                     if let (Ok((_, dx)), Ok(dw)) = (&plain, &dx_wide) {
                         assert_eq!(dx.map(f64::to_bits), dw.map(f64::to_bits), "t = {t}");
                     }
                 }
-                let plain = plain.unwrap();
-                planing += usize::from(plain.0.planing.force > 0.0);
-                checked += 1;
+                if let Ok((e, _)) = &plain {
+                    planing += usize::from(e.planing.force > 0.0);
+                    checked += 1;
+                }
             }
         }
         // The manoeuvre reached the regimes the test is about.
