@@ -14,59 +14,48 @@ use hssv::vehicle::sixdof::{Plant, PlantInputs, PlantParams};
 use std::path::Path;
 use std::time::Instant;
 
-fn main() {
-    if std::env::args().nth(1).as_deref() == Some("stage") {
-        use hssv::vehicle::sixdof::rigid_body::AttitudeBase;
-        let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
-        let (x, u) = (*plant.state(), *plant.inputs());
-        let n: u32 = std::env::args()
-            .nth(2)
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(5_000_000);
-        let mut xr = [0.0; 12];
-        xr.copy_from_slice(&x[..12]);
-        let base = AttitudeBase::of(&xr);
-        let mut xs = x;
-        xs[10] += 1e-4; // as the bench: a stage's attitude a little off the base
-        let start = Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(
-                plant
-                    .evaluate_near(
-                        std::hint::black_box(0.0),
-                        std::hint::black_box(&xs),
-                        std::hint::black_box(&u),
-                        &base,
-                    )
-                    .unwrap(),
-            );
-        }
-        println!(
-            "stage {:.1} ns",
-            start.elapsed().as_nanos() as f64 / n as f64
-        );
-        return;
+/// Times `n` calls (the command line's second argument, default 5 000 000) of `f` and prints
+/// `name` with the mean ns per call.
+fn time_calls<T>(name: &str, mut f: impl FnMut() -> T) {
+    let n: u32 = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5_000_000);
+    let start = Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(f());
     }
-    if std::env::args().nth(1).as_deref() == Some("rhs") {
+    println!(
+        "{name} {:.1} ns",
+        start.elapsed().as_nanos() as f64 / n as f64
+    );
+}
+
+fn main() {
+    let mode = std::env::args().nth(1);
+    if matches!(mode.as_deref(), Some("rhs" | "stage")) {
+        use hssv::vehicle::sixdof::rigid_body::AttitudeBase;
+        use std::hint::black_box;
         let plant = Plant::trimmed(PlantParams::default(), 0.0, 75.0, 0.03).unwrap();
         let (x, u) = (*plant.state(), *plant.inputs());
-        let n: u32 = std::env::args()
-            .nth(2)
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(5_000_000);
-        let start = Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(
+        if mode.as_deref() == Some("rhs") {
+            time_calls("rhs", || {
                 plant
-                    .derivatives(
-                        std::hint::black_box(0.0),
-                        std::hint::black_box(&x),
-                        std::hint::black_box(&u),
-                    )
-                    .unwrap(),
-            );
+                    .derivatives(black_box(0.0), black_box(&x), black_box(&u))
+                    .unwrap()
+            });
+        } else {
+            let mut xr = [0.0; 12];
+            xr.copy_from_slice(&x[..12]);
+            let base = AttitudeBase::of(&xr);
+            let mut xs = x;
+            xs[10] += 1e-4; // as the bench: a stage's attitude a little off the base
+            time_calls("stage", || {
+                plant
+                    .evaluate_near(black_box(0.0), black_box(&xs), black_box(&u), &base)
+                    .unwrap()
+            });
         }
-        println!("rhs {:.1} ns", start.elapsed().as_nanos() as f64 / n as f64);
         return;
     }
     let reps: usize = std::env::args()
