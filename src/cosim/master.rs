@@ -253,7 +253,7 @@ impl Outputs {
 #[derive(Debug, Clone, Copy)]
 struct Source {
     unit: usize,
-    ty: VarType,
+    /// Position in the source unit's cached outputs of the connection's base type.
     slot: usize,
 }
 
@@ -262,13 +262,10 @@ struct Source {
 struct Feeds<S> {
     real_vrs: Vec<u32>,
     real_src: Vec<S>,
-    real: Vec<f64>,
     int_vrs: Vec<u32>,
     int_src: Vec<S>,
-    int: Vec<i32>,
     bool_vrs: Vec<u32>,
     bool_src: Vec<S>,
-    boolean: Vec<bool>,
 }
 
 impl<S> Default for Feeds<S> {
@@ -276,13 +273,10 @@ impl<S> Default for Feeds<S> {
         Feeds {
             real_vrs: Vec::new(),
             real_src: Vec::new(),
-            real: Vec::new(),
             int_vrs: Vec::new(),
             int_src: Vec::new(),
-            int: Vec::new(),
             bool_vrs: Vec::new(),
             bool_src: Vec::new(),
-            boolean: Vec::new(),
         }
     }
 }
@@ -293,38 +287,17 @@ impl<S: Copy> Feeds<S> {
             VarType::Real => {
                 self.real_vrs.push(vr);
                 self.real_src.push(source);
-                self.real.push(0.0);
             }
             VarType::Integer => {
                 self.int_vrs.push(vr);
                 self.int_src.push(source);
-                self.int.push(0);
             }
             VarType::Boolean => {
                 self.bool_vrs.push(vr);
                 self.bool_src.push(source);
-                self.boolean.push(false);
             }
             VarType::String => {}
         }
-    }
-
-    fn is_empty(&self) -> bool {
-        self.real_vrs.is_empty() && self.int_vrs.is_empty() && self.bool_vrs.is_empty()
-    }
-
-    /// Sets the buffered values.
-    fn apply(&self, instance: &Instance) -> Result<()> {
-        if !self.real_vrs.is_empty() {
-            instance.set_real(&self.real_vrs, &self.real)?;
-        }
-        if !self.int_vrs.is_empty() {
-            instance.set_integer(&self.int_vrs, &self.int)?;
-        }
-        if !self.bool_vrs.is_empty() {
-            instance.set_boolean(&self.bool_vrs, &self.boolean)?;
-        }
-        Ok(())
     }
 }
 
@@ -346,7 +319,27 @@ struct StepValues<T> {
     runs: Vec<(usize, usize)>,
 }
 
+/// Which of a unit's inputs [`StepInputs::apply`] sets: in initialization the external ones
+/// first, for every unit, then the connected ones from the sources' initial outputs; at a step
+/// both with one call per base type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Part {
+    External,
+    Links,
+    All,
+}
+
 impl<T: Copy + Default> StepValues<T> {
+    /// The positions in `vrs` and `values` of `part`.
+    fn range(&self, part: Part) -> std::ops::Range<usize> {
+        let n = self.columns.len();
+        match part {
+            Part::External => 0..n,
+            Part::Links => n..self.vrs.len(),
+            Part::All => 0..self.vrs.len(),
+        }
+    }
+
     fn new(ext_vrs: &[u32], columns: &[usize], link_vrs: &[u32], links: &[Source]) -> Self {
         let vrs: Vec<u32> = ext_vrs.iter().chain(link_vrs).copied().collect();
         let mut runs: Vec<(usize, usize)> = Vec::new();
@@ -421,39 +414,43 @@ impl StepInputs {
         }
     }
 
-    /// Fills the inputs of step `k` at time `t`, the input table's row at `t` being `row`
-    /// (Jacobi: the connected inputs are 0 at the first step), and sets them.
+    /// Fills the inputs at time `t`, the input table's row at `t` being `row` (Jacobi: the
+    /// connected inputs are 0 at the first step), and sets those of `part`.
     fn apply(
         &mut self,
         units: &[Unit],
         table: Option<(&InputTable, Row)>,
         t: f64,
         zero_links: bool,
+        part: Part,
         instance: &Instance,
     ) -> Result<()> {
         // A unit has external inputs only when there is a table (`set_inputs`).
         let interpolate = |c| table.map_or(0.0, |(tb, row)| tb.interpolate_row(c, row, t));
         let hold = |c| table.map_or(0.0, |(tb, row)| tb.hold_row(c, row));
-        if !self.real.vrs.is_empty() {
+        let r = self.real.range(part);
+        if !r.is_empty() {
             self.real
                 .fill(interpolate, |u| &units[u].outputs.real, zero_links);
-            instance.set_real(&self.real.vrs, &self.real.values)?;
+            instance.set_real(&self.real.vrs[r.clone()], &self.real.values[r])?;
         }
-        if !self.int.vrs.is_empty() {
+        let r = self.int.range(part);
+        if !r.is_empty() {
             self.int.fill(
                 |c| hold(c).round() as i32,
                 |u| &units[u].outputs.int,
                 zero_links,
             );
-            instance.set_integer(&self.int.vrs, &self.int.values)?;
+            instance.set_integer(&self.int.vrs[r.clone()], &self.int.values[r])?;
         }
-        if !self.boolean.vrs.is_empty() {
+        let r = self.boolean.range(part);
+        if !r.is_empty() {
             self.boolean.fill(
                 |c| hold(c) != 0.0,
                 |u| &units[u].outputs.boolean,
                 zero_links,
             );
-            instance.set_boolean(&self.boolean.vrs, &self.boolean.values)?;
+            instance.set_boolean(&self.boolean.vrs[r.clone()], &self.boolean.values[r])?;
         }
         Ok(())
     }
@@ -699,7 +696,7 @@ impl Master {
             .find(|(_, v)| v.value_reference == out_vr && v.ty == ty)
             .map(|((_, slot), _)| *slot)
             .ok_or_else(|| CosimError::Config(format!("{} is not a recorded output", name(a))))?;
-        self.links[ub].push(ty, in_vr, Source { unit: ua, ty, slot });
+        self.links[ub].push(ty, in_vr, Source { unit: ua, slot });
         self.fed.push((ub, in_vr, name(a)));
         Ok(())
     }
@@ -884,64 +881,6 @@ impl Master {
         columns
     }
 
-    fn set_external(&mut self, unit: usize, t: f64) -> Result<()> {
-        if self.fill_external(unit, t) {
-            let u = &self.units[unit];
-            u.external.apply(&u.instance)?;
-        }
-        Ok(())
-    }
-
-    /// Interpolates the external inputs of `unit` at `t` into its buffer; false when it has none.
-    fn fill_external(&mut self, unit: usize, t: f64) -> bool {
-        let Some(table) = &self.inputs else {
-            return false;
-        };
-        let u = &mut self.units[unit];
-        if u.external.is_empty() {
-            return false;
-        }
-        let e = &mut u.external;
-        for (v, &c) in e.real.iter_mut().zip(&e.real_src) {
-            *v = table.interpolate(c, t);
-        }
-        for (v, &c) in e.int.iter_mut().zip(&e.int_src) {
-            *v = table.hold(c, t).round() as i32;
-        }
-        for (v, &c) in e.boolean.iter_mut().zip(&e.bool_src) {
-            *v = table.hold(c, t) != 0.0;
-        }
-        true
-    }
-
-    /// Copies the cached source outputs into `unit`'s connected inputs and sets them.
-    fn set_links(&mut self, unit: usize) -> Result<()> {
-        if self.fill_links(unit) {
-            self.links[unit].apply(&self.units[unit].instance)?;
-        }
-        Ok(())
-    }
-
-    /// Copies the cached source outputs into `unit`'s connected-input buffer; false when it has
-    /// none.
-    fn fill_links(&mut self, unit: usize) -> bool {
-        let links = &mut self.links[unit];
-        if links.is_empty() {
-            return false;
-        }
-        let units = &self.units;
-        for (v, s) in links.real.iter_mut().zip(&links.real_src) {
-            *v = source_value(units, s);
-        }
-        for (v, s) in links.int.iter_mut().zip(&links.int_src) {
-            *v = source_value(units, s) as i32;
-        }
-        for (v, s) in links.boolean.iter_mut().zip(&links.bool_src) {
-            *v = source_value(units, s) != 0.0;
-        }
-        true
-    }
-
     fn record(&self, t: f64, values: &mut Vec<f64>) {
         values.push(t);
         for u in &self.units {
@@ -1025,17 +964,28 @@ impl Master {
         let grid = self.grid(e)?;
         let columns = self.columns();
         let mut values = Vec::with_capacity(grid.len() * columns.len());
+        let mut step_inputs: Vec<StepInputs> = (0..self.units.len())
+            .map(|u| StepInputs::new(&self.units[u].external, &self.links[u]))
+            .collect();
+        let start_row = self.inputs.as_ref().map(|tb| (tb, tb.row(e.start_time)));
 
-        for u in 0..self.units.len() {
+        for (u, inputs) in step_inputs.iter_mut().enumerate() {
             let unit = &self.units[u];
             unit.instance
                 .setup_experiment(e.tolerance, e.start_time, Some(e.stop_time))?;
             set_values(&unit.instance, unit.starts.iter().filter(|s| !s.2))?;
             unit.instance.enter_initialization_mode()?;
             set_values(&unit.instance, unit.starts.iter().filter(|s| s.2))?;
-            self.set_external(u, e.start_time)?;
+            inputs.apply(
+                &self.units,
+                start_row,
+                e.start_time,
+                false,
+                Part::External,
+                &unit.instance,
+            )?;
         }
-        for u in 0..self.units.len() {
+        for (u, inputs) in step_inputs.iter_mut().enumerate() {
             match e.order {
                 // Connected inputs keep their start values through initialization and are written
                 // as 0.0 at the first step, as fmpy's SSP master does (docs/interfaces.md 7).
@@ -1052,7 +1002,14 @@ impl Master {
                     for s in sources {
                         self.units[s].refresh_outputs()?;
                     }
-                    self.set_links(u)?;
+                    inputs.apply(
+                        &self.units,
+                        start_row,
+                        e.start_time,
+                        false,
+                        Part::Links,
+                        &self.units[u].instance,
+                    )?;
                 }
             }
         }
@@ -1064,9 +1021,6 @@ impl Master {
         }
         self.record(e.start_time, &mut values);
 
-        let mut step_inputs: Vec<StepInputs> = (0..self.units.len())
-            .map(|u| StepInputs::new(&self.units[u].external, &self.links[u]))
-            .collect();
         let mut timing = Timing::default();
         let mut discarded = None;
         let mut clock = SampledClock::start();
@@ -1076,7 +1030,14 @@ impl Master {
             let table = self.inputs.as_ref().map(|tb| (tb, tb.row(t)));
             let zero_links = e.order == Order::Jacobi && k == 0;
             for (u, inputs) in step_inputs.iter_mut().enumerate() {
-                inputs.apply(&self.units, table, t, zero_links, &self.units[u].instance)?;
+                inputs.apply(
+                    &self.units,
+                    table,
+                    t,
+                    zero_links,
+                    Part::All,
+                    &self.units[u].instance,
+                )?;
                 if e.order == Order::GaussSeidel {
                     let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
                     // Tested here, so that a step that went well moves no error value around.
@@ -1279,17 +1240,6 @@ fn invariant_tsc() -> bool {
 #[cfg(not(target_arch = "x86_64"))]
 fn invariant_tsc() -> bool {
     false
-}
-
-/// The cached value of a connection's source, as f64.
-fn source_value(units: &[Unit], s: &Source) -> f64 {
-    let o = &units[s.unit].outputs;
-    match s.ty {
-        VarType::Real => o.real[s.slot],
-        VarType::Integer => f64::from(o.int[s.slot]),
-        VarType::Boolean => f64::from(u8::from(o.boolean[s.slot])),
-        VarType::String => 0.0,
-    }
 }
 
 fn value_type(v: &Value) -> VarType {
