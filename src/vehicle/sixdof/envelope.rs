@@ -45,6 +45,25 @@ pub struct PullUp {
     pub delta_c_pitch: f64,
     /// Elevator `delta_f1 = -delta_f3` at `alpha` \[rad\].
     pub delta_e: f64,
+    /// The same pull-up held with the transom planing on the cavity wall, at best over the
+    /// incidences from the wall to twice it (`None` where no steady solution was found there).
+    pub on_the_wall: Option<WallRide>,
+}
+
+/// A steady pull-up with the transom planing on the cavity wall: the planing force carries part
+/// of the normal force ([`pull_up`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WallRide {
+    /// Largest |deflection| (cavitator pitch, elevator) over `delta_max` at `alpha` (-).
+    pub authority: f64,
+    /// The incidence at which that is reached \[rad\] (past the wall: `|alpha| > alpha_wall`).
+    pub alpha: f64,
+    /// The transom's planing immersion there \[m\] (> 0).
+    pub immersion: f64,
+    /// Cavitator pitch deflection at `alpha` \[rad\].
+    pub delta_c_pitch: f64,
+    /// Elevator `delta_f1 = -delta_f3` at `alpha` \[rad\].
+    pub delta_e: f64,
 }
 
 /// Incidences searched between 0 and the cavity wall by [`pull_up`].
@@ -65,6 +84,12 @@ pub const PULL_UP_INCIDENCES: usize = 48;
 /// comes at a smaller incidence and the true need is at least this. A transient can still borrow
 /// a little from a growing incidence (`w_dot > 0`) before the wall.
 ///
+/// Past the wall the planing force of the transom (docs/model.md 2.5) adds lift at the tail, where
+/// the fins give theirs, so the elevator it relieves can be large: [`PullUp::on_the_wall`] is the
+/// same search over the incidences from the wall to twice it, with the planing force in the
+/// balance. The spec allows planing; whether a controller can settle on the wall is another
+/// question (a stiff one-sided contact), which this does not answer.
+///
 /// Errors as [`trim`], and `trim` when the pitch equations have no solution at some incidence.
 pub fn pull_up(params: &PlantParams, speed: f64, sigma: f64, q: f64) -> Result<PullUp, PlantError> {
     let pitch = PitchPlane::new(params, speed, sigma, q)?;
@@ -83,10 +108,13 @@ pub fn pull_up(params: &PlantParams, speed: f64, sigma: f64, q: f64) -> Result<P
                 alpha_wall: wall,
                 delta_c_pitch: y[0],
                 delta_e: y[1],
+                on_the_wall: None,
             });
         }
     }
-    best.ok_or_else(|| PlantError::new("trim", "pull-up: no incidence searched"))
+    let mut best = best.ok_or_else(|| PlantError::new("trim", "pull-up: no incidence searched"))?;
+    best.on_the_wall = pitch.on_the_wall(params, wall, y);
+    Ok(best)
 }
 
 /// The pitch plane of a steady pull-up at `(speed, sigma)` and body pitch rate `q`, for
@@ -170,6 +198,32 @@ impl PitchPlane {
                 ),
             )),
         }
+    }
+}
+
+impl PitchPlane {
+    /// The best steady pull-up over [`PULL_UP_INCIDENCES`] + 1 incidences from past the `wall`
+    /// to twice it (at most [`MAX_INCIDENCE`]), Newton continued from `y`, the solution at the
+    /// wall; `None` when Newton fails at one of them (the search stops there).
+    fn on_the_wall(&self, params: &PlantParams, wall: f64, mut y: [f64; 2]) -> Option<WallRide> {
+        let end = (2.0 * wall).clamp(-MAX_INCIDENCE, MAX_INCIDENCE);
+        let mut best: Option<WallRide> = None;
+        for k in 1..=PULL_UP_INCIDENCES {
+            let alpha = wall + (end - wall) * k as f64 / PULL_UP_INCIDENCES as f64;
+            y = self.solve(alpha, y).ok()?;
+            let immersion = self.eval(alpha, y).ok()?.1;
+            let authority = y[0].abs().max(y[1].abs()) / params.delta_max;
+            if immersion > 0.0 && best.is_none_or(|b| authority < b.authority) {
+                best = Some(WallRide {
+                    authority,
+                    alpha,
+                    immersion,
+                    delta_c_pitch: y[0],
+                    delta_e: y[1],
+                });
+            }
+        }
+        best
     }
 }
 
@@ -321,5 +375,37 @@ mod tests {
         let at_zero = pitch.solve(0.0, pitch.trim).unwrap();
         let ratio = at_zero[1] / pitch.trim[1];
         assert!(ratio > 1.4 && ratio < (9.81 + 6.0) / 9.81 + 0.05, "{ratio}");
+    }
+
+    /// Past the wall the planing force carries the tail's share of the normal force, so the same
+    /// plants hold the pull-up with little deflection: the nominal plant with 15 % of delta_max
+    /// (elevator near 0, 1.8 mrad past the wall, 3.3 mm immersion), plant 126 with 27 % (5.3 mm).
+    /// The steady state the robustness misses lack is therefore not beyond the actuators; it is
+    /// on the wall (README "The controller", issue 10).
+    #[test]
+    fn a_pull_up_on_the_cavity_wall_needs_little_deflection() {
+        let p = PlantParams::default();
+        let heavy = PlantParams {
+            mass_scale: 1.186,
+            inertia_scale: 0.948,
+            fin_effectiveness: 0.460,
+            c_x0: 0.663,
+            ..p.clone()
+        };
+        for (params, authority, immersion) in [(&p, 0.149, 0.0033), (&heavy, 0.269, 0.0053)] {
+            let pu = pull_up(params, 60.0, 0.0275, 0.1).unwrap();
+            let ride = pu.on_the_wall.unwrap();
+            assert!((ride.authority - authority).abs() < 0.005, "{ride:?}");
+            assert!((ride.immersion - immersion).abs() < 0.0003, "{ride:?}");
+            assert!(ride.alpha > pu.alpha_wall && ride.alpha < 2.0 * pu.alpha_wall);
+            assert!(ride.delta_e.abs() < 0.5 * pu.delta_e.abs(), "{pu:?}");
+            // It is a steady state: the pitch equations hold there, with the transom planing.
+            let pitch = PitchPlane::new(params, 60.0, 0.0275, 0.1).unwrap();
+            let (res, imm) = pitch
+                .eval(ride.alpha, [ride.delta_c_pitch, ride.delta_e])
+                .unwrap();
+            assert!(res[0].abs() < 1e-6 && res[1].abs() < 1e-6, "{res:?}");
+            assert_eq!(imm, ride.immersion);
+        }
     }
 }

@@ -25,7 +25,7 @@ pub mod trim;
 #[cfg(test)]
 mod tests;
 
-pub use envelope::{Envelope, PullUp, TRIM_AUTHORITY_FRACTION, pull_up, trim_authority};
+pub use envelope::{Envelope, PullUp, TRIM_AUTHORITY_FRACTION, WallRide, pull_up, trim_authority};
 pub use linearize::{
     LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity,
 };
