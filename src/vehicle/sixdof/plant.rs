@@ -417,6 +417,17 @@ fn rigid_rhs_with(
     })
 }
 
+/// The actuators' first-order lags (docs/interfaces.md 3): `d delta/dt = (clamp(cmd) - delta) /
+/// tau_act` for the six channels of `x`, written into `dx`, with the commands clamped to
+/// `+-delta_max` (the position limit). One formula for the fresh evaluation and for the cached
+/// last stage, so that both give the same bits.
+#[inline(always)]
+fn actuator_rates(p: &PlantParams, inputs: &PlantInputs, x: &[f64; NX], dx: &mut [f64; NX]) {
+    for (k, c) in inputs.deflections().iter().enumerate() {
+        dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
+    }
+}
+
 /// Every output of the plant FMU (docs/interfaces.md 3).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlantOutputs {
@@ -919,10 +930,7 @@ impl Plant {
         let mut dx = [0.0; NX];
         dx[..12].copy_from_slice(&e.rigid_dot);
         dx[IDX_PATH] = e.cavitator_speed;
-        let p = &self.vehicle.params;
-        for (k, c) in inputs.deflections().iter().enumerate() {
-            dx[IDX_ACT + k] = (c.clamp(-p.delta_max, p.delta_max) - x[IDX_ACT + k]) / p.tau_act;
-        }
+        actuator_rates(&self.vehicle.params, inputs, x, &mut dx);
         Ok((e, dx))
     }
 
@@ -1174,11 +1182,7 @@ impl Plant {
         match &self.cached {
             Some(c) if c.thrust == inputs.thrust && c.sigma == inputs.sigma => {
                 let mut dx = c.dx;
-                let p = &self.vehicle.params;
-                for (k, cmd) in inputs.deflections().iter().enumerate() {
-                    dx[IDX_ACT + k] =
-                        (cmd.clamp(-p.delta_max, p.delta_max) - self.x[IDX_ACT + k]) / p.tau_act;
-                }
+                actuator_rates(&self.vehicle.params, inputs, &self.x, &mut dx);
                 Ok((c.eval, dx, c.base))
             }
             _ => {
