@@ -207,6 +207,40 @@ fn a_seed_override_draws_another_sample() {
     assert_ne!(same.digest, other.digest);
 }
 
+/// Issue 10: every pitch step of the robustness campaign, in both samples (the file's seed and
+/// `--seed 777`), has a steady state within the actuators' travel, short of the cavity wall or
+/// riding it with the transom planing. That includes the plants that cannot hold the rate short
+/// of the wall (pull-up authority above 1: plants 126, 124, 110 and 84 of the first sample, 89 of
+/// the second, all at (60, 0.0275)). So no robustness miss is out of the actuators' physical
+/// reach in steady state.
+#[test]
+fn every_robustness_pitch_step_has_a_steady_state_on_the_cavity_wall() {
+    let path = root().join("examples/campaigns/robustness.toml");
+    let mut beyond_the_wall = 0;
+    for seed in [None, Some(777)] {
+        let rob = campaign::load_seeded(&path, seed).unwrap();
+        for i in 0..rob.len() {
+            let f = rob.prepare(i).unwrap();
+            let Some(short) = f.pull_up_authority else {
+                continue;
+            };
+            let ride = f.wall_ride_authority.unwrap_or(f64::INFINITY);
+            // Within the travel one way or the other: short of the wall, or riding it.
+            assert!(
+                short.min(ride) <= 1.0,
+                "flight {i} (seed {seed:?}): short of the wall {short}, on it {ride}"
+            );
+            if short > 1.0 {
+                beyond_the_wall += 1;
+                println!(
+                    "flight {i} (seed {seed:?}): short of the wall {short:.3}, on it {ride:.3}"
+                );
+            }
+        }
+    }
+    assert!(beyond_the_wall >= 3, "{beyond_the_wall}");
+}
+
 #[test]
 fn sobol_first_points_and_projections() {
     // The first points of the unscrambled Sobol sequence (Joe-Kuo directions), as published

@@ -575,6 +575,10 @@ pub struct Prepared {
     /// needs at the best incidence short of planing ([`crate::vehicle::sixdof::pull_up`]) (-);
     /// `None` for other maneuvers or when no steady solution exists.
     pub pull_up_authority: Option<f64>,
+    /// For a pitch step: the same held with the transom planing on the cavity wall
+    /// ([`crate::vehicle::sixdof::PullUp::on_the_wall`]) (-); `None` for other maneuvers or when
+    /// no steady solution was found there.
+    pub wall_ride_authority: Option<f64>,
 }
 
 /// Plant parameters (FMU names) a campaign may set, with the [`PlantParams`] field each
@@ -942,14 +946,14 @@ impl Campaign {
                 delta_max: params.delta_max,
             });
         }
-        let pull_up_authority = match &self.maneuvers[id.maneuver] {
+        let pull_up = match &self.maneuvers[id.maneuver] {
             Maneuver::Step { axis: 1, size, .. } => {
-                crate::vehicle::sixdof::pull_up(&params, speed, sigma, *size)
-                    .ok()
-                    .map(|p| p.authority)
+                crate::vehicle::sixdof::pull_up(&params, speed, sigma, *size).ok()
             }
             _ => None,
         };
+        let pull_up_authority = pull_up.map(|p| p.authority);
+        let wall_ride_authority = pull_up.and_then(|p| p.on_the_wall).map(|w| w.authority);
         let mut scenario = match &self.maneuvers[id.maneuver] {
             Maneuver::Step { axis, size, hold } => {
                 let f = &self.file.flight;
@@ -1002,6 +1006,7 @@ impl Campaign {
             delta_max: params.delta_max,
             trim_authority,
             pull_up_authority,
+            wall_ride_authority,
         })
     }
 
