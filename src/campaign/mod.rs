@@ -907,6 +907,14 @@ impl Campaign {
         }
     }
 
+    /// The plant parameters flight `index` flies with (the file's `[plant]` and its Monte Carlo
+    /// draw), for analyses of that flight outside the campaign.
+    pub fn plant_of(&self, index: usize) -> Result<PlantParams, CampaignError> {
+        let (params, _) = self.plant_params(self.flight(index))?;
+        params.validate().map_err(CampaignError::PlantParams)?;
+        Ok(params)
+    }
+
     /// The plant parameters of flight `id` (start values by FMU name, and the trim's params).
     fn plant_params(
         &self,

@@ -423,11 +423,20 @@ pub fn closed_loop(p: &GenPlant, k: &Controller) -> Ss {
 /// the controller FMU's ([`hssv::lpv::zoh::discretize`]); infinite when one of them is refused
 /// (‖[A B] h‖ infinite or beyond [`hssv::lpv::zoh::MAX_SCALED_NORM`]) or the eigenvalues fail.
 pub fn sampled_loop_radius(p: &GenPlant, k: &Controller, h: f64) -> f64 {
+    sampled_loop_eigenvalues(p, k, h).map_or(f64::INFINITY, |ev| {
+        ev.iter().map(|z| z.norm()).fold(0.0, f64::max)
+    })
+}
+
+/// The eigenvalues of the sampled loop of [`sampled_loop_radius`] (`None` when a discretization is
+/// refused or the eigenvalues fail): a mode `z` has the continuous rate `ln|z| / h` \[1/s\] and
+/// the frequency `arg z / (2 pi h)` \[Hz\].
+pub fn sampled_loop_eigenvalues(p: &GenPlant, k: &Controller, h: f64) -> Option<Vec<Complex<f64>>> {
     let (n, nk) = (p.n(), k.ak.nrows());
     let (c2, b2) = (p.c2(), p.b2());
     let (Ok((ad, bd)), Ok((phi, gam))) = (discretize(&p.a, &b2, h), discretize(&k.ak, &k.bk, h))
     else {
-        return f64::INFINITY;
+        return None;
     };
     let top_left = &ad + &bd * &k.dk * &c2;
     let top_right = &bd * &k.ck;
@@ -438,9 +447,7 @@ pub fn sampled_loop_radius(p: &GenPlant, k: &Controller, h: f64) -> f64 {
         .copy_from(&(&phi + &gam * &c2 * &top_right));
     m.view_mut((0, 0), (n, n)).copy_from(&top_left);
     m.view_mut((0, n), (n, nk)).copy_from(&top_right);
-    eigenvalues(&m).map_or(f64::INFINITY, |ev| {
-        ev.iter().map(|z| z.norm()).fold(0.0, f64::max)
-    })
+    eigenvalues(&m)
 }
 
 /// Simulates a (possibly time-varying) system with inputs held over each step:

@@ -12,6 +12,8 @@
 use super::PlantError;
 use super::cavity::{self, CavityMode};
 use super::params::PlantParams;
+#[cfg(test)]
+use super::plant::PlantInputs;
 use super::plant::{MAX_INCIDENCE, Vehicle, rigid_rhs, transom_query};
 use super::trim::{NewtonEnd, TRIM_TOLERANCE, newton2, trim};
 use serde::{Deserialize, Serialize};
@@ -117,6 +119,31 @@ pub fn pull_up(params: &PlantParams, speed: f64, sigma: f64, q: f64) -> Result<P
     Ok(best)
 }
 
+/// The steady pull-up of [`pull_up`] at one incidence `alpha` \[rad\] (same sign as `q`; past the
+/// cavity wall the planing force is in the balance): the rigid state (`theta = 0`,
+/// `u = V cos alpha`, `w = V sin alpha`, the rate `q`), the deflections `(delta_c_pitch,
+/// delta_e)` \[rad\] and the planing immersion \[m\] (negative: clear of the wall). For the
+/// analysis of the loop at that point ([`super::linearize_about`]). Newton continued from the
+/// trim over 16 incidences up to `alpha`.
+///
+/// Errors as [`pull_up`].
+pub fn pull_up_at(
+    params: &PlantParams,
+    speed: f64,
+    sigma: f64,
+    q: f64,
+    alpha: f64,
+) -> Result<([f64; 12], [f64; 2], f64), PlantError> {
+    let pitch = PitchPlane::new(params, speed, sigma, q)?;
+    let mut y = pitch.trim;
+    const STEPS: usize = 16;
+    for k in 1..=STEPS {
+        y = pitch.solve(alpha * k as f64 / STEPS as f64, y)?;
+    }
+    let immersion = pitch.eval(alpha, y)?.1;
+    Ok((pitch.state(alpha), y, immersion))
+}
+
 /// The pitch plane of a steady pull-up at `(speed, sigma)` and body pitch rate `q`, for
 /// [`pull_up`]: `theta = 0`, `u = V cos alpha`, `w = V sin alpha`, the tube cavity.
 struct PitchPlane {
@@ -146,15 +173,22 @@ impl PitchPlane {
     /// incidence `alpha` with deflections `y = (delta_c_pitch, delta_e)`.
     fn eval(&self, alpha: f64, y: [f64; 2]) -> Result<([f64; 2], f64), PlantError> {
         let v = &self.vehicle;
-        let mut x = [0.0; 12];
-        x[0] = self.speed * alpha.cos();
-        x[2] = self.speed * alpha.sin();
-        x[4] = self.q;
+        let x = self.state(alpha);
         let query = transom_query(v, 0.0, &x, 0.0, self.sigma);
         let section = cavity::section(v.params(), CavityMode::Tube, &query)?;
         let defl = [y[0], 0.0, y[1], 0.0, -y[1], 0.0];
         let e = rigid_rhs(v, &x, &defl, self.thrust, self.sigma, &section)?;
         Ok(([e.rigid_dot[2], e.rigid_dot[4]], e.planing.immersion))
+    }
+
+    /// The rigid state at incidence `alpha`: `theta = 0`, `u = V cos alpha`, `w = V sin alpha`,
+    /// the rate `q`.
+    fn state(&self, alpha: f64) -> [f64; 12] {
+        let mut x = [0.0; 12];
+        x[0] = self.speed * alpha.cos();
+        x[2] = self.speed * alpha.sin();
+        x[4] = self.q;
+        x
     }
 
     /// The incidence (sign of `q`) at which the transom reaches the cavity wall, to 1e-7 rad
@@ -375,6 +409,45 @@ mod tests {
         let at_zero = pitch.solve(0.0, pitch.trim).unwrap();
         let ratio = at_zero[1] / pitch.trim[1];
         assert!(ratio > 1.4 && ratio < (9.81 + 6.0) / 9.81 + 0.05, "{ratio}");
+    }
+
+    /// The pull-up at one incidence is a steady state of the pitch equations, clear of the wall
+    /// and past it; and linearized there with the tube (quasi-steady) cavity, the planing's pitch
+    /// moment answers the cavitator's incidence `(w - q x_c)/V` (the tube follows the
+    /// cavitator's velocity `w - q x_c`): its derivative in q is `-x_c` times its derivative in w,
+    /// `x_c = x_g` the cavitator's distance ahead of the c.g. Across the wall `M_w` grows about
+    /// seventyfold (-4.4 to -302 1/(m s) at (60, 0.0275), 1 mrad either side): the stiff contact
+    /// the loop meets there.
+    #[test]
+    fn the_planing_moment_on_the_wall_answers_the_cavitators_incidence() {
+        use crate::vehicle::sixdof::{LinearCavity, linearize_about, trim};
+        let p = PlantParams::default();
+        let (v, s, q) = (60.0, 0.0275, 0.1);
+        let wall = pull_up(&p, v, s, q).unwrap().alpha_wall;
+        let tr = trim(&p, v, s).unwrap();
+        let pitch = PitchPlane::new(&p, v, s, q).unwrap();
+        let m = |alpha: f64| {
+            let (x, y, immersion) = pull_up_at(&p, v, s, q, alpha).unwrap();
+            let (res, imm) = pitch.eval(alpha, y).unwrap();
+            assert!(res[0].abs() < 1e-6 && res[1].abs() < 1e-6, "{res:?}");
+            assert_eq!(imm, immersion);
+            let inputs = PlantInputs {
+                delta_c_pitch: y[0],
+                delta_f: [y[1], 0.0, -y[1], 0.0],
+                ..tr.inputs
+            };
+            let lin = linearize_about(&p, &x, &inputs, LinearCavity::QuasiSteady).unwrap();
+            let a = lin.a_matrix();
+            let (iq, iw) = (lin.state_index("q").unwrap(), lin.state_index("w").unwrap());
+            (a[(iq, iw)], a[(iq, iq)], immersion)
+        };
+        let (mw0, mq0, clear) = m(wall - 1e-3);
+        let (mw1, mq1, planing) = m(wall + 1e-3);
+        assert!(clear < 0.0 && planing > 0.0);
+        let x_c = p.derive().unwrap().x_g;
+        let ratio = (mq1 - mq0) / (mw1 - mw0);
+        assert!((ratio + x_c).abs() < 0.01 * x_c, "{ratio} vs -{x_c}");
+        assert!((mw1 - mw0).abs() > 50.0 * mw0.abs(), "{mw0} -> {mw1}");
     }
 
     /// Past the wall the planing force carries the tail's share of the normal force, so the same

@@ -322,10 +322,44 @@ fn linearize_general(
     cavity: LinearCavity,
 ) -> Result<Linearization, PlantError> {
     let tr = trim(params, speed, sigma)?;
+    linearize_point(
+        params, &tr.state, &tr.inputs, speed, rel_step, richardson, cavity,
+    )
+}
+
+/// The Jacobian linearization about any rigid state `x` under `inputs`, not only the trim: for
+/// the analysis of a loop away from straight flight, such as a steady pull-up with the transom
+/// planing on the cavity wall (`cavity = QuasiSteady`, the tube, whose planing force the frozen
+/// cavity does not have; [`super::PullUp::on_the_wall`]). The point need not be an equilibrium;
+/// `trim` in the result names it. Same differences and accuracy as [`linearize`], provided the
+/// point is not on a kink of the force models (the planing contact itself, a fin root or tip at
+/// the cavity wall).
+pub fn linearize_about(
+    params: &PlantParams,
+    x: &[f64; 12],
+    inputs: &PlantInputs,
+    cavity: LinearCavity,
+) -> Result<Linearization, PlantError> {
+    let speed = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    linearize_point(params, x, inputs, speed, FD_STEP, true, cavity)
+}
+
+/// The differences about `(x, inputs)`; `speed` \[m/s\] scales the velocity perturbations and is
+/// recorded in the result.
+fn linearize_point(
+    params: &PlantParams,
+    x: &[f64; 12],
+    inputs: &PlantInputs,
+    speed: f64,
+    rel_step: f64,
+    richardson: bool,
+    cavity: LinearCavity,
+) -> Result<Linearization, PlantError> {
     let v = Vehicle::new(params.clone())?;
-    let x = tr.state;
-    let u = tr.inputs.to_array();
-    let (xs, us) = perturbation_scale(speed, &tr.inputs);
+    let x = *x;
+    let u = inputs.to_array();
+    let sigma = inputs.sigma;
+    let (xs, us) = perturbation_scale(speed, inputs);
     let mut a = vec![vec![0.0; 12]; 12];
     let mut c = vec![vec![0.0; 12]; 27];
     let mut b = vec![vec![0.0; 8]; 12];

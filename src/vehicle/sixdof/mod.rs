@@ -25,9 +25,11 @@ pub mod trim;
 #[cfg(test)]
 mod tests;
 
-pub use envelope::{Envelope, PullUp, TRIM_AUTHORITY_FRACTION, WallRide, pull_up, trim_authority};
+pub use envelope::{
+    Envelope, PullUp, TRIM_AUTHORITY_FRACTION, WallRide, pull_up, pull_up_at, trim_authority,
+};
 pub use linearize::{
-    LinearCavity, Linearization, linearize, linearize_grid, linearize_with_cavity,
+    LinearCavity, Linearization, linearize, linearize_about, linearize_grid, linearize_with_cavity,
 };
 pub use params::{CavitatorModel, CavityVariant, Derived, PlantParams};
 pub use plant::{Plant, PlantInputs, PlantOutputs, Vehicle};

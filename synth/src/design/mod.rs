@@ -27,6 +27,7 @@
 //! | `baselines` | the single-point and output-blending baselines |
 //! | `data_file` | the controller data file of docs/interfaces.md 5 |
 //! | `report` | the JSON report and its Markdown summary |
+//! | `wall` | a data file's loop with the plant linearized on the cavity wall, planing (issue 10) |
 
 mod baselines;
 mod blend;
@@ -39,6 +40,7 @@ mod interpolation;
 mod plant;
 mod report;
 mod synthesis;
+mod wall;
 
 pub use baselines::{BaselineComparison, BlendPoint};
 pub use blend::{blend, blended_basis, overlaps, xbasis};
@@ -54,6 +56,7 @@ pub use plant::{
     plant_digest, plant_point, rate_loop,
 };
 pub use report::{Report, RunReport, markdown};
+pub use wall::{WallLoopPoint, grid_controller, wall_loop};
 
 use crate::analysis::Controller;
 use crate::error::SynthError;
