@@ -9,7 +9,7 @@
 //! or `--seed`'s), the controller at that grid point of the data file and the design weights of
 //! the config, and prints per incidence around the tube's wall: the immersion, the planing's pitch
 //! derivatives, and the sampled loop's spectral radius in the quasi-steady cavity and in the
-//! design's memory model, with the latter's dominant mode.
+//! design's memory model, with the latter's dominant mode, and the plant's own fastest mode.
 
 use clap::Parser;
 use hssv::campaign::{self, Maneuver};
@@ -65,12 +65,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         1e-3,
     )?;
     println!(
-        "| past the wall [mrad] | immersion [mm] | M_w [1/(m s)] | M_q [1/s] | radius, quasi-steady | radius, memory model | its dominant mode |"
+        "| past the wall [mrad] | immersion [mm] | M_w [1/(m s)] | M_q [1/s] | radius, quasi-steady | radius, memory model | its dominant mode | plant alone, memory model |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for p in points {
         println!(
-            "| {:+.1} | {:+.2} | {:.1} | {:.1} | {:.4} | {:.4} | {:+.1} 1/s at {:.1} Hz |",
+            "| {:+.1} | {:+.2} | {:.1} | {:.1} | {:.4} | {:.4} | {:+.1} 1/s at {:.1} Hz | {:+.1} 1/s at {:.1} Hz |",
             p.past_wall * 1e3,
             p.immersion * 1e3,
             p.m_w,
@@ -78,7 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             p.radius_quasi_steady,
             p.radius_memory,
             p.rate,
-            p.frequency
+            p.frequency,
+            p.open_loop_rate,
+            p.open_loop_frequency
         );
     }
     Ok(())

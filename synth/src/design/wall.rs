@@ -13,13 +13,16 @@
 //! - the design's memory model: the frozen cavity (no planing) plus the tube's difference reached
 //!   through the lag `L/V` ([`MemoryCoupling`]), how the design model sees the cavity.
 //!
+//! The plant alone is reported too: on the wall it is unstable (the planing spring acting
+//! through the cavity's memory, the mechanism of tail-slap).
+//!
 //! Run by `cargo run --release -p hssv-synth --example wall_loop` (a robustness flight's plant and
 //! point, the committed controller).
 
 use super::config::WeightsConfig;
 use super::genplant::generalized_plant;
 use super::plant::{MemoryCoupling, incidence_rows, rate_loop};
-use crate::analysis::{Controller, sampled_loop_eigenvalues};
+use crate::analysis::{Controller, eigenvalues, sampled_loop_eigenvalues};
 use crate::error::SynthError;
 use hssv::lpv::ControllerData;
 use hssv::lpv::data::to_dmatrix;
@@ -48,6 +51,11 @@ pub struct WallLoopPoint {
     pub rate: f64,
     /// ... and frequency `|arg z| / (2 pi h)` \[Hz\].
     pub frequency: f64,
+    /// The plant alone in the memory model (the generalized plant's continuous eigenvalues; the
+    /// weights are stable): the largest real part \[1/s\] ...
+    pub open_loop_rate: f64,
+    /// ... and its frequency `|Im| / (2 pi)` \[Hz\].
+    pub open_loop_frequency: f64,
 }
 
 /// The controller of `data` at its grid point `rho` (AK at `rho_dot = 0`), its measurement
@@ -154,6 +162,8 @@ pub fn wall_loop(
                     Some(b) if b.norm() >= z.norm() => Some(b),
                     _ => Some(z),
                 });
+        let open =
+            eigenvalues(&gp_m.a).and_then(|ev| ev.into_iter().max_by(|a, b| a.re.total_cmp(&b.re)));
         // Rate-loop states (w, q, v, r, p): rows and columns 0 and 1 are w and q.
         out.push(WallLoopPoint {
             alpha,
@@ -175,6 +185,9 @@ pub fn wall_loop(
             frequency: dominant.map_or(f64::NAN, |z| {
                 z.arg().abs() / (2.0 * std::f64::consts::PI * h)
             }),
+            open_loop_rate: open.map_or(f64::NAN, |z| z.re),
+            open_loop_frequency: open
+                .map_or(f64::NAN, |z| z.im.abs() / (2.0 * std::f64::consts::PI)),
         });
     }
     Ok(out)
