@@ -18,7 +18,7 @@
 //! standard makes passing a freed handle undefined behaviour, the registry only makes the common
 //! mistakes harmless.
 
-use super::instance::{Call, Core, Instance, LogFn, STATE_HEADER_LEN};
+use super::instance::{Call, Core, Instance, LogFn, STATE_HEADER_LEN, ValueSink};
 use super::model::{FmuModel, LogCategory};
 use super::types::*;
 use std::any::TypeId;
@@ -50,6 +50,7 @@ fn registry() -> std::sync::MutexGuard<'static, Vec<usize>> {
 }
 
 /// Whether `addr` is in [`FAST`].
+#[inline]
 fn in_fast(addr: usize) -> bool {
     let end = FAST_END.load(Ordering::Acquire);
     FAST[..end]
@@ -57,9 +58,18 @@ fn in_fast(addr: usize) -> bool {
         .any(|s| s.load(Ordering::Acquire) == addr)
 }
 
-/// Whether `addr` is a live handle of this library (of any model).
+/// Whether `addr` is a live handle of this library (of any model). Inlined into every C
+/// function, the locked look-up out of line.
+#[inline]
 fn registered(addr: usize) -> bool {
-    in_fast(addr) || (OVERFLOW_LEN.load(Ordering::Acquire) > 0 && registry().contains(&addr))
+    in_fast(addr) || (OVERFLOW_LEN.load(Ordering::Acquire) > 0 && in_overflow(addr))
+}
+
+/// Whether `addr` is in [`REGISTRY`]'s overflow list.
+#[cold]
+#[inline(never)]
+fn in_overflow(addr: usize) -> bool {
+    registry().contains(&addr)
 }
 
 /// The model of the handle at `addr`.
@@ -67,6 +77,7 @@ fn registered(addr: usize) -> bool {
 /// # Safety
 /// `addr` is registered: a live `Handle` of this library, which starts with its `Header`
 /// (`repr(C)`), whatever its model.
+#[inline]
 unsafe fn model_of(addr: usize) -> TypeId {
     // SAFETY: by the contract.
     unsafe { (*(addr as *const Header)).model }
@@ -107,6 +118,7 @@ fn unregister(list: &mut Vec<usize>, addr: usize) -> bool {
 }
 
 /// Whether `c` is a live instance of model `M` issued by this library.
+#[inline]
 pub fn is_live<M: FmuModel>(c: Fmi2Component) -> bool {
     // SAFETY: read only once registered.
     registered(c as usize) && unsafe { model_of(c as usize) } == TypeId::of::<M>()
@@ -182,6 +194,45 @@ impl<T> CArrayMut<T> {
         }
         // SAFETY: k < n and p is non-NULL (n > 0), writable at k by the constructor's contract.
         unsafe { self.p.add(k).write_unaligned(v) }
+    }
+}
+
+impl<T: Copy> ValueSink<T> for CArrayMut<T> {
+    #[inline]
+    fn put(&mut self, k: usize, x: T) {
+        CArrayMut::put(self, k, x);
+    }
+
+    /// Writes elements `start..start + xs.len()` (within the claimed length) with one copy.
+    #[inline]
+    fn put_run(&mut self, start: usize, xs: &[T]) {
+        let end = start.saturating_add(xs.len());
+        if end > self.n {
+            out_of_range(end - 1, self.n);
+        }
+        if xs.is_empty() {
+            return;
+        }
+        // SAFETY: start + xs.len() <= n, so p is non-NULL (n > 0) and writable at every element
+        // of the run by the constructor's contract; copied as bytes, so no alignment is assumed
+        // (as `put`'s unaligned write), and `xs` is the FMU's memory, not the importer's array.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                xs.as_ptr().cast::<u8>(),
+                self.p.add(start).cast::<u8>(),
+                std::mem::size_of_val(xs),
+            );
+        }
+    }
+}
+
+/// The C layer's Boolean output array as a [`ValueSink`] of `bool` (written as `int` 0/1).
+struct BooleanArray(CArrayMut<Fmi2Boolean>);
+
+impl ValueSink<bool> for BooleanArray {
+    #[inline]
+    fn put(&mut self, k: usize, x: bool) {
+        self.0.put(k, if x { FMI2_TRUE } else { FMI2_FALSE });
     }
 }
 
@@ -288,9 +339,11 @@ fn c_logger(callbacks: Fmi2CallbackFunctions, instance_name: &str) -> LogFn {
 }
 
 /// Runs `f` on the instance behind `c` after the state check for `call`, with panics contained.
+/// Inlined into each C function (issue 11: a call and a second prologue per call otherwise).
 ///
 /// # Safety
 /// `c` is NULL or a handle returned by [`instantiate`] for the same `M` and not yet freed.
+#[inline]
 unsafe fn with<M: FmuModel>(
     c: Fmi2Component,
     call: Call,
@@ -548,7 +601,7 @@ simple!(
 const NULL_ARRAY: &str = "vr or value is NULL but nvr > 0";
 
 macro_rules! getter {
-    ($(#[$doc:meta])* $name:ident, $fname:literal, $cty:ty, $method:ident, $conv:expr) => {
+    ($(#[$doc:meta])* $name:ident, $fname:literal, $cty:ty, $method:ident, $sink:expr) => {
         $(#[$doc])*
         ///
         /// # Safety
@@ -565,13 +618,13 @@ macro_rules! getter {
             unsafe {
                 with::<M>(c, Call::Get, f, |h| {
                     match (CArray::new(vr, nvr), CArrayMut::new(value, nvr)) {
-                        (Some(v), Some(mut out)) => h.instance.$method(
+                        (Some(v), Some(out)) => h.instance.$method(
                             nvr,
-                            // By value (`move`), so the loops hold the arrays' pointers
-                            // and lengths in registers instead of reloading them through a
-                            // reference after every write.
+                            // By value (`move`, the array itself as the sink), so the loops
+                            // hold the arrays' pointers and lengths in registers instead of
+                            // reloading them through a reference after every write.
                             move |k| v.at(k),
-                            move |k, x| out.put(k, $conv(x)),
+                            $sink(out),
                         ),
                         _ => h.instance.bad_argument(f, NULL_ARRAY),
                     }
@@ -617,7 +670,7 @@ getter!(
     "fmi2GetReal",
     f64,
     get_real_with,
-    |x: f64| x
+    std::convert::identity
 );
 getter!(
     /// fmi2GetInteger.
@@ -625,7 +678,7 @@ getter!(
     "fmi2GetInteger",
     c_int,
     get_integer_with,
-    |x: i32| x
+    std::convert::identity
 );
 getter!(
     /// fmi2GetBoolean (written as `int` 0/1).
@@ -633,7 +686,7 @@ getter!(
     "fmi2GetBoolean",
     Fmi2Boolean,
     get_boolean_with,
-    |x: bool| if x { FMI2_TRUE } else { FMI2_FALSE }
+    BooleanArray
 );
 setter!(
     /// fmi2SetReal.

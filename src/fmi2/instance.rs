@@ -132,6 +132,7 @@ const fn mask(states: &[State]) -> u8 {
 
 impl Call {
     /// The states in which the function may be called (the standard's table as data).
+    #[inline]
     pub const fn allowed(self) -> u8 {
         match self {
             Call::SetDebugLogging => mask(&[
@@ -332,13 +333,50 @@ impl<M, T> Slot<M, T> {
 /// above [`Slots::DENSE_MAX`] go to a map.
 struct Slots<M, T> {
     dense: Vec<Option<Slot<M, T>>>,
+    /// What a write of each reference of `dense` is checked against, 24 bytes a reference
+    /// instead of a slot's 40 and without its `Option`: the one table the setters' check pass
+    /// reads when a write is accepted (issue 11). [`WriteCheck::NONE`] where `dense` has no slot.
+    checks: Vec<WriteCheck>,
+    /// The setter of each reference of `dense` (`None` where it has none or no slot), 8 bytes a
+    /// reference: what the setters' store pass reads.
+    setters: Vec<Option<Setter<M, T>>>,
     sparse: HashMap<u32, Slot<M, T>>,
+}
+
+/// A variable's setter.
+type Setter<M, T> = fn(&mut M, T);
+
+/// A [`Slot`]'s `settable`, `lo` and `hi`: a write of `x` in a state with bit `s` is accepted when
+/// `settable & s != 0 && lo <= x && x <= hi`.
+#[derive(Clone, Copy)]
+struct WriteCheck {
+    settable: u8,
+    lo: f64,
+    hi: f64,
+}
+
+impl WriteCheck {
+    /// Accepts no write (no variable, or one that cannot be set in any state).
+    const NONE: WriteCheck = WriteCheck {
+        settable: 0,
+        lo: 0.0,
+        hi: 0.0,
+    };
+
+    /// Whether a write of `x` in the state with bit `state` passes (`lo`/`hi` are finite, so
+    /// this also refuses NaN and the infinities, see [`Slot`]).
+    #[inline]
+    fn accepts(&self, state: u8, x: f64) -> bool {
+        self.settable & state != 0 && self.lo <= x && x <= self.hi
+    }
 }
 
 impl<M, T> Default for Slots<M, T> {
     fn default() -> Self {
         Slots {
             dense: Vec::new(),
+            checks: Vec::new(),
+            setters: Vec::new(),
             sparse: HashMap::new(),
         }
     }
@@ -351,10 +389,27 @@ impl<M, T> Slots<M, T> {
         if vr <= Self::DENSE_MAX {
             if self.dense.len() <= vr as usize {
                 self.dense.resize(vr as usize + 1, None);
+                self.checks.resize(vr as usize + 1, WriteCheck::NONE);
+                self.setters.resize(vr as usize + 1, None);
             }
+            self.setters[vr as usize] = slot.set;
             self.dense[vr as usize] = Some(slot);
+            self.checks[vr as usize] = WriteCheck {
+                settable: slot.settable,
+                lo: slot.lo,
+                hi: slot.hi,
+            };
         } else {
             self.sparse.insert(vr, slot);
+        }
+    }
+
+    /// The setter of `vr`, if it has one.
+    #[inline]
+    fn setter(&self, vr: u32) -> Option<Setter<M, T>> {
+        match self.setters.get(vr as usize) {
+            Some(&set) => set,
+            None => self.get(vr).and_then(|slot| slot.set),
         }
     }
 
@@ -362,10 +417,12 @@ impl<M, T> Slots<M, T> {
     // value otherwise).
     #[inline]
     fn get(&self, vr: u32) -> Option<&Slot<M, T>> {
-        if vr <= Self::DENSE_MAX {
-            self.dense.get(vr as usize).and_then(Option::as_ref)
-        } else {
-            self.sparse.get(&vr)
+        // The dense table is never longer than DENSE_MAX + 1: a reference inside it is one of its
+        // slots (or none), one beyond it is looked up in the map only when above DENSE_MAX.
+        match self.dense.get(vr as usize) {
+            Some(slot) => slot.as_ref(),
+            None if vr > Self::DENSE_MAX => self.sparse.get(&vr),
+            None => None,
         }
     }
 }
@@ -376,6 +433,11 @@ struct VrIndex<M> {
     /// `u32::MAX` for a Real that is not kept (a parameter or an input) or no Real at all: the
     /// table fmi2GetReal's loop reads, 4 bytes a reference instead of a [`Slot`]'s 40 (issue 11).
     kept: Vec<u32>,
+    /// Real value reference → how many references from it on (itself, the next one, ...) are
+    /// kept at consecutive positions of the kept values (0 for one not kept): a request for such
+    /// a run, which a master asking for an FMU's outputs in order makes, is answered with one
+    /// copy after its references are compared, not one lookup per value (issue 11).
+    kept_run: Vec<u32>,
     real: Slots<M, f64>,
     integer: Slots<M, i32>,
     boolean: Slots<M, bool>,
@@ -444,6 +506,43 @@ impl Typed for bool {
     }
 }
 
+/// Where a getter writes the values it answers: one element at a time ([`ValueSink::put`]), or a
+/// run of consecutive elements at once ([`ValueSink::put_run`], which by default writes them one
+/// by one). Every `FnMut(usize, T)` is a sink; the C layer's output array copies a run at once.
+pub trait ValueSink<T: Copy> {
+    /// Writes element `k`.
+    fn put(&mut self, k: usize, x: T);
+
+    /// Writes `xs` to elements `start..start + xs.len()`.
+    fn put_run(&mut self, start: usize, xs: &[T]) {
+        for (i, &x) in xs.iter().enumerate() {
+            self.put(start + i, x);
+        }
+    }
+}
+
+impl<T: Copy, F: FnMut(usize, T)> ValueSink<T> for F {
+    #[inline]
+    fn put(&mut self, k: usize, x: T) {
+        self(k, x)
+    }
+}
+
+/// A slice as a [`ValueSink`] (a run is one copy).
+struct SliceSink<'a, T>(&'a mut [T]);
+
+impl<T: Copy> ValueSink<T> for SliceSink<'_, T> {
+    #[inline]
+    fn put(&mut self, k: usize, x: T) {
+        self.0[k] = x;
+    }
+
+    #[inline]
+    fn put_run(&mut self, start: usize, xs: &[T]) {
+        self.0[start..start + xs.len()].copy_from_slice(xs);
+    }
+}
+
 /// Why a value cannot be read: see [`read_value`].
 enum ReadFault {
     /// No variable of the type has this value reference.
@@ -484,6 +583,7 @@ impl<M: FmuModel> VarTable<M> {
         let vars = M::variables();
         let mut index = VrIndex {
             kept: Vec::new(),
+            kept_run: Vec::new(),
             real: Slots::default(),
             integer: Slots::default(),
             boolean: Slots::default(),
@@ -514,6 +614,18 @@ impl<M: FmuModel> VarTable<M> {
                 }
             }
         }
+        // Runs, from the last reference down: one longer than the next reference's run when
+        // that one is kept right after this one.
+        let kept = &index.kept;
+        let mut runs = vec![0u32; kept.len()];
+        for vr in (0..kept.len()).rev() {
+            runs[vr] = match (kept[vr], kept.get(vr + 1)) {
+                (u32::MAX, _) => 0,
+                (p, Some(&next)) if next != u32::MAX && next == p + 1 => runs[vr + 1] + 1,
+                _ => 1,
+            };
+        }
+        index.kept_run = runs;
         VarTable {
             vars,
             index,
@@ -1076,12 +1188,15 @@ impl<M: FmuModel> Instance<M> {
 
     /// fmi2GetReal over value references and an output array of `n` elements read and written one
     /// at a time (the C layer's form: element `k` is touched only after element `k - 1` was
-    /// answered, so a lying `n` is never trusted past the first unknown reference).
+    /// answered, so a lying `n` is never trusted past the first unknown reference). A request for
+    /// a run of consecutive references kept at consecutive positions (an FMU's outputs in value
+    /// reference order) is answered with one [`ValueSink::put_run`] once every reference was
+    /// compared with the run's, which is what those element-by-element answers would write.
     pub fn get_real_with(
         &mut self,
         n: usize,
         vr_at: impl Fn(usize) -> u32,
-        mut put: impl FnMut(usize, f64),
+        mut out: impl ValueSink<f64>,
     ) -> Status {
         if self.core.outputs_stale {
             let status = self.refresh_before_read(f64::GET);
@@ -1090,22 +1205,36 @@ impl<M: FmuModel> Instance<M> {
                 if status == Status::Error {
                     return status;
                 }
-                let read = self.get_values(n, vr_at, put);
+                let read = self.get_values(n, vr_at, |k, x| out.put(k, x));
                 return if read == Status::Ok { status } else { read };
             }
         }
         if self.core.computed.is_empty() {
-            return self.get_values(n, vr_at, put);
+            return self.get_values(n, vr_at, |k, x| out.put(k, x));
         }
         // The values kept by the last call that computed them (all finite: `non_finite_output`
         // keeps them only then); the rest (parameters, inputs, unknown references) through
         // `get_value`. Slices, not `&Vec`s: their pointers and lengths stay in registers while
         // `put` writes to the importer's array, which the compiler must assume could alias any
         // heap memory.
-        let (positions, kept) = (
-            self.table.index.kept.as_slice(),
+        let index = &self.table.index;
+        let (positions, runs, kept) = (
+            index.kept.as_slice(),
+            index.kept_run.as_slice(),
             self.core.computed.as_slice(),
         );
+        if n > 0 {
+            let first = vr_at(0);
+            let at = first as usize;
+            if let (Some(&p), Some(&run)) = (positions.get(at), runs.get(at))
+                && n <= run as usize
+                && (1..n).all(|k| vr_at(k) == first.wrapping_add(k as u32))
+                && let Some(values) = kept.get(p as usize..p as usize + n)
+            {
+                out.put_run(0, values);
+                return Status::Ok;
+            }
+        }
         for k in 0..n {
             let vr = vr_at(k);
             let x = match positions
@@ -1118,7 +1247,7 @@ impl<M: FmuModel> Instance<M> {
                     Err(fault) => return self.read_fault::<f64>(fault),
                 },
             };
-            put(k, x);
+            out.put(k, x);
         }
         Status::Ok
     }
@@ -1138,9 +1267,9 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         n: usize,
         vr_at: impl Fn(usize) -> u32,
-        put: impl FnMut(usize, i32),
+        mut out: impl ValueSink<i32>,
     ) -> Status {
-        self.get_values(n, vr_at, put)
+        self.get_values(n, vr_at, |k, x| out.put(k, x))
     }
 
     /// fmi2GetBoolean, element by element.
@@ -1148,14 +1277,15 @@ impl<M: FmuModel> Instance<M> {
         &mut self,
         n: usize,
         vr_at: impl Fn(usize) -> u32,
-        put: impl FnMut(usize, bool),
+        mut out: impl ValueSink<bool>,
     ) -> Status {
-        self.get_values(n, vr_at, put)
+        self.get_values(n, vr_at, |k, x| out.put(k, x))
     }
 
     /// fmi2GetReal (`out` at least as long as `vrs`).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
-        self.get_real_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
+        let n = vrs.len().min(out.len());
+        self.get_real_with(n, |k| vrs[k], SliceSink(&mut out[..n]))
     }
 
     /// fmi2GetInteger.
@@ -1173,15 +1303,31 @@ impl<M: FmuModel> Instance<M> {
     /// answer with on a refusal: fmi2Error for an unknown reference or a variable that cannot be
     /// set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
     /// variable keeps its value, the instance stays usable, docs/fmi.md 1.7).
+    ///
+    /// `state` is the current state's [`State::bit`], read once per call rather than per value.
+    /// An accepted write costs one read of the dense [`WriteCheck`]s; anything else (a refusal, a
+    /// reference beyond the dense table) is decided by [`Instance::check_slow`], out of line.
     #[inline]
-    fn check_write<T: Typed>(&mut self, vr: u32, value: T) -> Result<(), Status> {
+    fn check_write<T: Typed>(&mut self, state: u8, vr: u32, value: T) -> Result<(), Status> {
+        let x = value.as_f64();
+        match T::slots(&self.table.index).checks.get(vr as usize) {
+            Some(check) if check.accepts(state, x) => Ok(()),
+            _ => self.check_slow::<T>(state, vr, x),
+        }
+    }
+
+    /// [`Instance::check_write`] of a write its dense table does not accept: from the reference's
+    /// [`Slot`], the refusal with its message, or `Ok` for an accepted reference beyond the dense
+    /// table.
+    #[cold]
+    #[inline(never)]
+    fn check_slow<T: Typed>(&mut self, state: u8, vr: u32, x: f64) -> Result<(), Status> {
         let Some(slot) = T::slots(&self.table.index).get(vr) else {
             return Err(self.unknown_reference(T::SET, T::TYPE, vr));
         };
-        if slot.settable & self.core.state.bit() == 0 {
+        if slot.settable & state == 0 {
             return Err(self.not_settable(T::SET, slot.var as usize));
         }
-        let x = value.as_f64();
         // `lo`/`hi` are finite, so this also refuses NaN and the infinities (see `Slot`).
         if !(slot.lo <= x && x <= slot.hi) {
             return Err(self.refused_value(T::SET, slot.var as usize, x));
@@ -1235,8 +1381,9 @@ impl<M: FmuModel> Instance<M> {
         vr_at: impl Fn(usize) -> u32,
         value_at: impl Fn(usize) -> T,
     ) -> Status {
+        let state = self.core.state.bit();
         for k in 0..n {
-            if let Err(s) = self.check_write(vr_at(k), value_at(k)) {
+            if let Err(s) = self.check_write(state, vr_at(k), value_at(k)) {
                 return s;
             }
         }
@@ -1247,9 +1394,8 @@ impl<M: FmuModel> Instance<M> {
         );
         let slots = T::slots(&self.table.index);
         for k in 0..n {
-            // Every slot was found and has a setter: the check pass passed (`settable` is 0
-            // without one).
-            if let Some(Slot { set: Some(set), .. }) = slots.get(vr_at(k)) {
+            // Every reference has a setter: the check pass passed (`settable` is 0 without one).
+            if let Some(set) = slots.setter(vr_at(k)) {
                 set(&mut self.core.model, value_at(k));
             }
         }
