@@ -1192,7 +1192,36 @@ impl<M: FmuModel> Instance<M> {
     /// a run of consecutive references kept at consecutive positions (an FMU's outputs in value
     /// reference order) is answered with one [`ValueSink::put_run`] once every reference was
     /// compared with the run's, which is what those element-by-element answers would write.
+    /// That case is inlined into the C function, the others are out of line.
+    #[inline]
     pub fn get_real_with(
+        &mut self,
+        n: usize,
+        vr_at: impl Fn(usize) -> u32,
+        mut out: impl ValueSink<f64>,
+    ) -> Status {
+        if !self.core.outputs_stale && !self.core.computed.is_empty() && n > 0 {
+            // The values kept by the last call that computed them (all finite:
+            // `non_finite_output` keeps them only then).
+            let index = &self.table.index;
+            let first = vr_at(0);
+            let at = first as usize;
+            if let (Some(&p), Some(&run)) = (index.kept.get(at), index.kept_run.get(at))
+                && n <= run as usize
+                && (1..n).all(|k| vr_at(k) == first.wrapping_add(k as u32))
+                && let Some(values) = self.core.computed.get(p as usize..p as usize + n)
+            {
+                out.put_run(0, values);
+                return Status::Ok;
+            }
+        }
+        self.get_real_by_element(n, vr_at, out)
+    }
+
+    /// [`Instance::get_real_with`] one element at a time: after bringing stale outputs up to
+    /// date, from the kept values where it can, through the getters otherwise.
+    #[inline(never)]
+    fn get_real_by_element(
         &mut self,
         n: usize,
         vr_at: impl Fn(usize) -> u32,
@@ -1217,24 +1246,10 @@ impl<M: FmuModel> Instance<M> {
         // `get_value`. Slices, not `&Vec`s: their pointers and lengths stay in registers while
         // `put` writes to the importer's array, which the compiler must assume could alias any
         // heap memory.
-        let index = &self.table.index;
-        let (positions, runs, kept) = (
-            index.kept.as_slice(),
-            index.kept_run.as_slice(),
+        let (positions, kept) = (
+            self.table.index.kept.as_slice(),
             self.core.computed.as_slice(),
         );
-        if n > 0 {
-            let first = vr_at(0);
-            let at = first as usize;
-            if let (Some(&p), Some(&run)) = (positions.get(at), runs.get(at))
-                && n <= run as usize
-                && (1..n).all(|k| vr_at(k) == first.wrapping_add(k as u32))
-                && let Some(values) = kept.get(p as usize..p as usize + n)
-            {
-                out.put_run(0, values);
-                return Status::Ok;
-            }
-        }
         for k in 0..n {
             let vr = vr_at(k);
             let x = match positions
