@@ -16,6 +16,15 @@ use super::ffi::{
 use super::loader::Fmu;
 use super::log::{LogLevel, LogSink, RawCallbacks};
 
+/// A failed `fmi2DoStep` before its error is made ([`Instance::step_error`]): the status it
+/// answered (`None`: not called, the instance had answered Fatal before) and the log position
+/// before the call.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StepFailure {
+    status: Option<Status>,
+    mark: u64,
+}
+
 /// Options for `fmi2Instantiate`.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct InstanceOptions {
@@ -478,7 +487,27 @@ impl Instance {
     /// `CosimError::Fmi { status: Status::Discard, .. }`; see [`Instance::last_successful_time`].
     #[inline]
     pub fn do_step(&self, current_time: f64, step: f64, no_set_state_prior: bool) -> Result<()> {
-        let mark = self.guard("fmi2DoStep")?;
+        self.do_step_unchecked(current_time, step, no_set_state_prior)
+            .map_err(|failure| self.step_error(failure))
+    }
+
+    /// [`Instance::do_step`] with a failure left as a [`StepFailure`], two words, so that a
+    /// stepping loop moves no error value around (issue 11); [`Instance::step_error`] makes the
+    /// error of one.
+    #[inline]
+    pub(crate) fn do_step_unchecked(
+        &self,
+        current_time: f64,
+        step: f64,
+        no_set_state_prior: bool,
+    ) -> std::result::Result<(), StepFailure> {
+        if self.fatal.get() {
+            return Err(StepFailure {
+                status: None,
+                mark: 0,
+            });
+        }
+        let mark = self.callbacks.sink().mark();
         // SAFETY: plain values; `component` is live.
         let raw = unsafe {
             (self.fmu.inner.functions.do_step)(
@@ -492,7 +521,23 @@ impl Instance {
                 },
             )
         };
-        self.check("fmi2DoStep", mark, raw)
+        match Status::from_raw(raw) {
+            Status::Ok | Status::Warning => Ok(()),
+            status => Err(StepFailure {
+                status: Some(status),
+                mark,
+            }),
+        }
+    }
+
+    /// The error of a failed [`Instance::do_step_unchecked`], as [`Instance::do_step`] gives it.
+    #[cold]
+    #[inline(never)]
+    pub(crate) fn step_error(&self, failure: StepFailure) -> CosimError {
+        match failure.status {
+            None => self.after_fatal("fmi2DoStep"),
+            Some(status) => self.failed("fmi2DoStep", failure.mark, status),
+        }
     }
 
     /// `fmi2GetStatus(kind)`.

@@ -434,6 +434,9 @@ impl StepInputs {
                 .fill(interpolate, |u| &units[u].outputs.real, zero_links);
             instance.set_real(&self.real.vrs[r.clone()], &self.real.values[r])?;
         }
+        if self.int.vrs.is_empty() && self.boolean.vrs.is_empty() {
+            return Ok(());
+        }
         let r = self.int.range(part);
         if !r.is_empty() {
             self.int.fill(
@@ -1024,45 +1027,11 @@ impl Master {
         let mut timing = Timing::default();
         let mut discarded = None;
         let mut clock = SampledClock::start();
-        'steps: for (k, w) in grid.windows(2).enumerate() {
+        for (k, w) in grid.windows(2).enumerate() {
             let (t, h) = (w[0], w[1] - w[0]);
-            // The table's row at t, found once for every unit and column.
-            let table = self.inputs.as_ref().map(|tb| (tb, tb.row(t)));
-            let zero_links = e.order == Order::Jacobi && k == 0;
-            for (u, inputs) in step_inputs.iter_mut().enumerate() {
-                inputs.apply(
-                    &self.units,
-                    table,
-                    t,
-                    zero_links,
-                    Part::All,
-                    &self.units[u].instance,
-                )?;
-                if e.order == Order::GaussSeidel {
-                    let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    // Tested here, so that a step that went well moves no error value around.
-                    if stepped.is_err()
-                        && let Some(d) = self.discard(u, t, stepped)?
-                    {
-                        discarded = Some(d);
-                        break 'steps;
-                    }
-                    self.units[u].refresh_outputs()?;
-                }
-            }
-            if e.order != Order::GaussSeidel {
-                for u in 0..self.units.len() {
-                    let stepped = clock.time(k, || self.units[u].instance.do_step(t, h, true));
-                    if stepped.is_err()
-                        && let Some(d) = self.discard(u, t, stepped)?
-                    {
-                        discarded = Some(d);
-                        break 'steps;
-                    }
-                }
-                for u in &mut self.units {
-                    u.refresh_outputs()?;
-                }
+            if let Some(d) = self.step(k, t, h, e.order, &mut step_inputs, &mut clock)? {
+                discarded = Some(d);
+                break;
             }
             timing.steps += 1;
             self.record(w[1], &mut values);
@@ -1084,6 +1053,69 @@ impl Master {
             discarded,
             timing,
         })
+    }
+
+    /// Communication step `k`, from `t` over `h`, of every instance in `order` (see
+    /// [`Master::run`]): `Ok(Some(_))` when an instance discarded it. Its own function, out of
+    /// [`Master::run`]'s, so that the loop's state stays in registers (issue 11).
+    #[inline(never)]
+    fn step(
+        &mut self,
+        k: usize,
+        t: f64,
+        h: f64,
+        order: Order,
+        step_inputs: &mut [StepInputs],
+        clock: &mut SampledClock,
+    ) -> Result<Option<Discarded>> {
+        // The table's row at t, found once for every unit and column.
+        let table = self.inputs.as_ref().map(|tb| (tb, tb.row(t)));
+        let zero_links = order == Order::Jacobi && k == 0;
+        for (u, inputs) in step_inputs.iter_mut().enumerate() {
+            inputs.apply(
+                &self.units,
+                table,
+                t,
+                zero_links,
+                Part::All,
+                &self.units[u].instance,
+            )?;
+            if order == Order::GaussSeidel {
+                if let Some(d) = self.do_step(u, k, t, h, clock)? {
+                    return Ok(Some(d));
+                }
+                self.units[u].refresh_outputs()?;
+            }
+        }
+        if order != Order::GaussSeidel {
+            for u in 0..self.units.len() {
+                if let Some(d) = self.do_step(u, k, t, h, clock)? {
+                    return Ok(Some(d));
+                }
+            }
+            for u in &mut self.units {
+                u.refresh_outputs()?;
+            }
+        }
+        Ok(None)
+    }
+
+    /// `fmi2DoStep` of unit `u` from `t` over `h` (step `k`, timed by `clock`): `Ok(Some(_))`
+    /// when the instance discarded the step.
+    #[inline]
+    fn do_step(
+        &self,
+        u: usize,
+        k: usize,
+        t: f64,
+        h: f64,
+        clock: &mut SampledClock,
+    ) -> Result<Option<Discarded>> {
+        let instance = &self.units[u].instance;
+        match clock.time(k, || instance.do_step_unchecked(t, h, true)) {
+            Ok(()) => Ok(None),
+            Err(failure) => self.discard(u, t, Err(instance.step_error(failure))),
+        }
     }
 
     /// `fmi2Reset` on every instance: back to the state after instantiation, start values
@@ -1130,11 +1162,15 @@ struct SampledClock {
     ticks: Ticks,
     /// When the stepping loop started, by both clocks.
     started: (Instant, u64),
-    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, measured at the first decision.
-    threshold: Option<f64>,
+    /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks (rounded up), measured at the first decision.
+    threshold: Option<u64>,
     sampled: u64,
     sampled_steps: usize,
     last_step: Option<usize>,
+    /// Whether the sampled steps average more than [`SampledClock::EVERY_STEP_ABOVE`], so that
+    /// every step is timed: decided after each timed call (only those change the averages), so
+    /// that an untimed call costs one test.
+    every_step: bool,
 }
 
 impl SampledClock {
@@ -1151,13 +1187,13 @@ impl SampledClock {
             sampled: 0,
             sampled_steps: 0,
             last_step: None,
+            every_step: false,
         }
     }
 
+    #[inline]
     fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
-        let expensive = self.sampled_steps >= 1
-            && self.sampled as f64 > self.threshold() * self.sampled_steps as f64;
-        if !expensive && !step.is_multiple_of(Self::EVERY) {
+        if !self.every_step && !step.is_multiple_of(Self::EVERY) {
             return f();
         }
         if self.last_step != Some(step) {
@@ -1167,17 +1203,18 @@ impl SampledClock {
         let started = self.ticks.now();
         let result = f();
         self.sampled += self.ticks.now().wrapping_sub(started);
+        self.every_step = self.sampled > self.threshold().saturating_mul(self.sampled_steps as u64);
         result
     }
 
     /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, at the rate since the loop started (at least
     /// one step: close enough for a threshold).
-    fn threshold(&mut self) -> f64 {
+    fn threshold(&mut self) -> u64 {
         let (ticks, (at, at_ticks)) = (self.ticks, self.started);
         *self.threshold.get_or_insert_with(|| {
             let elapsed = ticks.now().wrapping_sub(at_ticks) as f64;
             let ns = at.elapsed().as_nanos().max(1) as f64;
-            elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64
+            (elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64).ceil() as u64
         })
     }
 
