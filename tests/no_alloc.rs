@@ -5,13 +5,14 @@
 //!   functions call (fmi2SetReal of the connected inputs, fmi2DoStep, fmi2GetReal of every
 //!   output), the controller with its scheduling point V moving every step;
 //! - the in-repo master runs the packaged FMUs (their `.so` files allocate with their own
-//!   allocator, so only the master's allocations are counted here): a run of twice the steps must
-//!   allocate exactly as often as a short one (the per-run buffers are sized up front).
+//!   allocator, so only the master's allocations are counted here), with an input table, in
+//!   Gauss-Seidel and jacobi-init order: a run of twice the steps must allocate exactly as often
+//!   as a short one (the per-run buffers are sized up front).
 //!
 //! Not covered, and documented: a step on which the controller's scheduling point enters a
 //! sub-cell whose corner discretizations are not cached (one matrix exponential each, through
 //! nalgebra's dynamic matrices) and a step with a saturated channel (the anti-windup solve)
-//! allocate. Errors allocate their messages. Each test counts the allocations of its own thread
+//! allocate. Errors and logged warnings allocate their messages. Each test counts the allocations of its own thread
 //! (the harness prints a finished test's result from another thread while the next one counts,
 //! which made a global count fail now and then).
 
@@ -160,6 +161,7 @@ fn plant_and_controller_steps_allocate_nothing() {
 #[test]
 fn the_master_allocates_nothing_per_step() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    use hssv::cosim::input::InputTable;
     use hssv::cosim::master::{Experiment, Master, Order};
     use hssv::cosim::{Fmu, InstanceOptions, LogLevel};
     let (p, c) = (fmu("HssvPlant"), fmu("HssvLpvController"));
@@ -179,28 +181,41 @@ fn the_master_allocates_nothing_per_step() {
     ])
     .unwrap();
     m.connect_by_name().unwrap();
-    let mut run = |stop: f64| {
-        m.reset().unwrap();
-        let before = allocations();
-        let r = m
-            .run(&Experiment {
-                start_time: 0.0,
-                stop_time: stop,
-                step: 1e-3,
-                order: Order::GaussSeidel,
-                tolerance: None,
-            })
-            .unwrap();
-        assert!(r.discarded.is_none());
-        let n = allocations() - before;
-        drop(r);
-        n
-    };
-    run(0.2); // warm-up
-    let short = run(0.2);
-    let long = run(0.4);
-    assert_eq!(
-        short, long,
-        "the master allocated {short} times in 200 steps and {long} times in 400"
-    );
+    // External inputs as the reference maneuver has them: a q_ref step, interpolated and set
+    // with the connected inputs at every step.
+    let steps = InputTable::new(
+        vec!["q_ref".into()],
+        vec![0.0, 0.05, 0.05, 0.3, 0.3],
+        vec![vec![0.0, 0.0, 0.1, 0.1, 0.0]],
+    )
+    .unwrap();
+    m.set_inputs(steps).unwrap();
+    // Not Order::Jacobi: its first step feeds the controller V = 0 (every link starts at 0), which
+    // it answers with a logged warning, and a logged message allocates (the module docs).
+    for order in [Order::GaussSeidel, Order::JacobiInit] {
+        let mut run = |stop: f64| {
+            m.reset().unwrap();
+            let before = allocations();
+            let r = m
+                .run(&Experiment {
+                    start_time: 0.0,
+                    stop_time: stop,
+                    step: 1e-3,
+                    order,
+                    tolerance: None,
+                })
+                .unwrap();
+            assert!(r.discarded.is_none());
+            let n = allocations() - before;
+            drop(r);
+            n
+        };
+        run(0.2); // warm-up
+        let short = run(0.2);
+        let long = run(0.4);
+        assert_eq!(
+            short, long,
+            "{order:?}: the master allocated {short} times in 200 steps and {long} times in 400"
+        );
+    }
 }
