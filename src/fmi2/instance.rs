@@ -1313,30 +1313,17 @@ impl<M: FmuModel> Instance<M> {
         self.get_boolean_with(vrs.len().min(out.len()), |k| vrs[k], |k, x| out[k] = x)
     }
 
-    /// Checks one write: the variable exists, may be set in this state, and the value is finite and
-    /// within its declared domain (`min`/`max` of the model description). Returns the status to
-    /// answer with on a refusal: fmi2Error for an unknown reference or a variable that cannot be
-    /// set now (illegal use), fmi2Discard for a value outside the domain (recoverable: the
-    /// variable keeps its value, the instance stays usable, docs/fmi.md 1.7).
-    ///
-    /// `state` is the current state's [`State::bit`], read once per call rather than per value.
-    /// An accepted write costs one read of the dense [`WriteCheck`]s; anything else (a refusal, a
-    /// reference beyond the dense table) is decided by [`Instance::check_slow`], out of line.
-    #[inline]
-    fn check_write<T: Typed>(&mut self, state: u8, vr: u32, value: T) -> Result<(), Status> {
-        let x = value.as_f64();
-        match T::slots(&self.table.index).checks.get(vr as usize) {
-            Some(check) if check.accepts(state, x) => Ok(()),
-            _ => self.check_slow::<T>(state, vr, x),
-        }
-    }
-
-    /// [`Instance::check_write`] of a write its dense table does not accept: from the reference's
-    /// [`Slot`], the refusal with its message, or `Ok` for an accepted reference beyond the dense
-    /// table.
+    /// Checks one write that the dense [`WriteCheck`]s of the setters' loop did not accept, from
+    /// the reference's [`Slot`]: the variable exists, may be set in this state (`state` is its
+    /// [`State::bit`]), and the value `x` is finite and within its declared domain (`min`/`max` of
+    /// the model description). `Ok` for a reference beyond the dense table that passes; else the
+    /// status to answer with: fmi2Error for an unknown reference or a variable that cannot be set
+    /// now (illegal use), fmi2Discard for a value outside the domain (recoverable: the variable
+    /// keeps its value, the instance stays usable, docs/fmi.md 1.7). Out of line: an accepted
+    /// write in the dense table never gets here.
     #[cold]
     #[inline(never)]
-    fn check_slow<T: Typed>(&mut self, state: u8, vr: u32, x: f64) -> Result<(), Status> {
+    fn check_write<T: Typed>(&mut self, state: u8, vr: u32, x: f64) -> Result<(), Status> {
         let Some(slot) = T::slots(&self.table.index).get(vr) else {
             return Err(self.unknown_reference(T::SET, T::TYPE, vr));
         };
@@ -1397,10 +1384,23 @@ impl<M: FmuModel> Instance<M> {
         value_at: impl Fn(usize) -> T,
     ) -> Status {
         let state = self.core.state.bit();
-        for k in 0..n {
-            if let Err(s) = self.check_write(state, vr_at(k), value_at(k)) {
+        let mut from = 0;
+        // Find the first element from `from` on that the dense checks do not accept; `check_write`
+        // then refuses it, or accepts it beyond the dense table and the search goes on. The
+        // checks are a slice held across the search: its pointer and length stay in registers
+        // while the importer's arrays are read.
+        while let Some(k) = {
+            let checks = T::slots(&self.table.index).checks.as_slice();
+            (from..n).find(|&k| {
+                checks
+                    .get(vr_at(k) as usize)
+                    .is_none_or(|check| !check.accepts(state, value_at(k).as_f64()))
+            })
+        } {
+            if let Err(s) = self.check_write::<T>(state, vr_at(k), value_at(k).as_f64()) {
                 return s;
             }
+            from = k + 1;
         }
         self.core.computed.clear();
         self.core.outputs_stale |= matches!(
@@ -1408,9 +1408,15 @@ impl<M: FmuModel> Instance<M> {
             State::InitializationMode | State::StepComplete
         );
         let slots = T::slots(&self.table.index);
+        let setters = slots.setters.as_slice();
         for k in 0..n {
+            let vr = vr_at(k);
             // Every reference has a setter: the check pass passed (`settable` is 0 without one).
-            if let Some(set) = slots.setter(vr_at(k)) {
+            let set = match setters.get(vr as usize) {
+                Some(&set) => set,
+                None => slots.setter(vr),
+            };
+            if let Some(set) = set {
                 set(&mut self.core.model, value_at(k));
             }
         }
