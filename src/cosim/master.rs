@@ -468,7 +468,7 @@ struct Unit {
 }
 
 impl Unit {
-    #[inline]
+    #[inline(always)]
     fn refresh_outputs(&mut self) -> Result<()> {
         let o = &mut self.outputs;
         if !o.real_vrs.is_empty() {
@@ -1102,7 +1102,7 @@ impl Master {
 
     /// `fmi2DoStep` of unit `u` from `t` over `h` (step `k`, timed by `clock`): `Ok(Some(_))`
     /// when the instance discarded the step.
-    #[inline]
+    #[inline(always)]
     fn do_step(
         &self,
         u: usize,
@@ -1191,7 +1191,7 @@ impl SampledClock {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn time<T>(&mut self, step: usize, f: impl FnOnce() -> T) -> T {
         if !self.every_step && !step.is_multiple_of(Self::EVERY) {
             return f();
@@ -1209,13 +1209,17 @@ impl SampledClock {
 
     /// [`SampledClock::EVERY_STEP_ABOVE`] in ticks, at the rate since the loop started (at least
     /// one step: close enough for a threshold).
+    #[inline]
     fn threshold(&mut self) -> u64 {
-        let (ticks, (at, at_ticks)) = (self.ticks, self.started);
-        *self.threshold.get_or_insert_with(|| {
-            let elapsed = ticks.now().wrapping_sub(at_ticks) as f64;
-            let ns = at.elapsed().as_nanos().max(1) as f64;
-            (elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64).ceil() as u64
-        })
+        if let Some(threshold) = self.threshold {
+            return threshold;
+        }
+        let (at, at_ticks) = self.started;
+        let elapsed = self.ticks.now().wrapping_sub(at_ticks) as f64;
+        let ns = at.elapsed().as_nanos().max(1) as f64;
+        let threshold = (elapsed / ns * Self::EVERY_STEP_ABOVE.as_nanos() as f64).ceil() as u64;
+        self.threshold = Some(threshold);
+        threshold
     }
 
     /// The wall time of the loop and the estimated time in `fmi2DoStep` over its `steps` steps.
