@@ -171,7 +171,8 @@ fn out_of_range(k: usize, n: usize) -> ! {
     panic!("C array index {k} out of range {n}")
 }
 
-/// A writable C array, written one element at a time.
+/// A writable C array, written one element at a time, or a run of elements in one copy after a
+/// getter has checked every reference of the run ([`ValueSink::put_run`]).
 pub struct CArrayMut<T> {
     p: *mut T,
     n: usize,
