@@ -1034,6 +1034,7 @@ impl Campaign {
                 "reason",
                 "trim_authority",
                 "pull_up_authority",
+                "wall_ride_authority",
                 "rise_time",
                 "overshoot",
                 "end_error",
@@ -1117,9 +1118,9 @@ impl Campaign {
             Maneuver::Scenario { .. } => cells.extend([String::new(), String::new()]),
         }
         let clean = |e: &dyn std::fmt::Display| e.to_string().replace(['\n', '\r'], " ");
-        // trim_authority, pull_up_authority .. peak_deflection; then stable, within_bounds,
-        // violations.
-        let blank_metrics = 12;
+        // trim_authority, pull_up_authority, wall_ride_authority .. peak_deflection; then stable,
+        // within_bounds, violations.
+        let blank_metrics = 13;
         let (prepared, flight) = match outcome {
             Err(reason) => {
                 cells.extend(["failed_start".to_string(), clean(reason)]);
@@ -1134,7 +1135,8 @@ impl Campaign {
                 cells.extend(["failed".to_string(), clean(&reason)]);
                 cells.push(fmt_f(prepared.trim_authority));
                 cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
-                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 2));
+                cells.push(prepared.wall_ride_authority.map_or(String::new(), fmt_f));
+                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 3));
                 cells.extend(["false".into(), "false".into(), "validity".into()]);
                 return Row { index, cells };
             }
@@ -1146,7 +1148,8 @@ impl Campaign {
                 cells.extend(["failed".to_string(), clean(&reason)]);
                 cells.push(fmt_f(prepared.trim_authority));
                 cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
-                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 2));
+                cells.push(prepared.wall_ride_authority.map_or(String::new(), fmt_f));
+                cells.extend(std::iter::repeat_n(String::new(), blank_metrics - 3));
                 cells.extend(["false".into(), "false".into(), "validity".into()]);
                 return Row { index, cells };
             }
@@ -1157,6 +1160,7 @@ impl Campaign {
         }
         cells.push(fmt_f(prepared.trim_authority));
         cells.push(prepared.pull_up_authority.map_or(String::new(), fmt_f));
+        cells.push(prepared.wall_ride_authority.map_or(String::new(), fmt_f));
         let violations = self.violations(&m, flight.discarded.is_some());
         let worst = |f: &dyn Fn(&StepMetrics) -> f64| {
             m.steps.iter().map(f).fold(None, |a: Option<f64>, x| {
@@ -1497,6 +1501,7 @@ pub fn schema_json(c: &Campaign) -> String {
             "reason" => ("string", "", "why the flight is not ok".into()),
             "trim_authority" => ("number", "1", "largest |trim deflection| / delta_max at the point".into()),
             "pull_up_authority" => ("number", "1", "pitch steps: largest deflection / delta_max that a steady pitch at the step's rate needs at the best incidence short of planing (quasi-steady, tube cavity; above 1 only planing holds the rate); empty for other maneuvers".into()),
+            "wall_ride_authority" => ("number", "1", "pitch steps: the same held with the transom planing on the cavity wall, at the best incidence from the wall to twice it (quasi-steady, tube cavity); empty for other maneuvers or when no steady solution was found there".into()),
             "steady_state_error" => ("number", "1", "|mean error| over the last 20 % of the hold, relative to the step size".into()),
             "limit_channel" => ("string", "", "the channel of longest_at_limit".into()),
             "time_in_planing" => ("number", "s", "time with the transom planing on the cavity wall".into()),
