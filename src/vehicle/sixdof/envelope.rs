@@ -12,8 +12,6 @@
 use super::PlantError;
 use super::cavity::{self, CavityMode};
 use super::params::PlantParams;
-#[cfg(test)]
-use super::plant::PlantInputs;
 use super::plant::{MAX_INCIDENCE, Vehicle, rigid_rhs, transom_query};
 use super::trim::{NewtonEnd, TRIM_TOLERANCE, newton2, trim};
 use serde::{Deserialize, Serialize};
@@ -420,7 +418,7 @@ mod tests {
     /// the loop meets there.
     #[test]
     fn the_planing_moment_on_the_wall_answers_the_cavitators_incidence() {
-        use crate::vehicle::sixdof::{LinearCavity, linearize_about, trim};
+        use crate::vehicle::sixdof::{LinearCavity, PlantInputs, linearize_about, trim};
         let p = PlantParams::default();
         let (v, s, q) = (60.0, 0.0275, 0.1);
         let wall = pull_up(&p, v, s, q).unwrap().alpha_wall;
