@@ -205,16 +205,7 @@ impl PitchPlane {
         if clear(end)? {
             return Ok(end);
         }
-        let (mut lo, mut hi) = (0.0f64, end);
-        while (hi - lo).abs() > 1e-7 {
-            let mid = 0.5 * (lo + hi);
-            if clear(mid)? {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        Ok(lo)
+        bisect(0.0, end, 1e-7, clear)
     }
 
     /// `w_dot = q_dot = 0` for `(delta_c_pitch, delta_e)` at incidence `alpha`, from `y`
@@ -259,6 +250,26 @@ impl PitchPlane {
     }
 }
 
+/// Bisection of a bracket whose end `good` passes `test` and whose end `bad` does not, until the
+/// two are within `tol`: the last point that passed. Both ends move toward each other, whichever
+/// side of `bad` `good` lies on.
+fn bisect(
+    mut good: f64,
+    mut bad: f64,
+    tol: f64,
+    test: impl Fn(f64) -> Result<bool, PlantError>,
+) -> Result<f64, PlantError> {
+    while (good - bad).abs() > tol {
+        let mid = 0.5 * (good + bad);
+        if test(mid)? {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    Ok(good)
+}
+
 /// The flyable envelope over a speed grid: the smallest flyable sigma per speed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
@@ -293,16 +304,7 @@ impl Envelope {
             } else if !ok(sigma_hi)? {
                 None
             } else {
-                let (mut lo, mut hi) = (sigma_lo, sigma_hi);
-                while hi - lo > 1e-6 {
-                    let mid = 0.5 * (lo + hi);
-                    if ok(mid)? {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                Some(hi)
+                Some(bisect(sigma_hi, sigma_lo, 1e-6, ok)?)
             };
             sigma_min.push(found);
         }

@@ -3,12 +3,13 @@
 
 use super::checks::AnalysisPoint;
 use super::config::Config;
+use super::data_file::grid_point_controller;
 use super::interpolation::interpolate_on;
 use super::plant::PlantPoint;
 use super::synthesis::RegionControllers;
 use crate::analysis::{Controller, closed_loop, hinf_norm};
 use crate::error::SynthError;
-use hssv::lpv::data::{ControllerData, to_dmatrix};
+use hssv::lpv::data::ControllerData;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -110,18 +111,7 @@ fn baseline_comparison(
             data.inputs.len()
         )));
     }
-    let pad = |m: &[Vec<f64>]| {
-        let d = to_dmatrix(m);
-        let mut out = DMatrix::zeros(d.nrows(), ny);
-        out.columns_mut(0, d.ncols()).copy_from(&d);
-        out
-    };
-    let k = Controller {
-        ak: to_dmatrix(&p.ak0),
-        bk: pad(&p.bk),
-        ck: to_dmatrix(&p.ck),
-        dk: pad(&p.dk),
-    };
+    let k = grid_point_controller(p, ny)?;
     let mut points = Vec::new();
     for (pp, an) in dense_plants.iter().zip(analysis) {
         let h = hinf_norm(&closed_loop(&pp.gp, &k), cfg.analysis.hinf_tol);

@@ -3,12 +3,15 @@
 use super::config::Config;
 use super::genplant::controller_inputs;
 use super::plant::{PlantPoint, mixer, plant_digest};
+use crate::analysis::Controller;
+use crate::error::SynthError;
 use crate::lpvsyn::LpvPoint;
 use hssv::lpv::data::{
     ControllerData, DataError, GridPoint, PHYSICAL_CHANNELS, SCHEMA_VERSION, Scheduling,
-    VIRTUAL_CONTROLS, from_dmatrix,
+    VIRTUAL_CONTROLS, from_dmatrix, to_dmatrix,
 };
 use hssv::vehicle::sixdof::{Envelope, PlantParams};
+use nalgebra::DMatrix;
 
 /// The data file of the controllers `lpv` at the grid points `plants` (the config's grid,
 /// row-major), certified at `gamma` over `envelope`; validated. Its `content_sha256` is left
@@ -62,4 +65,29 @@ pub(super) fn controller_data(
     };
     data.validate()?;
     Ok(data)
+}
+
+/// The controller of a data file's grid point `p` (AK at `rho_dot = 0`), read back for analysis:
+/// its measurement columns padded with zeros to `ny`, as the FMU runtime acts on a file that
+/// measures fewer inputs than the plant offers (a rate-only file against a design with
+/// incidence). An error when it measures more than `ny`.
+pub fn grid_point_controller(p: &GridPoint, ny: usize) -> Result<Controller, SynthError> {
+    let pad = |m: &[Vec<f64>]| -> Result<DMatrix<f64>, SynthError> {
+        let d = to_dmatrix(m);
+        if d.ncols() > ny {
+            return Err(SynthError::Baseline(format!(
+                "the controller measures {} inputs, the plant offers {ny}",
+                d.ncols()
+            )));
+        }
+        let mut out = DMatrix::zeros(d.nrows(), ny);
+        out.columns_mut(0, d.ncols()).copy_from(&d);
+        Ok(out)
+    };
+    Ok(Controller {
+        ak: to_dmatrix(&p.ak0),
+        bk: pad(&p.bk)?,
+        ck: to_dmatrix(&p.ck),
+        dk: pad(&p.dk)?,
+    })
 }

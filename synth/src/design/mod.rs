@@ -25,7 +25,7 @@
 //! | `interpolation` | multilinear interpolation of grid controllers and plants (the FMU's) |
 //! | `checks` | the closed loops at the analysis points and the time-varying check |
 //! | `baselines` | the single-point and output-blending baselines |
-//! | `data_file` | the controller data file of docs/interfaces.md 5 |
+//! | `data_file` | the controller data file of docs/interfaces.md 5, and a grid point's controller read back |
 //! | `report` | the JSON report and its Markdown summary |
 //! | `wall` | a data file's loop with the plant linearized on the cavity wall, planing (issue 10) |
 
@@ -49,6 +49,7 @@ pub use config::{
     AnalysisConfig, CommandFilter, Config, DeltaShape, IncidenceWeights, LyapunovConfig,
     NoiseShape, PerAxis, PerChannel, RegionsConfig, SchedulingConfig, WeightsConfig,
 };
+pub use data_file::grid_point_controller;
 pub use genplant::{controller_inputs, generalized_plant, state_readout};
 pub use interpolation::{interpolate, interpolate_on, interpolate_plant, multilinear_weights};
 pub use plant::{

@@ -20,14 +20,13 @@
 //! point, the committed controller).
 
 use super::config::WeightsConfig;
+use super::data_file::grid_point_controller;
 use super::genplant::generalized_plant;
 use super::plant::{MemoryCoupling, incidence_rows, rate_loop};
-use crate::analysis::{Controller, eigenvalues, sampled_loop_eigenvalues};
+use crate::analysis::{Controller, eigenvalues, sampled_loop_eigenvalues, sampled_loop_radius};
 use crate::error::SynthError;
 use hssv::lpv::ControllerData;
-use hssv::lpv::data::to_dmatrix;
 use hssv::vehicle::sixdof::{self, LinearCavity, PlantInputs, PlantParams};
-use nalgebra::DMatrix;
 use serde::Serialize;
 
 /// The loop at one incidence of a steady pull-up ([`wall_loop`]).
@@ -58,8 +57,8 @@ pub struct WallLoopPoint {
     pub open_loop_frequency: f64,
 }
 
-/// The controller of `data` at its grid point `rho` (AK at `rho_dot = 0`), its measurement
-/// columns padded with zeros to `ny` as the FMU runtime does for a file measuring fewer inputs.
+/// The controller of `data` at its grid point `rho` ([`grid_point_controller`]); an error when
+/// `rho` is not one of its grid points.
 pub fn grid_controller(
     data: &ControllerData,
     rho: &[f64],
@@ -74,24 +73,7 @@ pub fn grid_controller(
                 "{rho:?} is not a grid point of the controller data"
             ))
         })?;
-    let pad = |m: &[Vec<f64>]| -> Result<DMatrix<f64>, SynthError> {
-        let d = to_dmatrix(m);
-        if d.ncols() > ny {
-            return Err(SynthError::Baseline(format!(
-                "the controller measures {} inputs, the plant offers {ny}",
-                d.ncols()
-            )));
-        }
-        let mut out = DMatrix::zeros(d.nrows(), ny);
-        out.columns_mut(0, d.ncols()).copy_from(&d);
-        Ok(out)
-    };
-    Ok(Controller {
-        ak: to_dmatrix(&p.ak0),
-        bk: pad(&p.bk)?,
-        ck: to_dmatrix(&p.ck),
-        dk: pad(&p.dk)?,
-    })
+    grid_point_controller(p, ny)
 }
 
 /// The sampled loop (communication step `h` \[s\]) of the controller of `data` at its grid point
@@ -151,17 +133,11 @@ pub fn wall_loop(
             tau,
         );
         let k = grid_controller(data, &[v, sigma], gp_q.ny)?;
-        let radius =
-            |ev: &[nalgebra::Complex<f64>]| ev.iter().map(|z| z.norm()).fold(0.0, f64::max);
-        let ev_q = sampled_loop_eigenvalues(&gp_q, &k, h).unwrap_or_default();
-        let ev_m = sampled_loop_eigenvalues(&gp_m, &k, h).unwrap_or_default();
-        let dominant =
-            ev_m.iter()
-                .copied()
-                .fold(None, |best: Option<nalgebra::Complex<f64>>, z| match best {
-                    Some(b) if b.norm() >= z.norm() => Some(b),
-                    _ => Some(z),
-                });
+        // The memory model's largest eigenvalue (the first of the largest modulus), for its mode.
+        let dominant = sampled_loop_eigenvalues(&gp_m, &k, h).and_then(|ev| {
+            ev.into_iter()
+                .reduce(|b, z| if z.norm() > b.norm() { z } else { b })
+        });
         let open =
             eigenvalues(&gp_m.a).and_then(|ev| ev.into_iter().max_by(|a, b| a.re.total_cmp(&b.re)));
         // Rate-loop states (w, q, v, r, p): rows and columns 0 and 1 are w and q.
@@ -171,16 +147,8 @@ pub fn wall_loop(
             immersion,
             m_w: aq[(1, 0)],
             m_q: aq[(1, 1)],
-            radius_quasi_steady: if ev_q.is_empty() {
-                f64::INFINITY
-            } else {
-                radius(&ev_q)
-            },
-            radius_memory: if ev_m.is_empty() {
-                f64::INFINITY
-            } else {
-                radius(&ev_m)
-            },
+            radius_quasi_steady: sampled_loop_radius(&gp_q, &k, h),
+            radius_memory: dominant.map_or(f64::INFINITY, |z| z.norm()),
             rate: dominant.map_or(f64::NAN, |z| z.norm().ln() / h),
             frequency: dominant.map_or(f64::NAN, |z| {
                 z.arg().abs() / (2.0 * std::f64::consts::PI * h)
